@@ -1,0 +1,172 @@
+//! A message-passing fork-join runtime: the Rust counterpart of Pony's `fork_join` library.
+//!
+//! A coordinator splits the work into [`Batch`]es and sends each worker a message that carries
+//! its batch **by value** (an owned `Vec`, moved: Pony's `iso`) and a shared, read-only input
+//! `S` (typically a struct of `Arc`s: Pony's `val`, shared for the price of a reference count).
+//! The workers run one work function on their batch and send it back; the coordinator gathers
+//! every reply before it returns. Nothing here knows about the work itself.
+//!
+//! Two runtimes speak the same protocol, so the framework's own cost shows as their difference:
+//! - [`ActixPool`]: a `Coordinator` actor and one `Worker` actor per `Arbiter` (thread), on actix;
+//! - [`ChannelPool`]: the same roles on plain OS threads with crossbeam-channel mailboxes.
+//!
+//! See `README.md` in this crate for the protocol, the ownership rules and shutdown.
+
+mod actix_pool;
+mod channel_pool;
+mod unwind;
+
+pub use actix_pool::ActixPool;
+pub use channel_pool::ChannelPool;
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// A contiguous piece of the work: `items` stand for `first..first + items.len()` of the whole.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Batch<T> {
+    /// Position of this batch among the phase's batches; batch `i` goes to worker `i mod K`.
+    pub index: usize,
+    pub first: usize,
+    pub items: Vec<T>,
+}
+
+/// What a worker runs on each batch, given the shared input.
+pub type WorkFn<T, S, E> = Arc<dyn Fn(&S, &mut Batch<T>) -> Result<(), E> + Send + Sync>;
+
+/// How the coordinator hands the shared input to each worker: a reference-count increment for
+/// `Arc`s, or a deep copy to reproduce a runtime that cannot share.
+pub type ShareFn<S> = Arc<dyn Fn(&S) -> S + Send + Sync>;
+
+/// What one worker did with one batch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WorkReport {
+    pub worker: usize,
+    pub batch: usize,
+    /// Time inside the work function.
+    pub busy: Duration,
+    /// From the coordinator sending the message to the worker starting on it.
+    pub queued: Duration,
+    /// From the worker finishing to the coordinator having the reply.
+    pub reply: Duration,
+}
+
+/// The batches of one phase, back in index order, with a report per batch.
+#[derive(Debug)]
+pub struct Gathered<T> {
+    pub batches: Vec<Batch<T>>,
+    pub reports: Vec<WorkReport>,
+}
+
+/// Why a phase did not complete. Always names the worker.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum Failure<E> {
+    #[error("worker {worker} failed on batch {batch}: {error}")]
+    Failed {
+        worker: usize,
+        batch: usize,
+        error: E,
+    },
+    #[error("worker {worker} panicked on batch {batch}: {message}")]
+    Panicked {
+        worker: usize,
+        batch: usize,
+        message: String,
+    },
+    #[error("worker {worker} stopped answering: {detail}")]
+    Lost { worker: usize, detail: String },
+}
+
+/// A runtime that scatters batches to its workers and gathers them back.
+pub trait ForkJoin<T, S, E>: Send {
+    fn workers(&self) -> usize;
+
+    /// Sends every batch with its share of `shared`, waits for all of them, and returns them in
+    /// index order. On failure, the failure of the lowest batch index is returned.
+    fn scatter_gather(
+        &mut self,
+        batches: Vec<Batch<T>>,
+        shared: S,
+    ) -> Result<Gathered<T>, Failure<E>>;
+}
+
+/// One worker's answer for one batch.
+struct Done<T, E> {
+    batch: Batch<T>,
+    outcome: Result<(), Outcome<E>>,
+    report: WorkReport,
+    finished_at: Instant,
+}
+
+enum Outcome<E> {
+    Failed(E),
+    Panicked(String),
+}
+
+/// Runs the work function on one batch inside a worker: catches a panic, times the work, and
+/// drops the worker's share of the input *before* the reply is sent, so that by the time the
+/// coordinator has gathered every reply it holds the only reference again.
+fn execute<T, S, E>(
+    worker: usize,
+    work: &WorkFn<T, S, E>,
+    mut batch: Batch<T>,
+    shared: S,
+    sent_at: Instant,
+) -> Done<T, E> {
+    let started = Instant::now();
+    let outcome = unwind::catch(|| work(&shared, &mut batch)).map_or_else(
+        |message| Err(Outcome::Panicked(message)),
+        |result| result.map_err(Outcome::Failed),
+    );
+    drop(shared);
+    let finished_at = Instant::now();
+    Done {
+        report: WorkReport {
+            worker,
+            batch: batch.index,
+            busy: finished_at - started,
+            queued: started - sent_at,
+            reply: Duration::ZERO,
+        },
+        batch,
+        outcome,
+        finished_at,
+    }
+}
+
+/// Puts the answers of one phase back in batch order, or returns the lowest batch's failure.
+fn gather<T, E>(mut answers: Vec<Done<T, E>>) -> Result<Gathered<T>, Failure<E>> {
+    let now = Instant::now();
+    answers.sort_by_key(|d| d.batch.index);
+    let mut batches = Vec::with_capacity(answers.len());
+    let mut reports = Vec::with_capacity(answers.len());
+    for done in answers {
+        let (worker, batch) = (done.report.worker, done.batch.index);
+        match done.outcome {
+            Ok(()) => {}
+            Err(Outcome::Failed(error)) => {
+                return Err(Failure::Failed {
+                    worker,
+                    batch,
+                    error,
+                });
+            }
+            Err(Outcome::Panicked(message)) => {
+                return Err(Failure::Panicked {
+                    worker,
+                    batch,
+                    message,
+                });
+            }
+        }
+        reports.push(WorkReport {
+            reply: now.saturating_duration_since(done.finished_at),
+            ..done.report
+        });
+        batches.push(done.batch);
+    }
+    Ok(Gathered { batches, reports })
+}
+
+#[cfg(test)]
+mod test;

@@ -1,0 +1,98 @@
+use super::{
+    Backend, BackendConfig, BackendError, BackendKind, PhaseJob, PhaseTiming, SnapshotMode,
+    batch_range,
+};
+use crate::particle::Particle;
+use crate::solver::{ParticleFault, Snapshot};
+use actors::{ActixPool, Batch, ChannelPool, ForkJoin, ShareFn, WorkFn};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// The coordinator side of the actor backends. It keeps the batches between phases (their
+/// allocations are reused: a steady-state step allocates nothing per particle), moves them to the
+/// workers each phase, and copies what comes back into the buffer of the next snapshot.
+pub struct ActorBackend {
+    pool: Box<dyn ForkJoin<Particle, PhaseJob, ParticleFault>>,
+    batches: Vec<Batch<Particle>>,
+    count: usize,
+    snapshot: SnapshotMode,
+}
+
+impl ActorBackend {
+    pub fn new(config: &BackendConfig) -> std::io::Result<Self> {
+        let work: WorkFn<Particle, PhaseJob, ParticleFault> =
+            Arc::new(|job: &PhaseJob, batch: &mut Batch<Particle>| {
+                job.run(&mut batch.items, batch.first)
+            });
+        let share: ShareFn<PhaseJob> = match config.snapshot {
+            SnapshotMode::Arc => Arc::new(PhaseJob::clone),
+            SnapshotMode::Copy => Arc::new(|job: &PhaseJob| PhaseJob {
+                snapshot: Arc::new(Snapshot::clone(&job.snapshot)),
+                ..job.clone()
+            }),
+        };
+        let workers = config.workers();
+        let pool: Box<dyn ForkJoin<Particle, PhaseJob, ParticleFault>> = match config.kind {
+            BackendKind::Channels => Box::new(ChannelPool::new(workers, work, share)?),
+            _ => Box::new(ActixPool::new(workers, work, share)?),
+        };
+        Ok(Self {
+            pool,
+            batches: Vec::new(),
+            count: config.batches(),
+            snapshot: config.snapshot,
+        })
+    }
+
+    /// The batches for `n` particles, reusing the previous ones' allocations.
+    fn take_batches(&mut self, n: usize) -> Vec<Batch<Particle>> {
+        let mut batches = std::mem::take(&mut self.batches);
+        batches.resize_with(self.count, || Batch {
+            index: 0,
+            first: 0,
+            items: Vec::new(),
+        });
+        for (index, batch) in batches.iter_mut().enumerate() {
+            let range = batch_range(n, self.count, index);
+            batch.index = index;
+            batch.first = range.start;
+            // Workers overwrite every item; the length only changes when `n` does.
+            batch.items.resize(range.len(), Particle::default());
+        }
+        batches
+    }
+}
+
+impl Backend for ActorBackend {
+    fn run_phase(
+        &mut self,
+        job: PhaseJob,
+        out: &mut Vec<Particle>,
+    ) -> Result<PhaseTiming, BackendError> {
+        let n = job.snapshot.particles.len();
+        let batches = self.take_batches(n);
+        let item = std::mem::size_of::<Particle>();
+        let mut message_bytes = 2 * n * item; // every batch goes out and comes back
+        if self.snapshot == SnapshotMode::Copy {
+            message_bytes += self.count * n * item;
+        }
+        let gathered = self.pool.scatter_gather(batches, job)?;
+        let start = Instant::now();
+        out.resize(n, Particle::default());
+        for batch in &gathered.batches {
+            out[batch.first..batch.first + batch.items.len()].copy_from_slice(&batch.items);
+        }
+        let gather = start.elapsed();
+        let mut busy = vec![Duration::ZERO; self.pool.workers()];
+        for report in &gathered.reports {
+            busy[report.worker] += report.busy;
+        }
+        self.batches = gathered.batches;
+        Ok(PhaseTiming {
+            busy,
+            gather,
+            messages: 2 * self.count,
+            message_bytes,
+        })
+    }
+}

@@ -1,0 +1,183 @@
+//! Who computes which batch. Every backend calls the one phase function,
+//! [`crate::solver::run_phase`]; they differ only in how batches reach threads.
+
+mod actor;
+mod rayon_pool;
+mod sequential;
+
+pub use actor::ActorBackend;
+pub use rayon_pool::RayonBackend;
+pub use sequential::SequentialBackend;
+
+use crate::particle::Particle;
+use crate::solver::{ParticleFault, Phase, Snapshot, StepContext, World};
+use serde::Serialize;
+use std::sync::Arc;
+use std::time::Duration;
+
+/// The backends `--backend` names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BackendKind {
+    /// One thread, one batch.
+    Seq,
+    /// rayon's `par_chunks_mut` in a pool of `--workers` threads: the OpenMP `parallel for`.
+    Rayon,
+    /// A coordinator actor and `--workers` worker actors on actix.
+    Actix,
+    /// The same coordinator/worker protocol on OS threads with crossbeam-channel mailboxes.
+    Channels,
+}
+
+impl BackendKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            BackendKind::Seq => "seq",
+            BackendKind::Rayon => "rayon",
+            BackendKind::Actix => "actix",
+            BackendKind::Channels => "channels",
+        }
+    }
+}
+
+/// How the actor backends hand the snapshot to each worker.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SnapshotMode {
+    /// One immutable snapshot shared by reference count (Pony's `val`).
+    #[default]
+    Arc,
+    /// A deep copy of the whole particle array per worker per phase, as the report's Pony
+    /// version had to make.
+    Copy,
+}
+
+/// How a backend is set up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct BackendConfig {
+    pub kind: BackendKind,
+    pub workers: usize,
+    /// Batches per phase; `None` is one per worker.
+    pub batches: Option<usize>,
+    pub snapshot: SnapshotMode,
+}
+
+impl BackendConfig {
+    pub fn batches(&self) -> usize {
+        match self.kind {
+            BackendKind::Seq => 1,
+            _ => self.batches.unwrap_or(self.workers).max(1),
+        }
+    }
+
+    pub fn workers(&self) -> usize {
+        match self.kind {
+            BackendKind::Seq => 1,
+            _ => self.workers.max(1),
+        }
+    }
+
+    /// Starts the backend's threads.
+    pub fn start(&self) -> std::io::Result<Box<dyn Backend>> {
+        Ok(match self.kind {
+            BackendKind::Seq => Box::new(SequentialBackend),
+            BackendKind::Rayon => Box::new(RayonBackend::new(self.workers(), self.batches())?),
+            BackendKind::Actix | BackendKind::Channels => Box::new(ActorBackend::new(self)?),
+        })
+    }
+}
+
+/// Everything one phase reads: the message's shared part.
+#[derive(Clone, Debug)]
+pub struct PhaseJob {
+    pub phase: Phase,
+    pub ctx: StepContext,
+    pub snapshot: Arc<Snapshot>,
+    pub world: Arc<World>,
+}
+
+impl PhaseJob {
+    /// Runs the phase on `out`, the particles `first..first + out.len()`.
+    pub fn run(&self, out: &mut [Particle], first: usize) -> Result<(), ParticleFault> {
+        crate::solver::run_phase(
+            self.phase,
+            out,
+            first,
+            &self.snapshot,
+            &self.world,
+            self.ctx,
+        )
+    }
+}
+
+/// Time one phase took, as the coordinator saw it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PhaseTiming {
+    /// Per worker: time inside the phase function.
+    pub busy: Vec<Duration>,
+    /// Copying the gathered batches into the next snapshot.
+    pub gather: Duration,
+    /// Messages sent (one per batch; zero for backends without messages).
+    pub messages: usize,
+    /// Bytes moved in those messages: the batches, and the snapshot in copy mode.
+    pub message_bytes: usize,
+}
+
+/// Why a phase failed, with the worker that failed.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum BackendError {
+    #[error("worker {worker} (batch {batch}): {fault}")]
+    Fault {
+        worker: usize,
+        batch: usize,
+        fault: ParticleFault,
+    },
+    #[error("worker {worker} (batch {batch}) panicked: {message}")]
+    Panic {
+        worker: usize,
+        batch: usize,
+        message: String,
+    },
+    #[error("worker {worker} stopped answering: {detail}")]
+    Lost { worker: usize, detail: String },
+}
+
+impl From<actors::Failure<ParticleFault>> for BackendError {
+    fn from(failure: actors::Failure<ParticleFault>) -> Self {
+        match failure {
+            actors::Failure::Failed {
+                worker,
+                batch,
+                error,
+            } => BackendError::Fault {
+                worker,
+                batch,
+                fault: error,
+            },
+            actors::Failure::Panicked {
+                worker,
+                batch,
+                message,
+            } => BackendError::Panic {
+                worker,
+                batch,
+                message,
+            },
+            actors::Failure::Lost { worker, detail } => BackendError::Lost { worker, detail },
+        }
+    }
+}
+
+pub trait Backend: Send {
+    /// Runs `job` for every particle of its snapshot, writing all of `out` (resized to fit).
+    fn run_phase(
+        &mut self,
+        job: PhaseJob,
+        out: &mut Vec<Particle>,
+    ) -> Result<PhaseTiming, BackendError>;
+}
+
+/// `first..end` of batch `index` when `n` items are cut into `count` batches.
+pub fn batch_range(n: usize, count: usize, index: usize) -> std::ops::Range<usize> {
+    index * n / count..(index + 1) * n / count
+}

@@ -1,0 +1,109 @@
+//! Solid walls as boundary particles: a frame of fixed particles on the same lattice as the fluid,
+//! several layers deep, so that a fluid particle at a wall sees a full kernel support and its
+//! summation density is right (the dummy particles of Adami, Hu & Adams 2012, §2.3). The wall
+//! pressure each boundary particle exerts is extrapolated in the force phase.
+
+use crate::grid::Grid;
+use glam::Vec2;
+
+#[derive(Clone, Debug)]
+pub struct Boundary {
+    /// Sorted by `grid`'s cells.
+    pub positions_m: Vec<Vec2>,
+    pub grid: Grid,
+    /// The tank's inner width and height; its inner bottom-left corner is the origin.
+    pub tank_m: Vec2,
+    /// False for open space (no walls, nothing to contain).
+    pub walls: bool,
+}
+
+impl Boundary {
+    /// The walls of a closed tank `tank_m` wide and high, `layers` particles deep, with particles
+    /// `spacing_m` apart (along a wall, the spacing is adjusted to divide the wall's length).
+    pub fn tank(tank_m: Vec2, spacing_m: f32, layers: usize, grid: Grid) -> Self {
+        let along = |length: f32| -> Vec<f32> {
+            let n = ((length / spacing_m).round() as usize).max(1);
+            let step = length / n as f32;
+            (0..n).map(|i| (i as f32 + 0.5) * step).collect()
+        };
+        let outside = |k: usize| (k as f32 + 0.5) * spacing_m;
+        // Columns across the whole frame: the left corner, the tank's width, the right corner.
+        let mut xs: Vec<f32> = (0..layers).rev().map(|k| -outside(k)).collect();
+        xs.extend(along(tank_m.x));
+        xs.extend((0..layers).map(|k| tank_m.x + outside(k)));
+        let mut points = Vec::new();
+        for k in 0..layers {
+            for &x in &xs {
+                points.push(Vec2::new(x, -outside(k)));
+                points.push(Vec2::new(x, tank_m.y + outside(k)));
+            }
+        }
+        for y in along(tank_m.y) {
+            for k in 0..layers {
+                points.push(Vec2::new(-outside(k), y));
+                points.push(Vec2::new(tank_m.x + outside(k), y));
+            }
+        }
+        let mut grid = grid;
+        let mut positions_m = Vec::with_capacity(points.len());
+        grid.sort(&points, |p| *p, &mut positions_m);
+        Self {
+            positions_m,
+            grid,
+            tank_m,
+            walls: true,
+        }
+    }
+
+    /// No walls at all: for tests in open space (the grid still bounds the search cells).
+    pub fn open(grid: Grid) -> Self {
+        let mut grid = grid;
+        grid.sort(&[], |p: &Vec2| *p, &mut Vec::new());
+        Self {
+            positions_m: Vec::new(),
+            grid,
+            tank_m: Vec2::ZERO,
+            walls: false,
+        }
+    }
+
+    /// The wall contact guard, applied after each integration step: a particle that has crossed a
+    /// wall's surface is put back on it and loses the velocity component into the wall
+    /// (an inelastic contact). The boundary particles are what keep the fluid in; the guard only
+    /// catches the rare particle of a thin film whose summation density is so deficient (free
+    /// surface above, wall below) that its pressure stays zero while it sinks into the wall
+    /// lattice. Its use is counted per particle and reported, so a run shows how often it acted.
+    /// Returns the corrected position and velocity, and whether anything was corrected.
+    #[inline]
+    pub fn contact(&self, mut p: Vec2, mut v: Vec2) -> (Vec2, Vec2, bool) {
+        let inside = self.contains(p);
+        if !inside {
+            if p.x < 0.0 {
+                p.x = 0.0;
+                v.x = v.x.max(0.0);
+            } else if p.x > self.tank_m.x {
+                p.x = self.tank_m.x;
+                v.x = v.x.min(0.0);
+            }
+            if p.y < 0.0 {
+                p.y = 0.0;
+                v.y = v.y.max(0.0);
+            } else if p.y > self.tank_m.y {
+                p.y = self.tank_m.y;
+                v.y = v.y.min(0.0);
+            }
+        }
+        (p, v, !inside)
+    }
+
+    /// Whether `p` is inside the tank (walls included).
+    pub fn contains(&self, p: Vec2) -> bool {
+        !self.walls || p.x >= 0.0 && p.y >= 0.0 && p.x <= self.tank_m.x && p.y <= self.tank_m.y
+    }
+
+    /// How many boundary particles there are in a frame like [`Boundary::tank`]'s.
+    pub fn count(tank_m: Vec2, spacing_m: f32, layers: usize) -> usize {
+        let n = |length: f32| ((length / spacing_m).round() as usize).max(1);
+        2 * layers * (n(tank_m.x) + 2 * layers) + 2 * layers * n(tank_m.y)
+    }
+}

@@ -1,0 +1,110 @@
+//! `sph2d plot-front`: the dam-break front against the experiments, in their dimensionless units.
+
+use super::{CliError, PlotFrontArgs};
+use plotters::prelude::*;
+
+const EXPERIMENTS: &str = include_str!("../../data/dam_break_front.csv");
+
+/// `(T, Z)` points of one experiment's series in `data/dam_break_front.csv`.
+fn experiment(source: &str) -> Vec<(f64, f64)> {
+    EXPERIMENTS
+        .lines()
+        .filter_map(|line| {
+            let mut f = line.split(',');
+            (f.next()? == source).then_some(())?;
+            Some((f.next()?.parse().ok()?, f.next()?.parse().ok()?))
+        })
+        .collect()
+}
+
+/// `(T, Z)` of a run: `t √(2g/L)` against `x_front / L`.
+fn simulated(args: &PlotFrontArgs) -> Result<Vec<(f64, f64)>, CliError> {
+    let read = |name: &str| {
+        std::fs::read_to_string(args.run_dir.join(name)).map_err(|e| {
+            CliError::Usage(format!(
+                "cannot read {}: {e}",
+                args.run_dir.join(name).display()
+            ))
+        })
+    };
+    let info: serde_json::Value = serde_json::from_str(&read("run.json")?)
+        .map_err(|e| CliError::Usage(format!("run.json is not valid JSON: {e}")))?;
+    let number = |key: &str| {
+        info[key]
+            .as_f64()
+            .ok_or_else(|| CliError::Usage(format!("run.json has no number {key}")))
+    };
+    let (l, g) = (number("column_width_m")?, number("gravity_m_s2")?);
+    let series = read("series.csv")?;
+    let mut lines = series.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let column = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .ok_or_else(|| CliError::Usage(format!("series.csv has no column {name}")))
+    };
+    let (t, x) = (column("time_s")?, column("front_x_m")?);
+    lines
+        .map(|line| {
+            let f: Vec<&str> = line.split(',').collect();
+            let value = |i: usize| {
+                f.get(i)
+                    .and_then(|v| v.parse::<f64>().ok())
+                    .ok_or_else(|| CliError::Usage(format!("series.csv: bad row {line:?}")))
+            };
+            Ok((value(t)? * (2.0 * g / l).sqrt(), value(x)? / l))
+        })
+        .collect()
+}
+
+pub fn plot_front(args: &PlotFrontArgs) -> Result<(), CliError> {
+    let ours = simulated(args)?;
+    let ko = experiment("ko");
+    let mm = experiment("mm");
+    crate::io::check_writable(&args.output)
+        .map_err(|e| CliError::Usage(format!("cannot write {}: {e}", args.output.display())))?;
+    let draw = || -> Result<(), Box<dyn std::error::Error>> {
+        let root = SVGBackend::new(&args.output, (800, 560)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption("Dam break: surge front", ("sans-serif", 22))
+            .margin(16)
+            .x_label_area_size(44)
+            .y_label_area_size(52)
+            .build_cartesian_2d(0.0..3.5f64, 0.8..4.2f64)?;
+        chart
+            .configure_mesh()
+            .x_desc("T = t √(2g/L)")
+            .y_desc("Z = x_front / L")
+            .draw()?;
+        chart
+            .draw_series(LineSeries::new(
+                ours.iter().copied().filter(|(t, _)| *t <= 3.5),
+                BLUE.stroke_width(2),
+            ))?
+            .label("sph2d")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+        chart
+            .draw_series(ko.iter().map(|&p| Circle::new(p, 5, RED.filled())))?
+            .label("Koshizuka & Oka 1996 (experiment)")
+            .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
+        chart
+            .draw_series(
+                mm.iter()
+                    .filter(|(t, _)| *t <= 3.5)
+                    .map(|&p| TriangleMarker::new(p, 6, BLACK.filled())),
+            )?
+            .label("Martin & Moyce 1952, n² = 2 (experiment)")
+            .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, BLACK.filled()));
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        root.present()?;
+        Ok(())
+    };
+    draw().map_err(|e| CliError::Failed(format!("cannot draw {}: {e}", args.output.display())))
+}

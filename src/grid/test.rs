@@ -1,0 +1,104 @@
+//! The grid finds exactly the pairs a brute-force O(n²) search finds.
+use super::Grid;
+use glam::Vec2;
+
+const H: f32 = 0.1;
+
+fn brute_force(positions: &[Vec2], p: Vec2) -> Vec<usize> {
+    (0..positions.len())
+        .filter(|&j| (positions[j] - p).length_squared() < H * H)
+        .collect()
+}
+
+/// Sorts `points` with a grid over `min..max` and checks every query against brute force.
+fn check(points: &[Vec2], min: Vec2, max: Vec2) {
+    let mut grid = Grid::new(min, max, H);
+    let mut sorted = Vec::new();
+    grid.sort(points, |p| *p, &mut sorted);
+    let mut a = sorted.clone();
+    let mut b = points.to_vec();
+    a.sort_by(|p, q| p.to_array().partial_cmp(&q.to_array()).unwrap());
+    b.sort_by(|p, q| p.to_array().partial_cmp(&q.to_array()).unwrap());
+    assert_eq!(a, b, "the sort is a permutation");
+    for &p in &sorted {
+        let mut from_grid = grid.neighbours(p, &sorted, H);
+        from_grid.sort_unstable();
+        assert_eq!(from_grid, brute_force(&sorted, p), "neighbours of {p}");
+    }
+}
+
+/// A small deterministic generator (SplitMix64), so failures replay exactly.
+fn random_points(n: usize, seed: u64, min: Vec2, max: Vec2) -> Vec<Vec2> {
+    let mut s = seed;
+    let mut next = move || {
+        s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = s;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+    };
+    (0..n)
+        .map(|_| min + (max - min) * Vec2::new(next(), next()))
+        .collect()
+}
+
+#[test]
+fn random_input_matches_brute_force() {
+    for seed in 0..5 {
+        let pts = random_points(800, seed, Vec2::ZERO, Vec2::new(1.0, 0.7));
+        check(&pts, Vec2::ZERO, Vec2::new(1.0, 0.7));
+    }
+}
+
+#[test]
+fn every_particle_in_one_cell() {
+    let pts = random_points(
+        200,
+        7,
+        Vec2::new(0.3, 0.3),
+        Vec2::new(0.3 + H * 0.99, 0.3 + H * 0.99),
+    );
+    check(&pts, Vec2::ZERO, Vec2::ONE);
+}
+
+#[test]
+fn particles_exactly_on_cell_borders_and_domain_edges() {
+    let mut pts = Vec::new();
+    for i in 0..=10 {
+        for j in 0..=10 {
+            pts.push(Vec2::new(i as f32 * H, j as f32 * H));
+            pts.push(Vec2::new(i as f32 * H, j as f32 * H + H * 0.5));
+        }
+    }
+    check(&pts, Vec2::ZERO, Vec2::ONE);
+}
+
+#[test]
+fn particles_outside_the_grid_box_are_still_found() {
+    let pts = random_points(300, 11, Vec2::new(-0.5, -0.5), Vec2::new(1.5, 1.5));
+    check(&pts, Vec2::ZERO, Vec2::ONE);
+}
+
+#[test]
+fn a_single_particle_and_none() {
+    check(&[Vec2::new(0.5, 0.5)], Vec2::ZERO, Vec2::ONE);
+    check(&[], Vec2::ZERO, Vec2::ONE);
+}
+
+#[test]
+fn the_sort_is_stable() {
+    // Items carry their input index; within a cell the order must be kept.
+    let pts = random_points(500, 3, Vec2::ZERO, Vec2::ONE);
+    let items: Vec<(Vec2, usize)> = pts.into_iter().enumerate().map(|(i, p)| (p, i)).collect();
+    let mut grid = Grid::new(Vec2::ZERO, Vec2::ONE, H);
+    let mut sorted = Vec::new();
+    grid.sort(&items, |it| it.0, &mut sorted);
+    for w in sorted.windows(2) {
+        let cell = |p: Vec2| ((p.y / H) as usize, (p.x / H) as usize);
+        if cell(w[0].0) == cell(w[1].0) {
+            assert!(w[0].1 < w[1].1, "input order kept within a cell");
+        } else {
+            assert!(cell(w[0].0) < cell(w[1].0), "cells in row-major order");
+        }
+    }
+}

@@ -1,0 +1,43 @@
+//! Files a run writes: the time series (CSV), the run's parameters (JSON), the exact final state
+//! (binary). Files that are written whole are written atomically: into a temporary file in the
+//! same folder, synced, then renamed, so a failed or interrupted write never leaves half a file.
+
+pub mod run_info;
+pub mod series;
+pub mod state;
+
+use std::io::Write;
+use std::path::Path;
+
+/// Writes a file whole and atomically with `write`.
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<&mut std::fs::File>) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let mut temp = tempfile::NamedTempFile::new_in(folder)?;
+    {
+        let mut out = std::io::BufWriter::new(temp.as_file_mut());
+        write(&mut out)?;
+        out.flush()?;
+    }
+    temp.as_file().sync_all()?;
+    temp.persist(path).map_err(|e| e.error)?;
+    Ok(())
+}
+
+/// Fails unless a file could be created at `path` (the folder exists and is writable, and the
+/// path is not a folder), without leaving anything behind.
+pub fn check_writable(path: &Path) -> std::io::Result<()> {
+    if path.is_dir() {
+        return Err(std::io::Error::other("it is a folder"));
+    }
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    tempfile::NamedTempFile::new_in(folder).map(drop)
+}

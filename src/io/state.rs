@@ -1,0 +1,138 @@
+//! The exact state of every fluid particle, bit for bit, so that two runs compare with `cmp`.
+//!
+//! Format version 1, little-endian throughout:
+//!
+//! | bytes | field |
+//! |---|---|
+//! | 8 | magic `SPH2DST\0` |
+//! | 4 | format version, u32 = 1 |
+//! | 8 | particle count, u64 |
+//! | 8 | steps taken, u64 |
+//! | 8 | simulated time in s, f64 |
+//! | 40 × count | particles in id order: id u32; position x, y (m); velocity x, y (m/s); acceleration x, y (m/s²); density (kg/m³); pressure (Pa): f32 each; wall contacts u32 |
+
+use crate::particle::Particle;
+use glam::Vec2;
+use std::io::{Read, Write};
+use std::path::Path;
+
+pub const MAGIC: [u8; 8] = *b"SPH2DST\0";
+pub const VERSION: u32 = 1;
+const HEADER_BYTES: usize = 8 + 4 + 8 + 8 + 8;
+const RECORD_BYTES: usize = 4 + 8 * 4 + 4;
+
+/// A saved state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SavedState {
+    pub steps: u64,
+    pub time_s: f64,
+    /// In id order.
+    pub particles: Vec<Particle>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum StateError {
+    #[error("cannot read {path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{path} is not an sph2d state file (bad magic)")]
+    NotAState { path: String },
+    #[error("{path} has format version {found}; this sph2d reads version {VERSION}")]
+    Version { path: String, found: u32 },
+    #[error(
+        "{path} is truncated or padded: {found} bytes, {expected} expected for {count} particles"
+    )]
+    Length {
+        path: String,
+        found: usize,
+        expected: usize,
+        count: u64,
+    },
+}
+
+/// Writes `particles` (in id order) atomically to `path`.
+pub fn write(path: &Path, steps: u64, time_s: f64, particles: &[Particle]) -> std::io::Result<()> {
+    super::write_atomically(path, |out| {
+        out.write_all(&MAGIC)?;
+        out.write_all(&VERSION.to_le_bytes())?;
+        out.write_all(&(particles.len() as u64).to_le_bytes())?;
+        out.write_all(&steps.to_le_bytes())?;
+        out.write_all(&time_s.to_le_bytes())?;
+        for p in particles {
+            out.write_all(&p.id.to_le_bytes())?;
+            for v in [
+                p.position_m.x,
+                p.position_m.y,
+                p.velocity_m_s.x,
+                p.velocity_m_s.y,
+                p.acceleration_m_s2.x,
+                p.acceleration_m_s2.y,
+                p.density_kg_m3,
+                p.pressure_pa,
+            ] {
+                out.write_all(&v.to_le_bytes())?;
+            }
+            out.write_all(&p.wall_contacts.to_le_bytes())?;
+        }
+        Ok(())
+    })
+}
+
+/// Reads a state file, refusing anything that is not exactly a version-1 state.
+pub fn read(path: &Path) -> Result<SavedState, StateError> {
+    let name = path.display().to_string();
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|mut f| f.read_to_end(&mut bytes))
+        .map_err(|source| StateError::Io {
+            path: name.clone(),
+            source,
+        })?;
+    if bytes.len() < HEADER_BYTES || bytes[..8] != MAGIC {
+        return Err(StateError::NotAState { path: name });
+    }
+    let u32_at = |at: usize| u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap());
+    let u64_at = |at: usize| u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap());
+    let f32_at = |at: usize| f32::from_le_bytes(bytes[at..at + 4].try_into().unwrap());
+    let version = u32_at(8);
+    if version != VERSION {
+        return Err(StateError::Version {
+            path: name,
+            found: version,
+        });
+    }
+    let count = u64_at(12);
+    let expected = (count as usize)
+        .checked_mul(RECORD_BYTES)
+        .and_then(|b| b.checked_add(HEADER_BYTES));
+    if expected != Some(bytes.len()) {
+        return Err(StateError::Length {
+            path: name,
+            found: bytes.len(),
+            expected: expected.unwrap_or(usize::MAX),
+            count,
+        });
+    }
+    let particles = (0..count as usize)
+        .map(|i| {
+            let at = HEADER_BYTES + i * RECORD_BYTES;
+            let f = |k: usize| f32_at(at + 4 + 4 * k);
+            Particle {
+                id: u32_at(at),
+                position_m: Vec2::new(f(0), f(1)),
+                velocity_m_s: Vec2::new(f(2), f(3)),
+                acceleration_m_s2: Vec2::new(f(4), f(5)),
+                density_kg_m3: f(6),
+                pressure_pa: f(7),
+                wall_contacts: u32_at(at + 36),
+            }
+        })
+        .collect();
+    Ok(SavedState {
+        steps: u64_at(20),
+        time_s: f64::from_le_bytes(bytes[28..36].try_into().unwrap()),
+        particles,
+    })
+}

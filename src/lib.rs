@@ -1,0 +1,22 @@
+//! sph2d: a headless 2D fluid simulator (weakly compressible SPH) whose one step runs, bit for
+//! bit the same, on a sequential loop, rayon, actix actors, or plain-thread actors.
+//!
+//! Layout, one concept per module: [`kernel`] (smoothing kernels), [`grid`] (neighbour search),
+//! [`solver`] (the two phases of a step), [`boundary`] (walls), [`scenario`] (presets),
+//! [`backend`] (who computes which batch), [`sim`] (the step driver), [`diagnostics`],
+//! [`stats`] (timing counters), [`io`] (files), [`cli`] (the `sph2d` command).
+
+pub mod backend;
+pub mod boundary;
+pub mod cli;
+pub mod diagnostics;
+pub mod grid;
+pub mod io;
+pub mod kernel;
+pub mod particle;
+pub mod scenario;
+pub mod sim;
+pub mod solver;
+pub mod stats;
+
+pub use particle::Particle;

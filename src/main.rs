@@ -1,0 +1,3 @@
+fn main() -> std::process::ExitCode {
+    sph2d::cli::main()
+}

@@ -1,0 +1,20 @@
+use glam::Vec2;
+
+/// One fluid particle: its state and the values the phases derive from it (SI units).
+///
+/// `Copy` and plain data, so a batch moves as one allocation and a snapshot copies with `memcpy`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Particle {
+    pub position_m: Vec2,
+    pub velocity_m_s: Vec2,
+    /// The acceleration of the last force phase; the next time step is chosen from it.
+    pub acceleration_m_s2: Vec2,
+    pub density_kg_m3: f32,
+    pub pressure_pa: f32,
+    /// Stable identity: the grid reorders particles every step, `id` does not change.
+    pub id: u32,
+    /// Steps in which the wall contact guard had to put this particle back on a wall
+    /// (see [`crate::boundary::Boundary::contact`]).
+    pub wall_contacts: u32,
+}

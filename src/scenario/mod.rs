@@ -1,0 +1,332 @@
+//! Scenario presets: a tank, blocks of water at rest, and the physics to run them with.
+//!
+//! A scenario's geometry is given in metres. The resolution (`--particles` or `--spacing`) picks
+//! the lattice spacing Δx; everything else derives from it: the kernel support, the particle mass,
+//! the number of wall layers, the sound speed and with it the time step.
+
+mod dam_break;
+mod drop;
+mod hydrostatic;
+
+use crate::boundary::Boundary;
+use crate::grid::Grid;
+use crate::kernel::{Poly6, Spiky, Viscosity};
+use crate::particle::Particle;
+use crate::solver::{Tait, World, timestep::TimeStepRule};
+use glam::Vec2;
+use serde::Serialize;
+
+/// The presets `sph2d run --scenario` knows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ScenarioKind {
+    /// The collapse of a water column (Martin & Moyce 1952; Koshizuka & Oka 1996).
+    DamBreak,
+    /// A tank of water at rest, for the hydrostatic pressure test.
+    Hydrostatic,
+    /// A block of water falling into a pool.
+    Drop,
+}
+
+impl ScenarioKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            ScenarioKind::DamBreak => "dam-break",
+            ScenarioKind::Hydrostatic => "hydrostatic",
+            ScenarioKind::Drop => "drop",
+        }
+    }
+
+    /// The physics this preset runs with by default.
+    ///
+    /// The hydrostatic tank uses a larger viscosity (α = 0.5): its equilibrium does not depend
+    /// on viscosity, and the test it serves wants the sloshing of the start damped quickly.
+    pub fn physics(self) -> Physics {
+        match self {
+            ScenarioKind::Hydrostatic => Physics {
+                viscosity_alpha: 0.5,
+                ..Physics::default()
+            },
+            _ => Physics::default(),
+        }
+    }
+
+    pub fn geometry(self) -> Geometry {
+        match self {
+            ScenarioKind::DamBreak => dam_break::geometry(),
+            ScenarioKind::Hydrostatic => hydrostatic::geometry(),
+            ScenarioKind::Drop => drop::geometry(),
+        }
+    }
+}
+
+/// An axis-aligned rectangle of water, `min_m..max_m`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Block {
+    pub min_m: Vec2,
+    pub max_m: Vec2,
+}
+
+impl Block {
+    fn area_m2(&self) -> f32 {
+        let e = self.max_m - self.min_m;
+        e.x * e.y
+    }
+}
+
+/// What a preset fixes: the tank, the water, and the speed the flow can reach.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Geometry {
+    /// The length the spacing divides exactly (the dam break's column width L).
+    pub base_length_m: f32,
+    /// The tank's inner width and height; its inner bottom-left corner is the origin.
+    pub tank_m: Vec2,
+    pub blocks: Vec<Block>,
+    /// The fastest flow expected, which sets the sound speed (see [`Physics::sound_speed_factor`]).
+    pub expected_speed_m_s: f32,
+    /// Simulated time a run covers unless `--until` or `--steps` says otherwise.
+    pub default_until_s: f64,
+}
+
+/// The physical model's parameters (SI units).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Physics {
+    pub rest_density_kg_m3: f32,
+    pub gravity_m_s2: f32,
+    /// `c0` as a multiple of the scenario's expected speed; at least 10 keeps density within ~1%.
+    pub sound_speed_factor: f32,
+    /// The dimensionless viscosity α; the kinematic viscosity is `ν = α h c0 / 8`, the 2D
+    /// equivalence of Monaghan's artificial viscosity (Monaghan 2005, "Smoothed particle
+    /// hydrodynamics", Rep. Prog. Phys. 68, §4.4). The default 0.1 keeps the particle disorder
+    /// of weakly compressible SPH in check; REPORT.md shows the dam-break front it gives.
+    pub viscosity_alpha: f32,
+    /// Kernel support radius as a multiple of the spacing: 2.6 is a smoothing length of 1.3 Δx.
+    pub support_factor: f32,
+    pub cfl_factor: f32,
+}
+
+impl Default for Physics {
+    fn default() -> Self {
+        Self {
+            rest_density_kg_m3: 1000.0,
+            gravity_m_s2: 9.81,
+            sound_speed_factor: 10.0,
+            viscosity_alpha: 0.1,
+            support_factor: 2.6,
+            cfl_factor: 0.25,
+        }
+    }
+}
+
+/// How fine to resolve the water.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Resolution {
+    /// About this many fluid particles.
+    Particles(u64),
+    /// This lattice spacing in metres (adjusted to divide the scenario's base length).
+    Spacing(f32),
+}
+
+/// A scenario ready to run: its world and its particles at rest.
+#[derive(Clone, Debug)]
+pub struct Setup {
+    pub kind: ScenarioKind,
+    pub geometry: Geometry,
+    pub physics: Physics,
+    pub world: World,
+    pub particles: Vec<Particle>,
+}
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum SetupError {
+    #[error("{0}")]
+    Resolution(String),
+    #[error(
+        "{particles} particles need about {needed_mib} MiB, but only {available_mib} MiB of memory is available; use fewer --particles or a larger --spacing"
+    )]
+    TooLarge {
+        particles: u64,
+        needed_mib: u64,
+        available_mib: u64,
+    },
+}
+
+/// Memory a particle costs in a run: the snapshot, the scratch buffer, the batches, grid scratch,
+/// with headroom for copy mode and outputs.
+const BYTES_PER_PARTICLE: u64 = 512;
+
+/// Builds `kind` at `resolution`.
+pub fn build(
+    kind: ScenarioKind,
+    resolution: Resolution,
+    physics: Physics,
+) -> Result<Setup, SetupError> {
+    let geometry = kind.geometry();
+    let fluid_area: f32 = geometry.blocks.iter().map(Block::area_m2).sum();
+    let target_spacing = match resolution {
+        Resolution::Particles(0) => {
+            return Err(SetupError::Resolution(
+                "--particles must be at least 1".into(),
+            ));
+        }
+        Resolution::Particles(n) => (fluid_area as f64 / n as f64).sqrt() as f32,
+        Resolution::Spacing(s) if !(s > 0.0 && s.is_finite()) => {
+            return Err(SetupError::Resolution(format!(
+                "--spacing must be a positive number of metres, got {s}"
+            )));
+        }
+        Resolution::Spacing(s) => s,
+    };
+    let divisions = (geometry.base_length_m / target_spacing).round().max(2.0);
+    let spacing_m = geometry.base_length_m / divisions;
+    let fluid_count: u64 = geometry
+        .blocks
+        .iter()
+        .map(|b| {
+            let e = (b.max_m - b.min_m) / spacing_m;
+            (e.x.round() as u64) * (e.y.round() as u64)
+        })
+        .sum();
+    let support_m = physics.support_factor * spacing_m;
+    let layers = (physics.support_factor.ceil() as usize).max(1);
+    let boundary_count = Boundary::count(geometry.tank_m, spacing_m, layers) as u64;
+    check_memory(fluid_count + boundary_count)?;
+
+    // The grid covers the tank and its walls, with one cell to spare on each side.
+    let margin = Vec2::splat(layers as f32 * spacing_m + support_m);
+    let grid = Grid::new(-margin, geometry.tank_m + margin, support_m);
+    let boundary = Boundary::tank(geometry.tank_m, spacing_m, layers, grid.clone());
+
+    let poly6 = Poly6::new(support_m);
+    let particle_mass_kg =
+        physics.rest_density_kg_m3 / lattice_density_sum(&poly6, support_m, spacing_m);
+    let spiky = Spiky::new(support_m);
+    let pressure_gradient_normalisation = 1.0
+        / lattice_gradient_sum(
+            &spiky,
+            support_m,
+            spacing_m,
+            particle_mass_kg / physics.rest_density_kg_m3,
+        );
+    let sound_speed_m_s = physics.sound_speed_factor * geometry.expected_speed_m_s;
+    let smoothing_length_m = 0.5 * support_m;
+    let kinematic_viscosity_m2_s =
+        physics.viscosity_alpha * smoothing_length_m * sound_speed_m_s / 8.0;
+
+    let mut particles = Vec::with_capacity(fluid_count as usize);
+    for block in &geometry.blocks {
+        let e = (block.max_m - block.min_m) / spacing_m;
+        let (nx, ny) = (e.x.round() as usize, e.y.round() as usize);
+        for j in 0..ny {
+            for i in 0..nx {
+                let offset = Vec2::new(i as f32 + 0.5, j as f32 + 0.5) * spacing_m;
+                particles.push(Particle {
+                    position_m: block.min_m + offset,
+                    density_kg_m3: physics.rest_density_kg_m3,
+                    id: particles.len() as u32,
+                    ..Particle::default()
+                });
+            }
+        }
+    }
+
+    let world = World {
+        spacing_m,
+        support_m,
+        particle_mass_kg,
+        eos: Tait::new(physics.rest_density_kg_m3, sound_speed_m_s),
+        gravity_m_s2: Vec2::new(0.0, -physics.gravity_m_s2),
+        kinematic_viscosity_m2_s,
+        poly6,
+        spiky,
+        pressure_gradient_normalisation,
+        viscosity: Viscosity::new(support_m),
+        boundary,
+        time_step: TimeStepRule {
+            smoothing_length_m,
+            sound_speed_m_s,
+            kinematic_viscosity_m2_s,
+            cfl_factor: physics.cfl_factor,
+            force_factor: 0.25,
+            viscous_factor: 0.125,
+        },
+        fault: None,
+    };
+    Ok(Setup {
+        kind,
+        geometry,
+        physics,
+        world,
+        particles,
+    })
+}
+
+/// `Σ_j W(r_ij) / m` for a particle inside an infinite square lattice of spacing `Δx`: the mass
+/// `ρ0 / Σ W` makes the summation density of the initial lattice exactly `ρ0`, so the water
+/// starts at rest pressure instead of with a discretisation error of a few percent.
+fn lattice_density_sum(kernel: &Poly6, support_m: f32, spacing_m: f32) -> f32 {
+    let reach = (support_m / spacing_m).ceil() as i32;
+    let mut sum = 0.0f64;
+    for i in -reach..=reach {
+        for j in -reach..=reach {
+            let r = Vec2::new(i as f32, j as f32) * spacing_m;
+            sum += kernel.value_r2(r.length_squared()) as f64;
+        }
+    }
+    sum as f32
+}
+
+/// `−Σ_j V (x_j − x_i) ∂W/∂x_i` over an infinite square lattice of spacing `Δx` with particle
+/// volume `V`: the first-order consistency condition of the SPH gradient, which is 1 for an exact
+/// gradient (Bonet & Lok 1999, "Variational and momentum preservation aspects of SPH
+/// formulations", CMAME 180, §3). For the spiky kernel at a support of 2.6 Δx it is 0.94: the
+/// discrete pressure gradient is 6% weak, and a tank at rest would need 6% too much pressure to
+/// hold its weight. Dividing by it (one constant, so the pair forces stay antisymmetric and
+/// conserve momentum) makes the gradient exact on the initial lattice.
+fn lattice_gradient_sum(kernel: &Spiky, support_m: f32, spacing_m: f32, volume_m2: f32) -> f32 {
+    let reach = (support_m / spacing_m).ceil() as i32;
+    let mut sum = 0.0f64;
+    for i in -reach..=reach {
+        for j in -reach..=reach {
+            let r = Vec2::new(i as f32, j as f32) * spacing_m;
+            // ∂W/∂x_i at x_i − x_j = −r is −∇W(r).x; the term is −V r.x (−∇W(r).x).
+            sum += (volume_m2 * r.x * kernel.gradient(r).x) as f64;
+        }
+    }
+    -sum as f32
+}
+
+fn check_memory(particles: u64) -> Result<(), SetupError> {
+    if particles > u32::MAX as u64 {
+        return Err(SetupError::TooLarge {
+            particles,
+            needed_mib: particles.saturating_mul(BYTES_PER_PARTICLE) >> 20,
+            available_mib: available_memory_bytes() >> 20,
+        });
+    }
+    let needed = particles * BYTES_PER_PARTICLE;
+    let available = available_memory_bytes();
+    if needed > available {
+        return Err(SetupError::TooLarge {
+            particles,
+            needed_mib: needed >> 20,
+            available_mib: available >> 20,
+        });
+    }
+    Ok(())
+}
+
+/// `MemAvailable` from `/proc/meminfo`; where that cannot be read, 4 GiB.
+fn available_memory_bytes() -> u64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|info| {
+            let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+            let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+            Some(kib * 1024)
+        })
+        .unwrap_or(4 << 30)
+}
+
+#[cfg(test)]
+mod test;

@@ -1,0 +1,155 @@
+//! The driver: one step is a grid rebuild, then phase (a), then phase (b), each handed to the
+//! backend against an immutable snapshot, which the driver then rebuilds in place.
+
+use crate::backend::{Backend, BackendConfig, BackendError, PhaseJob};
+use crate::particle::Particle;
+use crate::scenario::Setup;
+use crate::solver::{FaultInjection, Phase, Snapshot, StepContext, World};
+use crate::stats::StageCounters;
+use std::sync::Arc;
+use std::time::Instant;
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+#[error("step {step}, phase {phase}: {source}")]
+pub struct StepError {
+    pub step: u64,
+    pub phase: Phase,
+    #[source]
+    pub source: BackendError,
+}
+
+pub struct Simulation {
+    world: Arc<World>,
+    snapshot: Arc<Snapshot>,
+    /// The buffer the next snapshot is written into; swapped with the snapshot's after a phase.
+    scratch: Vec<Particle>,
+    backend: Box<dyn Backend>,
+    fixed_dt_s: Option<f32>,
+    time_s: f64,
+    steps: u64,
+    last_dt_s: f32,
+    counters: StageCounters,
+}
+
+impl Simulation {
+    /// Starts `config`'s backend on `setup`'s particles; `fixed_dt_s` overrides the adaptive step.
+    pub fn new(
+        setup: &Setup,
+        config: &BackendConfig,
+        fixed_dt_s: Option<f32>,
+    ) -> std::io::Result<Self> {
+        let world = setup.world.clone();
+        let grid = world.boundary.grid.clone();
+        Ok(Self {
+            world: Arc::new(world),
+            snapshot: Arc::new(Snapshot {
+                particles: setup.particles.clone(),
+                grid,
+            }),
+            scratch: Vec::with_capacity(setup.particles.len()),
+            backend: config.start()?,
+            fixed_dt_s,
+            time_s: 0.0,
+            steps: 0,
+            last_dt_s: 0.0,
+            counters: StageCounters::default(),
+        })
+    }
+
+    /// Advances one time step.
+    pub fn step(&mut self) -> Result<(), StepError> {
+        let start = Instant::now();
+        let dt_s = self
+            .fixed_dt_s
+            .unwrap_or_else(|| self.world.time_step.dt_s(&self.snapshot.particles));
+        let mut sorted = std::mem::take(&mut self.scratch);
+        let Snapshot { particles, grid } = self.snapshot_mut();
+        grid.sort(particles, |p| p.position_m, &mut sorted);
+        std::mem::swap(particles, &mut sorted);
+        self.scratch = sorted;
+        self.counters.grid += start.elapsed();
+
+        let ctx = StepContext {
+            step: self.steps,
+            dt_s,
+        };
+        for phase in [Phase::DensityPressure, Phase::ForcesIntegration] {
+            let start = Instant::now();
+            let job = PhaseJob {
+                phase,
+                ctx,
+                snapshot: Arc::clone(&self.snapshot),
+                world: Arc::clone(&self.world),
+            };
+            let timing = self
+                .backend
+                .run_phase(job, &mut self.scratch)
+                .map_err(|source| StepError {
+                    step: self.steps,
+                    phase,
+                    source,
+                })?;
+            let mut next = std::mem::take(&mut self.scratch);
+            std::mem::swap(&mut self.snapshot_mut().particles, &mut next);
+            self.scratch = next;
+            let counters = match phase {
+                Phase::DensityPressure => &mut self.counters.density,
+                Phase::ForcesIntegration => &mut self.counters.forces,
+            };
+            counters.add(start.elapsed(), &timing);
+        }
+        self.time_s += dt_s as f64;
+        self.last_dt_s = dt_s;
+        self.steps += 1;
+        self.counters.steps += 1;
+        Ok(())
+    }
+
+    /// The snapshot, for writing: every share handed out in the last phase has been dropped, so
+    /// this is the same allocation; were one still held, it would be copied (and counted).
+    fn snapshot_mut(&mut self) -> &mut Snapshot {
+        if Arc::get_mut(&mut self.snapshot).is_none() {
+            self.counters.snapshot_clones += 1;
+        }
+        Arc::make_mut(&mut self.snapshot)
+    }
+
+    /// The fluid particles, in the grid's order.
+    pub fn particles(&self) -> &[Particle] {
+        &self.snapshot.particles
+    }
+
+    /// The fluid particles ordered by id: the same order whatever the grid did.
+    pub fn particles_by_id(&self) -> Vec<Particle> {
+        let mut by_id = self.snapshot.particles.clone();
+        by_id.sort_unstable_by_key(|p| p.id);
+        by_id
+    }
+
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The last step's dt (0 before the first step).
+    pub fn last_dt_s(&self) -> f32 {
+        self.last_dt_s
+    }
+
+    pub fn counters(&self) -> &StageCounters {
+        &self.counters
+    }
+
+    /// Test-only: makes a phase fail on purpose. The command line never calls this.
+    #[doc(hidden)]
+    pub fn inject_fault(&mut self, fault: FaultInjection) {
+        Arc::make_mut(&mut self.world).fault = Some(fault);
+    }
+}

@@ -1,0 +1,169 @@
+//! The SPH step, split into the two phases that every backend runs:
+//! (a) density and pressure, (b) forces and integration.
+//!
+//! A phase is a function of (the batch to write, a read-only [`Snapshot`] of all particles with
+//! its grid, the immutable [`World`]) to the new values of that batch. A particle's result reads
+//! only the snapshot and its neighbour sums run in the grid's fixed order, so any split into
+//! batches, on any thread, gives bitwise-identical results. There is one implementation of each
+//! phase; backends only decide who computes which batch.
+
+mod density;
+pub mod eos;
+mod forces;
+pub mod timestep;
+
+use crate::boundary::Boundary;
+use crate::grid::Grid;
+use crate::kernel::{Poly6, Spiky, Viscosity};
+use crate::particle::Particle;
+use glam::Vec2;
+
+pub use eos::Tait;
+
+/// The particles as they were at the start of a phase, sorted by the grid's cells.
+#[derive(Clone, Debug)]
+pub struct Snapshot {
+    pub particles: Vec<Particle>,
+    pub grid: Grid,
+}
+
+/// Which half of a step to run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// (a) Density by summation and pressure from the equation of state.
+    DensityPressure,
+    /// (b) Pressure, viscosity and gravity forces, then one symplectic Euler step.
+    ForcesIntegration,
+}
+
+impl std::fmt::Display for Phase {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Phase::DensityPressure => "density+pressure",
+            Phase::ForcesIntegration => "forces+integration",
+        })
+    }
+}
+
+/// What a phase needs to know about the step it belongs to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepContext {
+    pub step: u64,
+    pub dt_s: f32,
+}
+
+/// A particle whose new values are not finite, or a fault injected on purpose.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("particle {particle_id}: {what}")]
+pub struct ParticleFault {
+    pub particle_id: u32,
+    pub what: String,
+}
+
+/// Everything the phases read and nothing writes during a run.
+#[derive(Clone, Debug)]
+pub struct World {
+    /// Initial lattice spacing Δx.
+    pub spacing_m: f32,
+    /// Kernel support radius (Müller's `h`); the smoothing length is half of it.
+    pub support_m: f32,
+    /// Mass of every fluid and boundary particle.
+    pub particle_mass_kg: f32,
+    pub eos: Tait,
+    pub gravity_m_s2: Vec2,
+    /// Kinematic viscosity ν; the dynamic viscosity in Müller's eq. (14) is `μ = ρ0 ν`.
+    pub kinematic_viscosity_m2_s: f32,
+    pub poly6: Poly6,
+    pub spiky: Spiky,
+    /// Divides the discrete pressure gradient so it is exact on the initial lattice
+    /// (see `scenario::lattice_gradient_sum`).
+    pub pressure_gradient_normalisation: f32,
+    pub viscosity: Viscosity,
+    pub boundary: Boundary,
+    pub time_step: timestep::TimeStepRule,
+    /// A test-only fault; see [`FaultInjection`].
+    #[doc(hidden)]
+    pub fault: Option<FaultInjection>,
+}
+
+impl World {
+    pub fn rest_density_kg_m3(&self) -> f32 {
+        self.eos.rest_density_kg_m3
+    }
+
+    pub fn smoothing_length_m(&self) -> f32 {
+        0.5 * self.support_m
+    }
+}
+
+/// A fault injected on purpose, to test that backends stop cleanly. Set only from tests through
+/// [`crate::sim::Simulation::inject_fault`]; nothing on the command line reaches it.
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FaultInjection {
+    pub step: u64,
+    pub phase: Phase,
+    pub particle_id: u32,
+    pub kind: FaultKind,
+}
+
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FaultKind {
+    Panic,
+    NotANumber,
+}
+
+impl FaultInjection {
+    /// Applies the fault if it is due for this particle: panics, or poisons `value`.
+    fn apply(&self, phase: Phase, ctx: StepContext, particle_id: u32, value: &mut f32) {
+        if self.step == ctx.step && self.phase == phase && self.particle_id == particle_id {
+            match self.kind {
+                FaultKind::Panic => panic!("injected fault in particle {particle_id}"),
+                FaultKind::NotANumber => *value = f32::NAN,
+            }
+        }
+    }
+}
+
+/// Runs `phase` for the particles `first..first + out.len()` of `snapshot`, writing every field of
+/// `out`. The one phase function that every backend calls.
+pub fn run_phase(
+    phase: Phase,
+    out: &mut [Particle],
+    first: usize,
+    snapshot: &Snapshot,
+    world: &World,
+    ctx: StepContext,
+) -> Result<(), ParticleFault> {
+    let mine = &snapshot.particles[first..first + out.len()];
+    match phase {
+        Phase::DensityPressure => density::density_pressure(out, mine, snapshot, world, ctx),
+        Phase::ForcesIntegration => forces::forces_integration(out, mine, snapshot, world, ctx),
+    }
+}
+
+/// The fault for a particle whose written values are not all finite.
+fn check_finite(p: &Particle, phase: Phase) -> Result<(), ParticleFault> {
+    let values = [
+        p.position_m.x,
+        p.position_m.y,
+        p.velocity_m_s.x,
+        p.velocity_m_s.y,
+        p.acceleration_m_s2.x,
+        p.acceleration_m_s2.y,
+        p.density_kg_m3,
+        p.pressure_pa,
+    ];
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(ParticleFault {
+            particle_id: p.id,
+            what: format!(
+                "non-finite value after {phase}: position {} m, velocity {} m/s, density {} kg/m³, pressure {} Pa",
+                p.position_m, p.velocity_m_s, p.density_kg_m3, p.pressure_pa
+            ),
+        })
+    }
+}

@@ -1,0 +1,76 @@
+use crate::particle::Particle;
+
+/// The adaptive time step of weakly compressible SPH, with `h` the smoothing length
+/// (half the kernel support):
+/// - CFL: `dt ≤ C_cfl h / (c0 + |v|max)` (Monaghan 1992 §10; Morris, Fox & Zhu 1997,
+///   J. Comput. Phys. 136, §2.4),
+/// - force: `dt ≤ C_f √(h / |a|max)` (Monaghan 1992 §10; Morris et al. 1997 §2.4),
+/// - viscous: `dt ≤ C_ν h² / ν` (Morris et al. 1997 §2.4),
+///
+/// with `C_cfl = C_f = 0.25` and `C_ν = 0.125` by default.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeStepRule {
+    pub smoothing_length_m: f32,
+    pub sound_speed_m_s: f32,
+    pub kinematic_viscosity_m2_s: f32,
+    pub cfl_factor: f32,
+    pub force_factor: f32,
+    pub viscous_factor: f32,
+}
+
+impl TimeStepRule {
+    /// The largest stable step for these particles.
+    pub fn dt_s(&self, particles: &[Particle]) -> f32 {
+        let (v2, a2) = particles.iter().fold((0.0f32, 0.0f32), |(v2, a2), p| {
+            (
+                v2.max(p.velocity_m_s.length_squared()),
+                a2.max(p.acceleration_m_s2.length_squared()),
+            )
+        });
+        self.dt_for(v2.sqrt(), a2.sqrt())
+    }
+
+    /// The step for a largest speed `v_max` and a largest acceleration `a_max`.
+    pub fn dt_for(&self, v_max_m_s: f32, a_max_m_s2: f32) -> f32 {
+        let h = self.smoothing_length_m;
+        let cfl = self.cfl_factor * h / (self.sound_speed_m_s + v_max_m_s);
+        let force = if a_max_m_s2 > 0.0 {
+            self.force_factor * (h / a_max_m_s2).sqrt()
+        } else {
+            f32::INFINITY
+        };
+        let viscous = if self.kinematic_viscosity_m2_s > 0.0 {
+            self.viscous_factor * h * h / self.kinematic_viscosity_m2_s
+        } else {
+            f32::INFINITY
+        };
+        cfl.min(force).min(viscous)
+    }
+}
+
+#[cfg(test)]
+mod test {
+    use super::TimeStepRule;
+
+    #[test]
+    fn the_tightest_condition_wins() {
+        let rule = TimeStepRule {
+            smoothing_length_m: 0.01,
+            sound_speed_m_s: 10.0,
+            kinematic_viscosity_m2_s: 1e-6,
+            cfl_factor: 0.25,
+            force_factor: 0.25,
+            viscous_factor: 0.125,
+        };
+        assert_eq!(rule.dt_for(0.0, 0.0), 0.25 * 0.01 / 10.0);
+        assert_eq!(rule.dt_for(10.0, 0.0), 0.25 * 0.01 / 20.0);
+        // A huge acceleration makes the force condition the limit.
+        let dt = rule.dt_for(0.0, 1e6);
+        assert!((dt - 0.25 * (0.01f32 / 1e6).sqrt()).abs() < 1e-9);
+        let viscous = TimeStepRule {
+            kinematic_viscosity_m2_s: 1.0,
+            ..rule
+        };
+        assert_eq!(viscous.dt_for(0.0, 0.0), 0.125 * 0.01 * 0.01);
+    }
+}

@@ -1,0 +1,35 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use sph2d::backend::{BackendConfig, BackendKind, SnapshotMode};
+use sph2d::diagnostics::Diagnostics;
+use sph2d::scenario::{self, Resolution, ScenarioKind, Setup};
+use sph2d::sim::Simulation;
+
+pub fn setup(kind: ScenarioKind, particles: u64) -> Setup {
+    scenario::build(kind, Resolution::Particles(particles), kind.physics()).unwrap()
+}
+
+pub fn seq() -> BackendConfig {
+    BackendConfig {
+        kind: BackendKind::Seq,
+        workers: 1,
+        batches: None,
+        snapshot: SnapshotMode::Arc,
+    }
+}
+
+/// Runs until `until_s`, calling `observe` after every step.
+pub fn run_until(
+    setup: &Setup,
+    until_s: f64,
+    mut observe: impl FnMut(&Simulation, &Diagnostics),
+) -> Simulation {
+    let mut sim = Simulation::new(setup, &seq(), None).unwrap();
+    while sim.time_s() < until_s {
+        sim.step().unwrap();
+        let d = Diagnostics::measure(sim.particles(), sim.world());
+        observe(&sim, &d);
+    }
+    sim
+}

@@ -1,0 +1,214 @@
+//! The physics against known results: hydrostatic pressure, the dam-break front, conservation.
+mod common;
+
+use glam::Vec2;
+use sph2d::boundary::Boundary;
+use sph2d::scenario::ScenarioKind;
+use sph2d::sim::Simulation;
+
+/// Least-squares line `p = a + b y` through `(y, p)` points: returns `(a, b)`.
+fn fit_line(points: &[(f64, f64)]) -> (f64, f64) {
+    let n = points.len() as f64;
+    let (sx, sy) = points
+        .iter()
+        .fold((0.0, 0.0), |(sx, sy), &(x, y)| (sx + x, sy + y));
+    let (sxx, sxy) = points
+        .iter()
+        .fold((0.0, 0.0), |(a, b), &(x, y)| (a + x * x, b + x * y));
+    let slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+    ((sy - slope * sx) / n, slope)
+}
+
+#[test]
+fn a_tank_at_rest_has_hydrostatic_pressure() {
+    // At 22 particles of depth the pressure-free surface layer (one kernel deep) still shifts
+    // the profile by ~10%; at 45 it is within a few percent.
+    let setup = common::setup(ScenarioKind::Hydrostatic, 4000);
+    let depth = setup.geometry.blocks[0].max_m.y as f64;
+    let rho_g = 1000.0f64 * 9.81;
+    let dx = setup.world.spacing_m;
+    let h = setup.world.support_m as f64;
+    // Time-average over 0.5..1.0 s, after settling, two measures of the pressure at the floor:
+    // the bulk's profile (a kernel away from the floor and the surface) extrapolated to y = 0,
+    // and the bottom row itself, which the wall condition perturbs.
+    let (mut profile_sum, mut row_sum, mut slope_sum, mut samples) = (0.0, 0.0, 0.0, 0u32);
+    let sim = common::run_until(&setup, 1.0, |sim, _| {
+        if sim.time_s() < 0.5 {
+            return;
+        }
+        let bulk: Vec<(f64, f64)> = sim
+            .particles()
+            .iter()
+            .map(|p| (p.position_m.y as f64, p.pressure_pa as f64))
+            .filter(|&(y, _)| y > h && y < depth - h)
+            .collect();
+        let (p0, slope) = fit_line(&bulk);
+        profile_sum += p0 / (rho_g * depth);
+        slope_sum += -slope / rho_g;
+        let bottom: Vec<_> = sim
+            .particles()
+            .iter()
+            .filter(|p| p.position_m.y < dx)
+            .collect();
+        row_sum += bottom
+            .iter()
+            .map(|p| p.pressure_pa as f64 / (rho_g * (depth - p.position_m.y as f64)))
+            .sum::<f64>()
+            / bottom.len() as f64;
+        samples += 1;
+    });
+    let n = samples as f64;
+    let (profile, row, slope) = (profile_sum / n, row_sum / n, slope_sum / n);
+    assert!(
+        (profile - 1.0).abs() < 0.05,
+        "floor pressure from the profile / ρ0 g H = {profile}"
+    );
+    assert!((slope - 1.0).abs() < 0.05, "dp/dy / ρ0 g = {slope}");
+    assert!(
+        (row - 1.0).abs() < 0.1,
+        "bottom row pressure / ρ0 g (H − y) = {row}"
+    );
+    let d = sph2d::diagnostics::Diagnostics::measure(sim.particles(), sim.world());
+    let wave_speed = (9.81 * depth).sqrt() as f32;
+    assert!(
+        d.max_speed_m_s < 0.1 * wave_speed,
+        "largest speed {} m/s",
+        d.max_speed_m_s
+    );
+    assert_eq!(d.outside, 0);
+    // The wall guard is a rare correction, not what holds the water.
+    let particle_steps = sim.steps() * sim.particles().len() as u64;
+    assert!(
+        (d.wall_contacts as f64) < 2e-3 * particle_steps as f64,
+        "{} wall contacts in {particle_steps} particle-steps",
+        d.wall_contacts
+    );
+}
+
+/// Koshizuka & Oka 1996: front Z = x/L at T = t √(2g/L).
+const KOSHIZUKA_OKA: [(f64, f64); 8] = [
+    (0.381, 1.111),
+    (0.769, 1.252),
+    (1.153, 1.505),
+    (1.537, 1.892),
+    (1.935, 2.241),
+    (2.323, 2.615),
+    (2.719, 3.003),
+    (3.096, 3.624),
+];
+
+#[test]
+fn the_dam_break_front_follows_the_experiment_and_stays_physical() {
+    let setup = common::setup(ScenarioKind::DamBreak, 1000);
+    let l = setup.geometry.base_length_m as f64;
+    let g = 9.81f64;
+    let dx = setup.world.spacing_m;
+    let ritter = 2.0 * (g * 2.0 * l).sqrt();
+    let scale = (2.0 * g / l).sqrt();
+    let mut front: Vec<(f64, f32)> = Vec::new();
+    let mut worst_density_error = 0.0f32;
+    let sim = common::run_until(&setup, 2.9 / scale, |sim, d| {
+        front.push((sim.time_s(), d.front_x_m));
+        worst_density_error = worst_density_error.max(d.max_density_error);
+        assert_eq!(
+            d.outside,
+            0,
+            "a particle left the tank at t = {}",
+            sim.time_s()
+        );
+    });
+    assert!(
+        worst_density_error < 0.03,
+        "density error {worst_density_error}"
+    );
+    // The front only advances (a particle's width of jitter aside).
+    let mut furthest = f32::MIN;
+    for &(t, x) in &front {
+        assert!(x > furthest - 0.5 * dx, "front went back to {x} at t = {t}");
+        furthest = furthest.max(x);
+    }
+    // Its speed, over windows of 0.01 s, stays under the Ritter limit 2√(gH).
+    let mut i = 0;
+    while i < front.len() {
+        let j = (i..front.len())
+            .find(|&j| front[j].0 - front[i].0 >= 0.01)
+            .unwrap_or(front.len() - 1);
+        if j > i {
+            let speed = (front[j].1 - front[i].1) as f64 / (front[j].0 - front[i].0);
+            assert!(
+                speed < 1.05 * ritter,
+                "front speed {speed} m/s at t = {}",
+                front[i].0
+            );
+        }
+        i = j.max(i + 1);
+    }
+    // And it follows the experiment within 10% where the experiment has points.
+    for &(t_exp, z_exp) in &KOSHIZUKA_OKA[2..7] {
+        let t = t_exp / scale;
+        let k = front.iter().position(|&(tt, _)| tt >= t).unwrap();
+        let z = front[k].1 as f64 / l;
+        assert!(
+            (z / z_exp - 1.0).abs() < 0.1,
+            "at T = {t_exp}: Z = {z}, experiment {z_exp}"
+        );
+    }
+    assert!(sim.steps() > 100);
+}
+
+#[test]
+fn without_gravity_or_walls_momentum_is_conserved() {
+    let mut setup = common::setup(ScenarioKind::DamBreak, 400);
+    setup.world.gravity_m_s2 = Vec2::ZERO;
+    setup.world.boundary = Boundary::open(setup.world.boundary.grid.clone());
+    // A stirred, squeezed block: pressure and viscosity both act.
+    for (i, p) in setup.particles.iter_mut().enumerate() {
+        let phase = i as f32 * 0.7;
+        p.velocity_m_s = Vec2::new(phase.sin(), (1.3 * phase).cos()) * 0.5;
+        p.position_m *= 0.97;
+    }
+    let momentum = |sim: &Simulation| {
+        sim.particles()
+            .iter()
+            .fold(glam::DVec2::ZERO, |m, p| m + p.velocity_m_s.as_dvec2())
+    };
+    let mut sim = Simulation::new(&setup, &common::seq(), None).unwrap();
+    let before = momentum(&sim);
+    let scale: f64 = sim
+        .particles()
+        .iter()
+        .map(|p| p.velocity_m_s.length() as f64)
+        .sum();
+    for _ in 0..200 {
+        sim.step().unwrap();
+    }
+    let after = momentum(&sim);
+    let drift = (after - before).length() / scale;
+    assert!(drift < 1e-5, "momentum drifted by {drift} of Σ|v|");
+    // The forces were not trivially zero: the particles did accelerate.
+    let max_acc = sim
+        .particles()
+        .iter()
+        .map(|p| p.acceleration_m_s2.length())
+        .fold(0.0, f32::max);
+    assert!(max_acc > 1.0, "largest acceleration {max_acc} m/s²");
+}
+
+#[test]
+fn particles_at_a_wall_see_a_full_kernel() {
+    // After the first density phase, particles next to walls have rest density like the bulk:
+    // the wall layers complete their kernel support.
+    let setup = common::setup(ScenarioKind::Hydrostatic, 1000);
+    let mut sim = Simulation::new(&setup, &common::seq(), Some(1e-7)).unwrap();
+    sim.step().unwrap();
+    let top = setup.geometry.blocks[0].max_m.y - setup.world.support_m;
+    for p in sim.particles().iter().filter(|p| p.position_m.y < top) {
+        let error = (p.density_kg_m3 / 1000.0 - 1.0).abs();
+        assert!(
+            error < 0.01,
+            "density {} at {}",
+            p.density_kg_m3,
+            p.position_m
+        );
+    }
+}
