@@ -38,40 +38,37 @@ impl Backend for RayonBackend {
             pieces.push((index, piece));
             rest = tail;
         }
-        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            self.pool.install(|| {
-                pieces
-                    .into_par_iter()
-                    .map(|(index, piece)| {
-                        let start = Instant::now();
-                        let worker = rayon::current_thread_index().unwrap_or(0);
-                        job.run(piece, batch_range(n, count, index).start)
-                            .map(|()| (worker, start.elapsed()))
-                            .map_err(|fault| BackendError::Fault {
-                                worker,
-                                batch: index,
-                                fault,
-                            })
-                    })
-                    .collect::<Result<Vec<_>, _>>()
-            })
-        }));
-        let done = match outcome {
-            Ok(result) => result?,
-            Err(payload) => {
-                let message = payload
-                    .downcast_ref::<&str>()
-                    .map(|s| s.to_string())
-                    .or_else(|| payload.downcast_ref::<String>().cloned())
-                    .unwrap_or_default();
-                // rayon re-raises a task's panic on the caller without saying which task.
-                return Err(BackendError::Panic {
-                    worker: usize::MAX,
-                    batch: usize::MAX,
-                    message,
-                });
-            }
-        };
+        let done = self.pool.install(|| {
+            pieces
+                .into_par_iter()
+                .map(|(index, piece)| {
+                    let start = Instant::now();
+                    let worker = rayon::current_thread_index().unwrap_or(0);
+                    let first = batch_range(n, count, index).start;
+                    // Caught here, not on the caller, so the error can name the worker.
+                    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                        job.run(piece, first)
+                    }));
+                    match outcome {
+                        Ok(Ok(())) => Ok((worker, start.elapsed())),
+                        Ok(Err(fault)) => Err(BackendError::Fault {
+                            worker,
+                            batch: index,
+                            fault,
+                        }),
+                        Err(payload) => Err(BackendError::Panic {
+                            worker,
+                            batch: index,
+                            message: payload
+                                .downcast_ref::<&str>()
+                                .map(|s| s.to_string())
+                                .or_else(|| payload.downcast_ref::<String>().cloned())
+                                .unwrap_or_default(),
+                        }),
+                    }
+                })
+                .collect::<Result<Vec<_>, _>>()
+        })?;
         let mut busy = vec![Duration::ZERO; workers];
         for (worker, time) in done {
             busy[worker.min(workers - 1)] += time;

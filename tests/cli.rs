@@ -1,0 +1,193 @@
+//! The `sph2d` command as a user meets it: outputs, bad input, Ctrl-C.
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn sph2d(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sph2d"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn a_run_writes_run_json_and_a_series_of_at_least_200_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let state = dir.path().join("final.state");
+    let o = sph2d(&[
+        "run",
+        "--particles",
+        "400",
+        "--until",
+        "0.05",
+        "--backend",
+        "channels",
+        "--workers",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+        "--save-state",
+        state.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        summary.contains("steps/s") && summary.contains("outside the tank: 0"),
+        "{summary}"
+    );
+    let info: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    for key in [
+        "column_width_m",
+        "spacing_m",
+        "smoothing_length_m",
+        "sound_speed_m_s",
+        "rest_density_kg_m3",
+        "gravity_m_s2",
+        "fluid_particles",
+        "boundary_particles",
+        "backend",
+        "workers",
+    ] {
+        assert!(!info[key].is_null(), "run.json lacks {key}");
+    }
+    assert_eq!(info["scenario"], "dam-break");
+    assert_eq!(info["column_width_m"].as_f64().unwrap() as f32, 0.146);
+    assert_eq!(info["summary"]["outside_particles"], 0);
+    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let mut lines = series.lines();
+    assert!(lines.next().unwrap().starts_with(
+        "step,time_s,dt_s,front_x_m,kinetic_energy_j,max_density_error,mean_density_error"
+    ));
+    assert!(lines.count() >= 200);
+    let saved = sph2d::io::state::read(&state).unwrap();
+    assert_eq!(
+        saved.particles.len() as u64,
+        info["fluid_particles"].as_u64().unwrap()
+    );
+}
+
+#[test]
+fn every_backend_writes_the_same_series() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut series = Vec::new();
+    for backend in ["seq", "rayon", "actix", "channels"] {
+        let out = dir.path().join(backend);
+        let o = sph2d(&[
+            "run",
+            "--particles",
+            "500",
+            "--steps",
+            "120",
+            "--backend",
+            backend,
+            "--workers",
+            "3",
+            "-q",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            o.status.success(),
+            "{backend}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        series.push((backend, std::fs::read(out.join("series.csv")).unwrap()));
+    }
+    for (backend, s) in &series[1..] {
+        assert!(
+            *s == series[0].1,
+            "{backend}'s series.csv differs from seq's"
+        );
+    }
+}
+
+#[test]
+fn bad_input_is_refused_with_one_line_and_status_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("no/such/folder/state.bin");
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let under_file = file.join("out");
+    let cases: Vec<Vec<&str>> = vec![
+        vec!["run", "--particles", "0"],
+        vec!["run", "--particles", "1000000000000"],
+        vec!["run", "--until", "-1"],
+        vec!["run", "--until", "0"],
+        vec!["run", "--steps", "0"],
+        vec!["run", "--dt", "-0.001"],
+        vec!["run", "--spacing", "0"],
+        vec!["run", "--workers", "0"],
+        vec!["run", "--batches", "0"],
+        vec!["run", "--scenario", "tsunami"],
+        vec!["run", "--backend", "mpi"],
+        vec!["run", "--save-state", missing.to_str().unwrap()],
+        vec!["run", "--out", under_file.to_str().unwrap()],
+    ];
+    for args in cases {
+        let o = sph2d(&args);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        assert!(
+            stderr.to_lowercase().contains("error"),
+            "{args:?}: {stderr}"
+        );
+    }
+    // Nothing was left behind.
+    assert_eq!(files_in(dir.path()), vec!["a-file".to_string()]);
+}
+
+#[test]
+fn ctrl_c_keeps_the_series_and_exits_130() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sph2d"))
+        .args([
+            "run",
+            "--particles",
+            "2000",
+            "--until",
+            "100",
+            "-q",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .spawn()
+        .unwrap();
+    // Wait until the run has written some rows, then interrupt it.
+    let series = out.join("series.csv");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    while std::fs::read_to_string(&series).map_or(0, |s| s.lines().count()) < 3 {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the run wrote no rows"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let pid = child.id().to_string();
+    assert!(
+        Command::new("kill")
+            .args(["-INT", &pid])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130));
+    let rows = std::fs::read_to_string(&series).unwrap();
+    assert!(rows.lines().count() >= 3);
+    assert!(rows.ends_with('\n'), "the last row is whole");
+    let info: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(info["summary"]["interrupted"], true);
+}
