@@ -1,1 +1,64 @@
-fn main() {}
+//! Criterion benches: the phase functions alone, and whole steps per backend, so a regression
+//! in the kernels shows apart from one in the messaging.
+//!
+//! `cargo bench --bench step` (all), or e.g. `cargo bench --bench step -- 'step/seq'`.
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use sph2d::backend::{BackendConfig, BackendKind, SnapshotMode};
+use sph2d::scenario::{self, Resolution, ScenarioKind};
+use sph2d::sim::Simulation;
+use std::time::Duration;
+
+/// A dam break warmed up for 20 steps, so the particles are no longer on their lattice.
+fn warm(particles: u64, config: &BackendConfig) -> Simulation {
+    let kind = ScenarioKind::DamBreak;
+    let setup = scenario::build(kind, Resolution::Particles(particles), kind.physics()).unwrap();
+    let mut sim = Simulation::new(&setup, config, None).unwrap();
+    for _ in 0..20 {
+        sim.step().unwrap();
+    }
+    sim
+}
+
+fn config(kind: BackendKind, workers: usize, snapshot: SnapshotMode) -> BackendConfig {
+    BackendConfig {
+        kind,
+        workers,
+        batches: None,
+        snapshot,
+    }
+}
+
+fn steps(c: &mut Criterion) {
+    let mut group = c.benchmark_group("step");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(4))
+        .warm_up_time(Duration::from_secs(1));
+    let backends = [
+        ("seq", config(BackendKind::Seq, 1, SnapshotMode::Arc)),
+        ("rayon-2", config(BackendKind::Rayon, 2, SnapshotMode::Arc)),
+        ("actix-2", config(BackendKind::Actix, 2, SnapshotMode::Arc)),
+        (
+            "channels-2",
+            config(BackendKind::Channels, 2, SnapshotMode::Arc),
+        ),
+        (
+            "actix-2-copy",
+            config(BackendKind::Actix, 2, SnapshotMode::Copy),
+        ),
+    ];
+    for particles in [400u64, 10_000, 100_000] {
+        for (name, cfg) in &backends {
+            let mut sim = warm(particles, cfg);
+            group.throughput(Throughput::Elements(sim.particles().len() as u64));
+            group.bench_function(BenchmarkId::new(*name, particles), |b| {
+                b.iter(|| sim.step().unwrap())
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, steps);
+criterion_main!(benches);
