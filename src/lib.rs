@@ -7,6 +7,7 @@
 //! [`stats`] (timing counters), [`io`] (files), [`cli`] (the `sph2d` command).
 
 pub mod backend;
+pub mod bench;
 pub mod boundary;
 pub mod cli;
 pub mod diagnostics;

@@ -62,6 +62,8 @@ impl Simulation {
         let dt_s = self
             .fixed_dt_s
             .unwrap_or_else(|| self.world.time_step.dt_s(&self.snapshot.particles));
+        self.counters.time_step += start.elapsed();
+        let start = Instant::now();
         let mut sorted = std::mem::take(&mut self.scratch);
         let Snapshot { particles, grid } = self.snapshot_mut();
         grid.sort(particles, |p| p.position_m, &mut sorted);
@@ -145,6 +147,11 @@ impl Simulation {
 
     pub fn counters(&self) -> &StageCounters {
         &self.counters
+    }
+
+    /// Starts the counters afresh, after a warm-up.
+    pub fn reset_counters(&mut self) {
+        self.counters = StageCounters::default();
     }
 
     /// Test-only: makes a phase fail on purpose. The command line never calls this.

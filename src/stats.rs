@@ -4,6 +4,17 @@
 use crate::backend::PhaseTiming;
 use std::time::Duration;
 
+/// One worker's share of a phase over a run.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct WorkerCounters {
+    /// Inside the phase function.
+    pub busy: Duration,
+    /// The phase's wall time minus `busy`: waiting for work, for its message, for the others.
+    pub idle: Duration,
+    pub messages: u64,
+    pub bytes: u64,
+}
+
 /// Time spent in one phase over a run.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PhaseCounters {
@@ -11,30 +22,30 @@ pub struct PhaseCounters {
     pub wall: Duration,
     /// Sum over steps of the busiest worker's time in the phase function: the critical path.
     pub busy_max: Duration,
-    /// Sum of every worker's time in the phase function.
-    pub busy_total: Duration,
     /// Copying gathered batches into the next snapshot.
     pub gather: Duration,
-    pub messages: u64,
-    pub message_bytes: u64,
-    /// Per worker: time in the phase function.
-    pub busy_per_worker: Vec<Duration>,
+    pub workers: Vec<WorkerCounters>,
 }
 
 impl PhaseCounters {
     pub fn add(&mut self, wall: Duration, timing: &PhaseTiming) {
         self.wall += wall;
-        self.busy_max += timing.busy.iter().copied().max().unwrap_or_default();
-        self.busy_total += timing.busy.iter().sum::<Duration>();
+        self.busy_max += timing
+            .workers
+            .iter()
+            .map(|w| w.busy)
+            .max()
+            .unwrap_or_default();
         self.gather += timing.gather;
-        self.messages += timing.messages as u64;
-        self.message_bytes += timing.message_bytes as u64;
-        if self.busy_per_worker.len() < timing.busy.len() {
-            self.busy_per_worker
-                .resize(timing.busy.len(), Duration::ZERO);
+        if self.workers.len() < timing.workers.len() {
+            self.workers
+                .resize(timing.workers.len(), WorkerCounters::default());
         }
-        for (total, t) in self.busy_per_worker.iter_mut().zip(&timing.busy) {
-            *total += *t;
+        for (total, w) in self.workers.iter_mut().zip(&timing.workers) {
+            total.busy += w.busy;
+            total.idle += wall.saturating_sub(w.busy);
+            total.messages += w.messages;
+            total.bytes += w.bytes;
         }
     }
 
@@ -43,13 +54,23 @@ impl PhaseCounters {
     pub fn overhead(&self) -> Duration {
         self.wall.saturating_sub(self.busy_max)
     }
+
+    pub fn messages(&self) -> u64 {
+        self.workers.iter().map(|w| w.messages).sum()
+    }
+
+    pub fn bytes(&self) -> u64 {
+        self.workers.iter().map(|w| w.bytes).sum()
+    }
 }
 
 /// Counters for a whole run.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct StageCounters {
     pub steps: u64,
-    /// Choosing dt and reordering particles into the grid.
+    /// Choosing dt from the largest speed and acceleration.
+    pub time_step: Duration,
+    /// Reordering the particles into the grid's cells.
     pub grid: Duration,
     pub density: PhaseCounters,
     pub forces: PhaseCounters,

@@ -1,12 +1,12 @@
 use super::{
     Backend, BackendConfig, BackendError, BackendKind, PhaseJob, PhaseTiming, SnapshotMode,
-    batch_range,
+    WorkerTiming, batch_range,
 };
 use crate::particle::Particle;
 use crate::solver::{ParticleFault, Snapshot};
 use actors::{ActixPool, Batch, ChannelPool, ForkJoin, ShareFn, WorkFn};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// The coordinator side of the actor backends. It keeps the batches between phases (their
 /// allocations are reused: a steady-state step allocates nothing per particle), moves them to the
@@ -71,11 +71,6 @@ impl Backend for ActorBackend {
     ) -> Result<PhaseTiming, BackendError> {
         let n = job.snapshot.particles.len();
         let batches = self.take_batches(n);
-        let item = std::mem::size_of::<Particle>();
-        let mut message_bytes = 2 * n * item; // every batch goes out and comes back
-        if self.snapshot == SnapshotMode::Copy {
-            message_bytes += self.count * n * item;
-        }
         let gathered = self.pool.scatter_gather(batches, job)?;
         let start = Instant::now();
         out.resize(n, Particle::default());
@@ -83,16 +78,21 @@ impl Backend for ActorBackend {
             out[batch.first..batch.first + batch.items.len()].copy_from_slice(&batch.items);
         }
         let gather = start.elapsed();
-        let mut busy = vec![Duration::ZERO; self.pool.workers()];
-        for report in &gathered.reports {
-            busy[report.worker] += report.busy;
+        // Out: the batch, the shared handle (and in copy mode the snapshot); back: the batch.
+        let item = std::mem::size_of::<Particle>() as u64;
+        let shared = std::mem::size_of::<PhaseJob>() as u64
+            + match self.snapshot {
+                SnapshotMode::Arc => 0,
+                SnapshotMode::Copy => n as u64 * item,
+            };
+        let mut workers = vec![WorkerTiming::default(); self.pool.workers()];
+        for (report, batch) in gathered.reports.iter().zip(&gathered.batches) {
+            let w = &mut workers[report.worker];
+            w.busy += report.busy;
+            w.messages += 2;
+            w.bytes += 2 * batch.items.len() as u64 * item + shared;
         }
         self.batches = gathered.batches;
-        Ok(PhaseTiming {
-            busy,
-            gather,
-            messages: 2 * self.count,
-            message_bytes,
-        })
+        Ok(PhaseTiming { workers, gather })
     }
 }

@@ -110,17 +110,23 @@ impl PhaseJob {
     }
 }
 
+/// What one worker did in one phase.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WorkerTiming {
+    /// Time inside the phase function.
+    pub busy: Duration,
+    /// Messages to and from it (a batch out and back is two; zero without messages).
+    pub messages: u64,
+    /// Bytes those messages moved: the batches, the shared handle, the snapshot in copy mode.
+    pub bytes: u64,
+}
+
 /// Time one phase took, as the coordinator saw it.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PhaseTiming {
-    /// Per worker: time inside the phase function.
-    pub busy: Vec<Duration>,
+    pub workers: Vec<WorkerTiming>,
     /// Copying the gathered batches into the next snapshot.
     pub gather: Duration,
-    /// Messages sent (one per batch; zero for backends without messages).
-    pub messages: usize,
-    /// Bytes moved in those messages: the batches, and the snapshot in copy mode.
-    pub message_bytes: usize,
 }
 
 /// Why a phase failed, with the worker that failed.

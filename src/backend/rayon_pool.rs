@@ -1,7 +1,7 @@
-use super::{Backend, BackendError, PhaseJob, PhaseTiming, batch_range};
+use super::{Backend, BackendError, PhaseJob, PhaseTiming, WorkerTiming, batch_range};
 use crate::particle::Particle;
 use rayon::prelude::*;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// The OpenMP `parallel for` analogue: the batches of `out` as rayon tasks in a pool of its own.
 pub struct RayonBackend {
@@ -69,12 +69,12 @@ impl Backend for RayonBackend {
                 })
                 .collect::<Result<Vec<_>, _>>()
         })?;
-        let mut busy = vec![Duration::ZERO; workers];
+        let mut timings = vec![WorkerTiming::default(); workers];
         for (worker, time) in done {
-            busy[worker.min(workers - 1)] += time;
+            timings[worker.min(workers - 1)].busy += time;
         }
         Ok(PhaseTiming {
-            busy,
+            workers: timings,
             ..PhaseTiming::default()
         })
     }

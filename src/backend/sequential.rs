@@ -1,4 +1,4 @@
-use super::{Backend, BackendError, PhaseJob, PhaseTiming};
+use super::{Backend, BackendError, PhaseJob, PhaseTiming, WorkerTiming};
 use crate::particle::Particle;
 use std::time::Instant;
 
@@ -19,7 +19,10 @@ impl Backend for SequentialBackend {
             fault,
         })?;
         Ok(PhaseTiming {
-            busy: vec![start.elapsed()],
+            workers: vec![WorkerTiming {
+                busy: start.elapsed(),
+                ..WorkerTiming::default()
+            }],
             ..PhaseTiming::default()
         })
     }

@@ -20,6 +20,8 @@ pub enum Command {
     Run(RunArgs),
     /// Plot a dam-break run's front position against the experiments, as SVG.
     PlotFront(PlotFrontArgs),
+    /// Measure steps/s of backends, particle counts, workers, batches and snapshot modes.
+    Bench(BenchArgs),
 }
 
 impl Default for Command {
@@ -113,4 +115,61 @@ pub struct PlotFrontArgs {
     /// The SVG file to write.
     #[arg(long, short, value_name = "FILE.svg")]
     pub output: PathBuf,
+}
+
+/// `sph2d bench`: every combination of the lists, on the dam break, repeated in interleaved order.
+#[derive(Debug, Args, Clone)]
+pub struct BenchArgs {
+    /// Backends to measure (comma-separated).
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "seq,rayon,actix,channels"
+    )]
+    pub backends: Vec<BackendKind>,
+
+    /// Fluid particle counts (comma-separated).
+    #[arg(long, value_delimiter = ',', default_value = "400,10000")]
+    pub particles: Vec<u64>,
+
+    /// Worker counts for the parallel backends (comma-separated).
+    #[arg(long, value_delimiter = ',', default_value = "1,2")]
+    pub workers: Vec<usize>,
+
+    /// Batch counts per phase (comma-separated) [default: one per worker].
+    #[arg(long, value_delimiter = ',')]
+    pub batches: Vec<usize>,
+
+    /// Snapshot modes for the actor backends (comma-separated).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "arc")]
+    pub snapshot: Vec<SnapshotMode>,
+
+    /// Timed steps per measurement [default: as many as --seconds takes].
+    #[arg(long)]
+    pub steps: Option<u64>,
+
+    /// Time each measurement for about this long, when --steps is not given.
+    #[arg(long, default_value_t = 0.5, value_name = "SECONDS")]
+    pub seconds: f64,
+
+    /// Untimed steps before each measurement.
+    #[arg(long, default_value_t = 10)]
+    pub warmup: u64,
+
+    /// Measurements per configuration, taken in interleaved order.
+    #[arg(long, default_value_t = 3)]
+    pub repeat: usize,
+
+    /// Write one row per configuration to this CSV file.
+    #[arg(long, value_name = "FILE.csv")]
+    pub csv: Option<PathBuf>,
+
+    /// Plot steps/s against particles and speed-up against workers to this SVG file.
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
+
+    /// No progress bar and no tables.
+    #[arg(long, short)]
+    pub quiet: bool,
 }

@@ -1,10 +1,11 @@
 //! The `sph2d` command: parses, checks, reports. The library does the work.
 
 mod args;
+mod bench;
 mod plot;
 mod run;
 
-pub use args::{Cli, Command, PlotFrontArgs, RunArgs};
+pub use args::{BenchArgs, Cli, Command, PlotFrontArgs, RunArgs};
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -31,6 +32,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command.unwrap_or_default() {
         Command::Run(args) => run::run(&args),
         Command::PlotFront(args) => plot::plot_front(&args),
+        Command::Bench(args) => bench::bench(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

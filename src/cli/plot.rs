@@ -108,3 +108,146 @@ pub fn plot_front(args: &PlotFrontArgs) -> Result<(), CliError> {
     };
     draw().map_err(|e| CliError::Failed(format!("cannot draw {}: {e}", args.output.display())))
 }
+
+/// Two figures side by side: steps/s against particle count (log axes, one line per backend at
+/// its largest worker count), and speed-up over `seq` against workers at the largest count.
+pub fn plot_bench(rows: &[super::bench::Row], path: &std::path::Path) -> Result<(), CliError> {
+    use crate::backend::{BackendKind, SnapshotMode};
+    let colour = |kind: BackendKind, snapshot: SnapshotMode| match (kind, snapshot) {
+        (BackendKind::Seq, _) => BLACK,
+        (BackendKind::Rayon, _) => RGBColor(0, 114, 178),
+        (BackendKind::Actix, SnapshotMode::Arc) => RGBColor(213, 94, 0),
+        (BackendKind::Actix, SnapshotMode::Copy) => RGBColor(230, 159, 0),
+        (BackendKind::Channels, SnapshotMode::Arc) => RGBColor(0, 158, 115),
+        (BackendKind::Channels, SnapshotMode::Copy) => RGBColor(86, 180, 233),
+    };
+    let label = |kind: BackendKind, snapshot: SnapshotMode| match (kind, snapshot) {
+        (BackendKind::Seq | BackendKind::Rayon, _) | (_, SnapshotMode::Arc) => {
+            kind.name().to_string()
+        }
+        (_, SnapshotMode::Copy) => format!("{} (copy)", kind.name()),
+    };
+    let mut series: Vec<(BackendKind, SnapshotMode)> = Vec::new();
+    for r in rows {
+        let key = (r.config.kind, r.config.snapshot);
+        if !series.contains(&key) {
+            series.push(key);
+        }
+    }
+    let max_workers = rows.iter().map(|r| r.config.workers()).max().unwrap_or(1);
+    let max_particles = rows.iter().map(|r| r.particles).max().unwrap_or(1);
+    let default_batches = |r: &&super::bench::Row| r.config.batches.is_none();
+    let draw = || -> Result<(), Box<dyn std::error::Error>> {
+        let root = SVGBackend::new(path, (1200, 520)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let (left, right) = root.split_horizontally(600);
+        let (xs, ys): (Vec<f64>, Vec<f64>) = rows
+            .iter()
+            .map(|r| (r.particles as f64, r.stats().0))
+            .unzip();
+        let bounds = |v: &[f64]| {
+            let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = v.iter().copied().fold(0.0, f64::max);
+            (lo * 0.7)..(hi * 1.4)
+        };
+        let mut chart = ChartBuilder::on(&left)
+            .caption(
+                format!("Dam break: steps/s ({max_workers} workers)"),
+                ("sans-serif", 20),
+            )
+            .margin(14)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(bounds(&xs).log_scale(), bounds(&ys).log_scale())?;
+        chart
+            .configure_mesh()
+            .x_desc("fluid particles")
+            .y_desc("steps/s (median)")
+            .draw()?;
+        for &(kind, snapshot) in &series {
+            let c = colour(kind, snapshot);
+            let mut points: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(default_batches)
+                .filter(|r| r.config.kind == kind && r.config.snapshot == snapshot)
+                .filter(|r| kind == BackendKind::Seq || r.config.workers() == max_workers)
+                .map(|r| (r.particles as f64, r.stats().0))
+                .collect();
+            points.sort_by(|a, b| a.0.total_cmp(&b.0));
+            chart
+                .draw_series(LineSeries::new(points.clone(), c.stroke_width(2)))?
+                .label(label(kind, snapshot))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+            chart.draw_series(points.into_iter().map(|p| Circle::new(p, 3, c.filled())))?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+
+        let seq = rows
+            .iter()
+            .find(|r| r.config.kind == BackendKind::Seq && r.particles == max_particles)
+            .map(|r| r.stats().0);
+        let mut chart = ChartBuilder::on(&right)
+            .caption(
+                format!("Speed-up over seq, {max_particles} particles"),
+                ("sans-serif", 20),
+            )
+            .margin(14)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(
+                0.5..(max_workers as f64 + 0.5),
+                0.0..(max_workers as f64 * 1.1),
+            )?;
+        chart
+            .configure_mesh()
+            .x_desc("workers")
+            .y_desc("speed-up")
+            .draw()?;
+        chart
+            .draw_series(LineSeries::new(
+                vec![(1.0, 1.0), (max_workers as f64, max_workers as f64)],
+                BLACK.mix(0.3),
+            ))?
+            .label("ideal")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.3)));
+        if let Some(seq) = seq {
+            for &(kind, snapshot) in series.iter().filter(|s| s.0 != BackendKind::Seq) {
+                let c = colour(kind, snapshot);
+                let mut points: Vec<(f64, f64)> = rows
+                    .iter()
+                    .filter(default_batches)
+                    .filter(|r| {
+                        r.config.kind == kind
+                            && r.config.snapshot == snapshot
+                            && r.particles == max_particles
+                    })
+                    .map(|r| (r.config.workers() as f64, r.stats().0 / seq))
+                    .collect();
+                points.sort_by(|a, b| a.0.total_cmp(&b.0));
+                chart
+                    .draw_series(LineSeries::new(points.clone(), c.stroke_width(2)))?
+                    .label(label(kind, snapshot))
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                    });
+                chart.draw_series(points.into_iter().map(|p| Circle::new(p, 3, c.filled())))?;
+            }
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        root.present()?;
+        Ok(())
+    };
+    draw().map_err(|e| CliError::Failed(format!("cannot draw {}: {e}", path.display())))
+}

@@ -1,0 +1,320 @@
+//! `sph2d bench`: sweeps configurations in interleaved order, prints a table and a per-phase
+//! breakdown, writes a CSV and an SVG plot.
+
+use super::{BenchArgs, CliError};
+use crate::backend::{BackendConfig, BackendKind};
+use crate::bench::{self, Measurement};
+use crate::scenario::{self, Resolution, ScenarioKind, Setup};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::fmt::Write as _;
+use std::time::Duration;
+
+/// One configuration's results over all repeats.
+pub struct Row {
+    pub config: BackendConfig,
+    pub particles: usize,
+    pub steps: u64,
+    pub steps_per_s: Vec<f64>,
+    /// The measurement with the median steps/s: its counters describe the row.
+    pub median: Measurement,
+    pub peak_rss_bytes: Option<u64>,
+}
+
+impl Row {
+    pub fn stats(&self) -> (f64, f64, f64) {
+        bench::median_min_max(&self.steps_per_s)
+    }
+}
+
+const CSV_HEADER: &str = "backend,snapshot,workers,batches,particles,steps,steps_per_s_median,steps_per_s_min,steps_per_s_max,particle_steps_per_s_median,peak_rss_bytes,dt_us,grid_us,density_us,density_compute_us,density_gather_us,forces_us,forces_compute_us,forces_gather_us,overhead_us,messages_per_step,message_bytes_per_step,worker_busy_us,worker_idle_us,worker_messages_per_step,worker_bytes_per_step";
+
+fn us_per_step(d: Duration, steps: u64) -> f64 {
+    d.as_secs_f64() * 1e6 / steps.max(1) as f64
+}
+
+fn check(name: &str, ok: bool, what: &str) -> Result<(), CliError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(CliError::Usage(format!("{name} {what}")))
+    }
+}
+
+pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
+    check(
+        "--particles",
+        args.particles.iter().all(|&n| n > 0),
+        "must all be at least 1",
+    )?;
+    check(
+        "--workers",
+        args.workers.iter().all(|w| (1..=1024).contains(w)),
+        "must be 1 to 1024",
+    )?;
+    check(
+        "--batches",
+        args.batches.iter().all(|&b| b > 0),
+        "must all be at least 1",
+    )?;
+    check("--steps", args.steps != Some(0), "must be at least 1")?;
+    check(
+        "--seconds",
+        args.seconds > 0.0 && args.seconds.is_finite(),
+        "must be a positive number of seconds",
+    )?;
+    let budget = match args.steps {
+        Some(n) => bench::StepBudget::Steps(n),
+        None => bench::StepBudget::Seconds(args.seconds),
+    };
+    check("--repeat", args.repeat > 0, "must be at least 1")?;
+    for path in args.csv.iter().chain(&args.plot) {
+        crate::io::check_writable(path)
+            .map_err(|e| CliError::Usage(format!("cannot write {}: {e}", path.display())))?;
+    }
+    let kind = ScenarioKind::DamBreak;
+    let setups: Vec<Setup> = args
+        .particles
+        .iter()
+        .map(|&n| scenario::build(kind, Resolution::Particles(n), kind.physics()))
+        .collect::<Result<_, _>>()
+        .map_err(|e| CliError::Usage(e.to_string()))?;
+    let batches: Vec<Option<usize>> = if args.batches.is_empty() {
+        vec![None]
+    } else {
+        args.batches.iter().map(|&b| Some(b)).collect()
+    };
+    let configs = bench::configurations(&args.backends, &args.workers, &batches, &args.snapshot);
+    let total = (args.repeat * setups.len() * configs.len()) as u64;
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(total)
+    };
+    if let Ok(style) =
+        ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {pos}/{len} {msg}")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    let mut results: Vec<Vec<Measurement>> = vec![Vec::new(); setups.len() * configs.len()];
+    // Interleaved: A B C … A B C …, so a noisy machine's drift hits every configuration alike.
+    for _ in 0..args.repeat {
+        for (s, setup) in setups.iter().enumerate() {
+            for (c, config) in configs.iter().enumerate() {
+                bar.set_message(format!(
+                    "{} ×{} {} particles",
+                    config.kind.name(),
+                    config.workers(),
+                    setup.particles.len()
+                ));
+                let m = bench::measure(setup, config, args.warmup, budget)
+                    .map_err(|e| CliError::Failed(format!("{}: {e}", config.kind.name())))?;
+                results[s * configs.len() + c].push(m);
+                bar.inc(1);
+            }
+        }
+    }
+    bar.finish_and_clear();
+    let rows: Vec<Row> = results
+        .into_iter()
+        .enumerate()
+        .map(|(i, ms)| {
+            let (s, c) = (i / configs.len(), i % configs.len());
+            let steps_per_s: Vec<f64> = ms.iter().map(|m| m.steps_per_s).collect();
+            let (median, _, _) = bench::median_min_max(&steps_per_s);
+            let closest = ms
+                .iter()
+                .min_by(|a, b| {
+                    (a.steps_per_s - median)
+                        .abs()
+                        .total_cmp(&(b.steps_per_s - median).abs())
+                })
+                .cloned()
+                .expect("at least one repeat");
+            let closest_steps = closest.steps;
+            Row {
+                config: configs[c],
+                particles: setups[s].particles.len(),
+                steps: closest_steps,
+                peak_rss_bytes: ms.iter().filter_map(|m| m.peak_rss_bytes).max(),
+                steps_per_s,
+                median: closest,
+            }
+        })
+        .collect();
+    if !args.quiet {
+        print!("{}", table(&rows));
+        print!("{}", breakdown(&rows));
+    }
+    if let Some(path) = &args.csv {
+        crate::io::write_atomically(path, |out| {
+            use std::io::Write;
+            writeln!(out, "{CSV_HEADER}")?;
+            for row in &rows {
+                writeln!(out, "{}", csv_row(row))?;
+            }
+            Ok(())
+        })
+        .map_err(|e| CliError::Failed(format!("cannot write {}: {e}", path.display())))?;
+    }
+    if let Some(path) = &args.plot {
+        super::plot::plot_bench(&rows, path)?;
+    }
+    Ok(())
+}
+
+fn snapshot_name(config: &BackendConfig) -> &'static str {
+    match config.snapshot {
+        crate::backend::SnapshotMode::Arc => "arc",
+        crate::backend::SnapshotMode::Copy => "copy",
+    }
+}
+
+fn csv_row(row: &Row) -> String {
+    let c = &row.median.counters;
+    let steps = c.steps;
+    let (median, min, max) = row.stats();
+    let workers = c.density.workers.len().max(c.forces.workers.len());
+    let per_worker = |f: &dyn Fn(usize) -> f64| {
+        (0..workers)
+            .map(|w| format!("{:.1}", f(w)))
+            .collect::<Vec<_>>()
+            .join(";")
+    };
+    let both = |w: usize, f: &dyn Fn(&crate::stats::WorkerCounters) -> f64| {
+        c.density.workers.get(w).map_or(0.0, f) + c.forces.workers.get(w).map_or(0.0, f)
+    };
+    let overhead = c.density.overhead() + c.forces.overhead();
+    format!(
+        "{},{},{},{},{},{},{median},{min},{max},{},{},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{},{},{},{}",
+        row.config.kind.name(),
+        snapshot_name(&row.config),
+        row.config.workers(),
+        row.config.batches(),
+        row.particles,
+        row.steps,
+        median * row.particles as f64,
+        row.peak_rss_bytes.map_or(String::new(), |b| b.to_string()),
+        us_per_step(c.time_step, steps),
+        us_per_step(c.grid, steps),
+        us_per_step(c.density.wall, steps),
+        us_per_step(c.density.busy_max, steps),
+        us_per_step(c.density.gather, steps),
+        us_per_step(c.forces.wall, steps),
+        us_per_step(c.forces.busy_max, steps),
+        us_per_step(c.forces.gather, steps),
+        us_per_step(overhead, steps),
+        (c.density.messages() + c.forces.messages()) as f64 / steps.max(1) as f64,
+        (c.density.bytes() + c.forces.bytes()) as f64 / steps.max(1) as f64,
+        per_worker(&|w| both(w, &|x| x.busy.as_secs_f64() * 1e6) / steps.max(1) as f64),
+        per_worker(&|w| both(w, &|x| x.idle.as_secs_f64() * 1e6) / steps.max(1) as f64),
+        per_worker(&|w| both(w, &|x| x.messages as f64) / steps.max(1) as f64),
+        per_worker(&|w| both(w, &|x| x.bytes as f64) / steps.max(1) as f64),
+    )
+}
+
+/// The seq backend's median steps/s at this particle count, if it was measured.
+fn sequential(rows: &[Row], particles: usize) -> Option<f64> {
+    rows.iter()
+        .find(|r| r.config.kind == BackendKind::Seq && r.particles == particles)
+        .map(|r| r.stats().0)
+}
+
+fn table(rows: &[Row]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<9} {:<5} {:>7} {:>7} {:>9} {:>11} {:>19} {:>14} {:>8} {:>9} {:>11}",
+        "backend",
+        "snap",
+        "workers",
+        "batches",
+        "particles",
+        "steps/s",
+        "(min – max)",
+        "particle-st/s",
+        "vs seq",
+        "peak MiB",
+        "overhead µs"
+    );
+    for r in rows {
+        let (median, min, max) = r.stats();
+        let c = &r.median.counters;
+        let overhead = us_per_step(c.density.overhead() + c.forces.overhead(), c.steps);
+        let speedup =
+            sequential(rows, r.particles).map_or("".into(), |seq| format!("{:.2}×", median / seq));
+        let _ = writeln!(
+            s,
+            "{:<9} {:<5} {:>7} {:>7} {:>9} {:>11.1} {:>19} {:>14.3e} {:>8} {:>9} {:>11.1}",
+            r.config.kind.name(),
+            snapshot_name(&r.config),
+            r.config.workers(),
+            r.config.batches(),
+            r.particles,
+            median,
+            format!("({min:.1} – {max:.1})"),
+            median * r.particles as f64,
+            speedup,
+            r.peak_rss_bytes
+                .map_or("-".into(), |b| format!("{:.1}", b as f64 / 1048576.0)),
+            overhead
+        );
+    }
+    s
+}
+
+fn breakdown(rows: &[Row]) -> String {
+    let mut s = String::from(
+        "\nwhere a step goes (µs per step, median repeat; compute = busiest worker):\n",
+    );
+    let _ = writeln!(
+        s,
+        "{:<9} {:<5} {:>7} {:>9} {:>7} {:>8} {:>9} {:>9} {:>8} {:>9} {:>9} {:>8}  per worker: busy/idle µs, msgs, KiB per step",
+        "backend",
+        "snap",
+        "workers",
+        "particles",
+        "dt",
+        "grid",
+        "dens",
+        "compute",
+        "gather",
+        "forces",
+        "compute",
+        "gather"
+    );
+    for r in rows {
+        let c = &r.median.counters;
+        let n = c.steps;
+        let workers: Vec<String> = (0..c.density.workers.len())
+            .map(|w| {
+                let d = &c.density.workers[w];
+                let f = c.forces.workers.get(w).cloned().unwrap_or_default();
+                format!(
+                    "{:.0}/{:.0}, {:.0}, {:.0}",
+                    us_per_step(d.busy + f.busy, n),
+                    us_per_step(d.idle + f.idle, n),
+                    (d.messages + f.messages) as f64 / n.max(1) as f64,
+                    (d.bytes + f.bytes) as f64 / 1024.0 / n.max(1) as f64
+                )
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            "{:<9} {:<5} {:>7} {:>9} {:>7.1} {:>8.1} {:>9.1} {:>9.1} {:>8.1} {:>9.1} {:>9.1} {:>8.1}  {}",
+            r.config.kind.name(),
+            snapshot_name(&r.config),
+            r.config.workers(),
+            r.particles,
+            us_per_step(c.time_step, n),
+            us_per_step(c.grid, n),
+            us_per_step(c.density.wall, n),
+            us_per_step(c.density.busy_max, n),
+            us_per_step(c.density.gather, n),
+            us_per_step(c.forces.wall, n),
+            us_per_step(c.forces.busy_max, n),
+            us_per_step(c.forces.gather, n),
+            workers.join(" | ")
+        );
+    }
+    s
+}

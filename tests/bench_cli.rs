@@ -1,0 +1,92 @@
+//! `sph2d bench` writes the documented CSV columns and an SVG, and refuses bad lists.
+use std::process::Command;
+
+#[test]
+fn a_small_sweep_writes_the_csv_and_the_plot() {
+    let dir = tempfile::tempdir().unwrap();
+    let (csv, svg) = (dir.path().join("b.csv"), dir.path().join("b.svg"));
+    let o = Command::new(env!("CARGO_BIN_EXE_sph2d"))
+        .args([
+            "bench",
+            "--backends",
+            "seq,rayon,channels",
+            "--particles",
+            "100,300",
+            "--workers",
+            "1,2",
+            "--snapshot",
+            "arc,copy",
+            "--steps",
+            "3",
+            "--warmup",
+            "1",
+            "--repeat",
+            "2",
+            "-q",
+            "--csv",
+            csv.to_str().unwrap(),
+            "--plot",
+            svg.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for column in [
+        "backend",
+        "snapshot",
+        "workers",
+        "batches",
+        "particles",
+        "steps",
+        "steps_per_s_median",
+        "steps_per_s_min",
+        "steps_per_s_max",
+        "particle_steps_per_s_median",
+        "peak_rss_bytes",
+    ] {
+        assert!(header.contains(&column), "no column {column}");
+    }
+    // seq once, rayon ×2 worker counts, channels ×2 worker counts ×2 snapshot modes; per count.
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 2 * (1 + 2 + 4));
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    for r in &rows {
+        let (median, min, max): (f64, f64, f64) = (
+            r[col("steps_per_s_median")].parse().unwrap(),
+            r[col("steps_per_s_min")].parse().unwrap(),
+            r[col("steps_per_s_max")].parse().unwrap(),
+        );
+        assert!(min <= median && median <= max && min > 0.0, "{r:?}");
+    }
+    // Copy mode moves a whole snapshot per message; arc mode only the batches.
+    let bytes = |backend: &str, snapshot: &str, workers: &str, particles: &str| -> f64 {
+        let r = rows
+            .iter()
+            .find(|r| r[0] == backend && r[1] == snapshot && r[2] == workers && r[4] == particles)
+            .unwrap();
+        r[col("message_bytes_per_step")].parse().unwrap()
+    };
+    let particles = rows[rows.len() - 1][4];
+    assert!(bytes("channels", "copy", "2", particles) > bytes("channels", "arc", "2", particles));
+    let svg_text = std::fs::read_to_string(&svg).unwrap();
+    assert!(svg_text.starts_with("<svg") && svg_text.contains("speed-up"));
+}
+
+#[test]
+fn bad_lists_are_refused() {
+    for args in [
+        vec!["bench", "--particles", "0"],
+        vec!["bench", "--workers", "0"],
+        vec!["bench", "--backends", "seq,gpu"],
+        vec!["bench", "--steps", "0"],
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_sph2d"))
+            .args(&args)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+    }
+}
