@@ -59,16 +59,25 @@ impl Simulation {
     /// Advances one time step.
     pub fn step(&mut self) -> Result<(), StepError> {
         let start = Instant::now();
-        let dt_s = self
-            .fixed_dt_s
-            .unwrap_or_else(|| self.world.time_step.dt_s(&self.snapshot.particles));
-        self.counters.time_step += start.elapsed();
-        let start = Instant::now();
+        // One pass over memory: the sort reads every particle, and the largest speed and
+        // acceleration for the time step are gathered on the way.
+        let (mut v2_max, mut a2_max) = (0.0f32, 0.0f32);
         let mut sorted = std::mem::take(&mut self.scratch);
         let Snapshot { particles, grid } = self.snapshot_mut();
-        grid.sort(particles, |p| p.position_m, &mut sorted);
+        grid.sort(
+            particles,
+            |p| {
+                v2_max = v2_max.max(p.velocity_m_s.length_squared());
+                a2_max = a2_max.max(p.acceleration_m_s2.length_squared());
+                p.position_m
+            },
+            &mut sorted,
+        );
         std::mem::swap(particles, &mut sorted);
         self.scratch = sorted;
+        let dt_s = self
+            .fixed_dt_s
+            .unwrap_or_else(|| self.world.time_step.dt_for(v2_max.sqrt(), a2_max.sqrt()));
         self.counters.grid += start.elapsed();
 
         let ctx = StepContext {

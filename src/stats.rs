@@ -68,9 +68,8 @@ impl PhaseCounters {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct StageCounters {
     pub steps: u64,
-    /// Choosing dt from the largest speed and acceleration.
-    pub time_step: Duration,
-    /// Reordering the particles into the grid's cells.
+    /// Reordering the particles into the grid's cells, and finding the largest speed and
+    /// acceleration for the time step in the same pass.
     pub grid: Duration,
     pub density: PhaseCounters,
     pub forces: PhaseCounters,

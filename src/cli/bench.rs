@@ -26,7 +26,7 @@ impl Row {
     }
 }
 
-const CSV_HEADER: &str = "backend,snapshot,workers,batches,particles,steps,steps_per_s_median,steps_per_s_min,steps_per_s_max,particle_steps_per_s_median,peak_rss_bytes,dt_us,grid_us,density_us,density_compute_us,density_gather_us,forces_us,forces_compute_us,forces_gather_us,overhead_us,messages_per_step,message_bytes_per_step,worker_busy_us,worker_idle_us,worker_messages_per_step,worker_bytes_per_step";
+const CSV_HEADER: &str = "backend,snapshot,workers,batches,particles,steps,steps_per_s_median,steps_per_s_min,steps_per_s_max,particle_steps_per_s_median,peak_rss_bytes,grid_us,density_us,density_compute_us,density_gather_us,forces_us,forces_compute_us,forces_gather_us,overhead_us,messages_per_step,message_bytes_per_step,worker_busy_us,worker_idle_us,worker_messages_per_step,worker_bytes_per_step";
 
 fn us_per_step(d: Duration, steps: u64) -> f64 {
     d.as_secs_f64() * 1e6 / steps.max(1) as f64
@@ -185,7 +185,7 @@ fn csv_row(row: &Row) -> String {
     };
     let overhead = c.density.overhead() + c.forces.overhead();
     format!(
-        "{},{},{},{},{},{},{median},{min},{max},{},{},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{},{},{},{}",
+        "{},{},{},{},{},{},{median},{min},{max},{},{},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{},{},{},{}",
         row.config.kind.name(),
         snapshot_name(&row.config),
         row.config.workers(),
@@ -194,7 +194,6 @@ fn csv_row(row: &Row) -> String {
         row.steps,
         median * row.particles as f64,
         row.peak_rss_bytes.map_or(String::new(), |b| b.to_string()),
-        us_per_step(c.time_step, steps),
         us_per_step(c.grid, steps),
         us_per_step(c.density.wall, steps),
         us_per_step(c.density.busy_max, steps),
@@ -300,12 +299,11 @@ fn breakdown(rows: &[Row]) -> String {
             .collect();
         let _ = writeln!(
             s,
-            "{:<9} {:<5} {:>7} {:>9} {:>7.1} {:>8.1} {:>9.1} {:>9.1} {:>8.1} {:>9.1} {:>9.1} {:>8.1}  {}",
+            "{:<9} {:<5} {:>7} {:>9} {:>8.1} {:>9.1} {:>9.1} {:>8.1} {:>9.1} {:>9.1} {:>8.1}  {}",
             r.config.kind.name(),
             snapshot_name(&r.config),
             r.config.workers(),
             r.particles,
-            us_per_step(c.time_step, n),
             us_per_step(c.grid, n),
             us_per_step(c.density.wall, n),
             us_per_step(c.density.busy_max, n),

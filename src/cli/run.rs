@@ -274,8 +274,7 @@ fn print_summary(plan: &Plan, sim: &Simulation, s: &RunSummary) {
     let c = sim.counters();
     let per_step = |d: std::time::Duration| d.as_secs_f64() * 1e6 / c.steps.max(1) as f64;
     println!(
-        "per step: dt {:.1} µs; grid {:.1} µs; density {:.1} µs ({:.1} µs computing on the critical path, {:.1} µs overhead); forces {:.1} µs ({:.1} µs computing, {:.1} µs overhead)",
-        per_step(c.time_step),
+        "per step: grid and dt {:.1} µs; density {:.1} µs ({:.1} µs computing on the critical path, {:.1} µs overhead); forces {:.1} µs ({:.1} µs computing, {:.1} µs overhead)",
         per_step(c.grid),
         per_step(c.density.wall),
         per_step(c.density.busy_max),

@@ -24,8 +24,9 @@ pub struct Grid {
     rows: usize,
     /// `cell_start[c]..cell_start[c + 1]` are the sorted indices of cell `c`'s particles.
     cell_start: Vec<u32>,
-    /// Scratch: each particle's cell, kept to avoid an allocation per sort.
+    /// Scratch: each particle's cell, and a write cursor per cell, kept between sorts.
     cell_of: Vec<u32>,
+    cursor: Vec<u32>,
 }
 
 impl Grid {
@@ -41,6 +42,7 @@ impl Grid {
             rows,
             cell_start: vec![0; columns * rows + 1],
             cell_of: Vec::new(),
+            cursor: Vec::new(),
         }
     }
 
@@ -59,8 +61,14 @@ impl Grid {
     }
 
     /// Writes `src` into `dst` ordered by cell, keeping the input order within a cell (stable),
-    /// and records where each cell starts.
-    pub fn sort<T: Copy>(&mut self, src: &[T], position: impl Fn(&T) -> Vec2, dst: &mut Vec<T>) {
+    /// and records where each cell starts. `position` is called once per item, in order, so a
+    /// caller can gather other per-item facts in the same pass over memory.
+    pub fn sort<T: Copy>(
+        &mut self,
+        src: &[T],
+        mut position: impl FnMut(&T) -> Vec2,
+        dst: &mut Vec<T>,
+    ) {
         self.cell_of.clear();
         self.cell_start.iter_mut().for_each(|s| *s = 0);
         for item in src {
@@ -75,7 +83,9 @@ impl Grid {
         dst.clear();
         dst.reserve(src.len());
         // Fill in place through a cursor per cell; every slot is written exactly once.
-        let mut cursor: Vec<u32> = self.cell_start[..self.cell_count()].to_vec();
+        let mut cursor = std::mem::take(&mut self.cursor);
+        cursor.clear();
+        cursor.extend_from_slice(&self.cell_start[..self.cell_count()]);
         let spare = dst.spare_capacity_mut();
         for (item, &cell) in src.iter().zip(&self.cell_of) {
             let slot = &mut cursor[cell as usize];
@@ -84,6 +94,7 @@ impl Grid {
         }
         // SAFETY: the cursors partition 0..src.len(), so every element up to len was written.
         unsafe { dst.set_len(src.len()) };
+        self.cursor = cursor;
     }
 
     /// Calls `visit` with the index ranges of the 3×3 cells around `p`, one range per row,

@@ -1,5 +1,3 @@
-use crate::particle::Particle;
-
 /// The adaptive time step of weakly compressible SPH, with `h` the smoothing length
 /// (half the kernel support):
 /// - CFL: `dt ≤ C_cfl h / (c0 + |v|max)` (Monaghan 1992 §10; Morris, Fox & Zhu 1997,
@@ -19,17 +17,6 @@ pub struct TimeStepRule {
 }
 
 impl TimeStepRule {
-    /// The largest stable step for these particles.
-    pub fn dt_s(&self, particles: &[Particle]) -> f32 {
-        let (v2, a2) = particles.iter().fold((0.0f32, 0.0f32), |(v2, a2), p| {
-            (
-                v2.max(p.velocity_m_s.length_squared()),
-                a2.max(p.acceleration_m_s2.length_squared()),
-            )
-        });
-        self.dt_for(v2.sqrt(), a2.sqrt())
-    }
-
     /// The step for a largest speed `v_max` and a largest acceleration `a_max`.
     pub fn dt_for(&self, v_max_m_s: f32, a_max_m_s2: f32) -> f32 {
         let h = self.smoothing_length_m;
