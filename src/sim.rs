@@ -58,6 +58,8 @@ impl Simulation {
 
     /// Advances one time step.
     pub fn step(&mut self) -> Result<(), StepError> {
+        let _step = tracing::info_span!("step", step = self.steps).entered();
+        let grid_span = tracing::info_span!("grid+dt").entered();
         let start = Instant::now();
         // One pass over memory: the sort reads every particle, and the largest speed and
         // acceleration for the time step are gathered on the way.
@@ -79,12 +81,14 @@ impl Simulation {
             .fixed_dt_s
             .unwrap_or_else(|| self.world.time_step.dt_for(v2_max.sqrt(), a2_max.sqrt()));
         self.counters.grid += start.elapsed();
+        drop(grid_span);
 
         let ctx = StepContext {
             step: self.steps,
             dt_s,
         };
         for phase in [Phase::DensityPressure, Phase::ForcesIntegration] {
+            let _phase = tracing::info_span!("scatter+gather", phase = %phase).entered();
             let start = Instant::now();
             let job = PhaseJob {
                 phase,

@@ -92,6 +92,8 @@ pub trait ForkJoin<T, S, E>: Send {
 
 /// One worker's answer for one batch.
 struct Done<T, E> {
+    /// The message id (see [`message_id`]), for tracing.
+    msg: u64,
     batch: Batch<T>,
     outcome: Result<(), Outcome<E>>,
     report: WorkReport,
@@ -112,15 +114,20 @@ fn execute<T, S, E>(
     mut batch: Batch<T>,
     shared: S,
     sent_at: Instant,
+    msg: u64,
 ) -> Done<T, E> {
+    let _span = tracing::info_span!("work", worker, batch = batch.index).entered();
+    tracing::info!(msg, kind = "receive");
     let started = Instant::now();
     let outcome = unwind::catch(|| work(&shared, &mut batch)).map_or_else(
         |message| Err(Outcome::Panicked(message)),
         |result| result.map_err(Outcome::Failed),
     );
     drop(shared);
+    tracing::info!(msg, kind = "reply");
     let finished_at = Instant::now();
     Done {
+        msg,
         report: WorkReport {
             worker,
             batch: batch.index,
@@ -134,10 +141,19 @@ fn execute<T, S, E>(
     }
 }
 
+/// A message's id for traces: the pool's phase counter and the batch index. A send and its
+/// receive, a reply and its gathering carry the same id, so a trace can draw the arrow between.
+fn message_id(phase: u64, batch: usize) -> u64 {
+    (phase << 20) | (batch as u64 & 0xF_FFFF)
+}
+
 /// Puts the answers of one phase back in batch order, or returns the lowest batch's failure.
 fn gather<T, E>(mut answers: Vec<Done<T, E>>) -> Result<Gathered<T>, Failure<E>> {
     let now = Instant::now();
     answers.sort_by_key(|d| d.batch.index);
+    for done in &answers {
+        tracing::info!(msg = done.msg, kind = "gathered");
+    }
     let mut batches = Vec::with_capacity(answers.len());
     let mut reports = Vec::with_capacity(answers.len());
     for done in answers {

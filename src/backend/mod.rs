@@ -99,6 +99,12 @@ pub struct PhaseJob {
 impl PhaseJob {
     /// Runs the phase on `out`, the particles `first..first + out.len()`.
     pub fn run(&self, out: &mut [Particle], first: usize) -> Result<(), ParticleFault> {
+        let step = self.ctx.step;
+        let _span = match self.phase {
+            Phase::DensityPressure => tracing::info_span!("density+pressure", step, first),
+            Phase::ForcesIntegration => tracing::info_span!("forces+integration", step, first),
+        }
+        .entered();
         crate::solver::run_phase(
             self.phase,
             out,

@@ -82,6 +82,11 @@ pub struct RunArgs {
     #[arg(long, value_name = "FILE")]
     pub save_state: Option<PathBuf>,
 
+    /// Write a Chrome trace-event file (Perfetto, chrome://tracing): a track per actor, a
+    /// span per phase per step, an arrow per message. Meant for short runs.
+    #[arg(long, value_name = "FILE.json")]
+    pub trace: Option<PathBuf>,
+
     /// No progress bar and no summary.
     #[arg(long, short)]
     pub quiet: bool,
@@ -102,6 +107,7 @@ impl Default for RunArgs {
             snapshot: SnapshotMode::Arc,
             out: None,
             save_state: None,
+            trace: None,
             quiet: false,
         }
     }

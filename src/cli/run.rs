@@ -112,13 +112,9 @@ struct Outputs {
 
 impl Outputs {
     fn open(args: &RunArgs, plan: &Plan) -> Result<Self, CliError> {
-        if let Some(path) = &args.save_state {
-            crate::io::check_writable(path).map_err(|e| {
-                CliError::Usage(format!(
-                    "cannot write the state file {}: {e}",
-                    path.display()
-                ))
-            })?;
+        for path in args.save_state.iter().chain(&args.trace) {
+            crate::io::check_writable(path)
+                .map_err(|e| CliError::Usage(format!("cannot write {}: {e}", path.display())))?;
         }
         let info = RunInfo::new(&plan.setup, &plan.backend, plan.fixed_dt_s);
         let Some(dir) = args.out.clone() else {
@@ -167,6 +163,13 @@ impl Outputs {
 pub fn run(args: &RunArgs) -> Result<(), CliError> {
     let plan = plan(args)?;
     let mut outputs = Outputs::open(args, &plan)?;
+    let trace =
+        match &args.trace {
+            Some(path) => Some(crate::io::trace::Trace::start(path).map_err(|e| {
+                CliError::Failed(format!("cannot trace to {}: {e}", path.display()))
+            })?),
+            None => None,
+        };
     let mut sim = Simulation::new(&plan.setup, &plan.backend, plan.fixed_dt_s).map_err(|e| {
         CliError::Failed(format!(
             "cannot start the {} backend: {e}",
@@ -221,6 +224,25 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
         interrupted,
     };
     outputs.finish(summary.clone())?;
+    let result = finish_run(args, &plan, &sim, &summary, failure, interrupted);
+    drop(sim); // joins the workers, so every span is closed before the trace is written
+    if let (Some(trace), Some(path)) = (trace, &args.trace) {
+        trace
+            .finish()
+            .map_err(|e| CliError::Failed(format!("cannot write {}: {e}", path.display())))?;
+    }
+    result
+}
+
+/// Reports how the run ended and writes the final state of one that completed.
+fn finish_run(
+    args: &RunArgs,
+    plan: &Plan,
+    sim: &Simulation,
+    summary: &RunSummary,
+    failure: Option<crate::sim::StepError>,
+    interrupted: bool,
+) -> Result<(), CliError> {
     if let Some(e) = failure {
         return Err(CliError::Failed(format!("the run stopped at {e}")));
     }
@@ -232,7 +254,7 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
             .map_err(|e| CliError::Failed(format!("cannot write {}: {e}", path.display())))?;
     }
     if !args.quiet {
-        print_summary(&plan, &sim, &summary);
+        print_summary(plan, sim, summary);
     }
     Ok(())
 }

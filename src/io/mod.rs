@@ -5,6 +5,7 @@
 pub mod run_info;
 pub mod series;
 pub mod state;
+pub mod trace;
 
 use std::io::Write;
 use std::path::Path;

@@ -8,7 +8,9 @@
 //! The caller's thread is outside the actor system: it sends the coordinator one `Scatter`
 //! message per phase and blocks on the answer.
 
-use crate::{Batch, Done, Failure, ForkJoin, Gathered, ShareFn, WorkFn, execute, gather};
+use crate::{
+    Batch, Done, Failure, ForkJoin, Gathered, ShareFn, WorkFn, execute, gather, message_id,
+};
 use actix::prelude::*;
 use std::marker::PhantomData;
 use std::thread::JoinHandle;
@@ -30,6 +32,7 @@ struct Work<T, S, E> {
     batch: Batch<T>,
     shared: S,
     sent_at: Instant,
+    msg: u64,
     answer: PhantomData<fn() -> E>,
 }
 
@@ -49,6 +52,7 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Handler<Work<T, S,
             msg.batch,
             msg.shared,
             msg.sent_at,
+            msg.msg,
         ))
     }
 }
@@ -56,6 +60,8 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Handler<Work<T, S,
 struct Coordinator<T: Send + 'static, S: Send + 'static, E: Send + 'static> {
     workers: Vec<Addr<Worker<T, S, E>>>,
     share: ShareFn<S>,
+    /// Phases run so far, for message ids.
+    phases: u64,
 }
 
 impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Actor for Coordinator<T, S, E> {
@@ -79,13 +85,17 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Handler<Scatter<T,
 
     fn handle(&mut self, msg: Scatter<T, S, E>, _: &mut Self::Context) -> Self::Result {
         let k = self.workers.len();
+        self.phases += 1;
         let mut requests = Vec::with_capacity(msg.batches.len());
         for batch in msg.batches {
             let worker = batch.index % k;
+            let id = message_id(self.phases, batch.index);
+            tracing::info!(msg = id, kind = "send", worker);
             let work = Work {
                 batch,
                 shared: (self.share)(&msg.shared),
                 sent_at: Instant::now(),
+                msg: id,
                 answer: PhantomData,
             };
             requests.push((worker, self.workers[worker].send(work)));
@@ -136,6 +146,7 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> ActixPool<T, S, E>
                     Coordinator {
                         workers: addrs,
                         share,
+                        phases: 0,
                     }
                     .start()
                 });

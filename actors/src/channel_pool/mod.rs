@@ -2,7 +2,9 @@
 //! mailbox; all workers answer on one reply channel to the coordinator, which is the thread that
 //! calls [`ForkJoin::scatter_gather`].
 
-use crate::{Batch, Done, Failure, ForkJoin, Gathered, ShareFn, WorkFn, execute, gather};
+use crate::{
+    Batch, Done, Failure, ForkJoin, Gathered, ShareFn, WorkFn, execute, gather, message_id,
+};
 use crossbeam_channel::{Receiver, RecvTimeoutError, Sender, unbounded};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -14,6 +16,7 @@ struct Work<T, S> {
     batch: Batch<T>,
     shared: S,
     sent_at: Instant,
+    msg: u64,
 }
 
 pub struct ChannelPool<T, S, E> {
@@ -21,6 +24,8 @@ pub struct ChannelPool<T, S, E> {
     replies: Receiver<Done<T, E>>,
     threads: Vec<JoinHandle<()>>,
     share: ShareFn<S>,
+    /// Phases run so far, for message ids.
+    phases: u64,
 }
 
 /// How often the coordinator, while waiting, checks that the workers it waits on are alive.
@@ -40,7 +45,8 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> ChannelPool<T, S, 
                     .name(format!("sph2d-worker-{index}"))
                     .spawn(move || {
                         for msg in rx {
-                            let done = execute(index, &work, msg.batch, msg.shared, msg.sent_at);
+                            let done =
+                                execute(index, &work, msg.batch, msg.shared, msg.sent_at, msg.msg);
                             if reply_tx.send(done).is_err() {
                                 break;
                             }
@@ -54,6 +60,7 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> ChannelPool<T, S, 
             replies,
             threads,
             share,
+            phases: 0,
         })
     }
 }
@@ -73,12 +80,16 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> ForkJoin<T, S, E>
         let k = self.mailboxes.len();
         let expected = batches.len();
         let mut outstanding = vec![0usize; k];
+        self.phases += 1;
         for batch in batches {
             let worker = batch.index % k;
+            let msg = message_id(self.phases, batch.index);
+            tracing::info!(msg, kind = "send", worker);
             let work = Work {
                 batch,
                 shared: (self.share)(&shared),
                 sent_at: Instant::now(),
+                msg,
             };
             self.mailboxes[worker]
                 .send(work)

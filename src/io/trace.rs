@@ -1,0 +1,99 @@
+//! `--trace FILE.json`: a Chrome trace-event file for Perfetto or chrome://tracing.
+//!
+//! Recording is `tracing-chrome`'s: every thread is a track (the coordinator, each worker),
+//! every span a slice (a step, the grid rebuild, a phase's scatter and gather on the coordinator,
+//! each batch's work on its worker). The actor runtime also records an instant event at each
+//! end of every message (`send`/`receive`, `reply`/`gathered`, with the message id); when the run
+//! ends, [`Trace::finish`] joins each pair with a flow event, the arrow Perfetto draws from
+//! sender to receiver. With no `--trace`, no subscriber is installed and each span or event costs
+//! one check of a static flag.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use tracing_subscriber::prelude::*;
+
+pub struct Trace {
+    guard: tracing_chrome::FlushGuard,
+    path: PathBuf,
+}
+
+impl Trace {
+    /// Starts recording into `path` for the rest of the process.
+    pub fn start(path: &Path) -> std::io::Result<Self> {
+        let file = std::fs::File::create(path)?;
+        let (layer, guard) = tracing_chrome::ChromeLayerBuilder::new()
+            .writer(std::io::BufWriter::new(file))
+            .include_args(true)
+            .include_locations(false)
+            .build();
+        tracing_subscriber::registry()
+            .with(layer)
+            .try_init()
+            .map_err(std::io::Error::other)?;
+        Ok(Self {
+            guard,
+            path: path.to_owned(),
+        })
+    }
+
+    /// Flushes the trace and adds a flow event for every message.
+    pub fn finish(self) -> std::io::Result<()> {
+        drop(self.guard);
+        let text = std::fs::read_to_string(&self.path)?;
+        let mut events: Vec<serde_json::Value> =
+            serde_json::from_str(&text).map_err(std::io::Error::other)?;
+        // Name each message event by its kind (`send`, `receive`, …) rather than its source line.
+        for e in &mut events {
+            if let Some((_, kind)) = message_end(e) {
+                e["name"] = kind.into();
+            }
+        }
+        let flows = flow_events(&events);
+        events.extend(flows);
+        super::write_atomically(&self.path, |out| {
+            serde_json::to_writer(&mut *out, &events)?;
+            out.write_all(b"\n")
+        })
+    }
+}
+
+/// The message id and kind of a message event. `tracing-chrome` records field values as text,
+/// strings in their debug form (quoted).
+fn message_end(e: &serde_json::Value) -> Option<(u64, String)> {
+    let args = &e["args"];
+    let msg = args["msg"].as_str()?.parse().ok()?;
+    let kind = args["kind"].as_str()?.trim_matches('"').to_string();
+    Some((msg, kind))
+}
+
+/// For each message, a flow from its `send` to its `receive` and from its `reply` to its
+/// `gathered` instant event.
+fn flow_events(events: &[serde_json::Value]) -> Vec<serde_json::Value> {
+    use std::collections::HashMap;
+    let mut ends: HashMap<(u64, String), &serde_json::Value> = HashMap::new();
+    for e in events {
+        if let Some(key) = message_end(e) {
+            ends.insert(key, e);
+        }
+    }
+    let mut flows = Vec::new();
+    for ((msg, kind), start) in &ends {
+        let (msg, kind) = (*msg, kind.as_str());
+        let (finish_kind, lane, name) = match kind {
+            "send" => ("receive", 0, "batch"),
+            "reply" => ("gathered", 1, "reply"),
+            _ => continue,
+        };
+        let Some(finish) = ends.get(&(msg, finish_kind.to_string())) else {
+            continue;
+        };
+        let id = msg * 2 + lane;
+        for (phase, e) in [("s", start), ("f", finish)] {
+            flows.push(serde_json::json!({
+                "name": name, "cat": "message", "ph": phase, "id": id,
+                "ts": e["ts"], "pid": e["pid"], "tid": e["tid"], "bp": "e",
+            }));
+        }
+    }
+    flows
+}

@@ -1,0 +1,69 @@
+//! `--trace` writes a Chrome trace: a track per actor, a span per phase per step per batch,
+//! and a flow (an arrow) for every message, both ways.
+use std::collections::HashMap;
+use std::process::Command;
+
+#[test]
+fn the_trace_has_actor_tracks_phase_spans_and_message_flows() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("trace.json");
+    let (steps, workers, batches) = (4, 2, 3);
+    let o = Command::new(env!("CARGO_BIN_EXE_sph2d"))
+        .args([
+            "run",
+            "--particles",
+            "500",
+            "--steps",
+            &steps.to_string(),
+            "--backend",
+            "channels",
+        ])
+        .args([
+            "--workers",
+            &workers.to_string(),
+            "--batches",
+            &batches.to_string(),
+            "-q",
+        ])
+        .args(["--trace", path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let events: Vec<serde_json::Value> =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let names: Vec<&str> = events
+        .iter()
+        .filter(|e| e["ph"] == "M")
+        .filter_map(|e| e["args"]["name"].as_str())
+        .collect();
+    for w in 0..workers {
+        assert!(
+            names.contains(&format!("sph2d-worker-{w}").as_str()),
+            "{names:?}"
+        );
+    }
+    let count = |name: &str, ph: &str| {
+        events
+            .iter()
+            .filter(|e| e["name"] == name && e["ph"] == ph)
+            .count()
+    };
+    assert_eq!(count("density+pressure", "B"), steps * batches);
+    assert_eq!(count("forces+integration", "B"), steps * batches);
+    assert_eq!(count("step", "B"), steps);
+    // Every message has its arrow out and back: 2 phases × batches × steps messages.
+    let messages = 2 * batches * steps;
+    let mut flows: HashMap<u64, Vec<&str>> = HashMap::new();
+    for e in events.iter().filter(|e| e["cat"] == "message") {
+        flows
+            .entry(e["id"].as_u64().unwrap())
+            .or_default()
+            .push(e["ph"].as_str().unwrap());
+    }
+    assert_eq!(flows.len(), 2 * messages);
+    assert!(
+        flows
+            .values()
+            .all(|phases| phases.contains(&"s") && phases.contains(&"f"))
+    );
+}
