@@ -7,6 +7,7 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_m
 use sph2d::backend::{BackendConfig, BackendKind, SnapshotMode};
 use sph2d::scenario::{self, Resolution, ScenarioKind};
 use sph2d::sim::Simulation;
+use sph2d::solver::{Phase, Snapshot, StepContext};
 use std::time::Duration;
 
 /// A dam break warmed up for 20 steps, so the particles are no longer on their lattice.
@@ -48,7 +49,7 @@ fn steps(c: &mut Criterion) {
             config(BackendKind::Actix, 2, SnapshotMode::Copy),
         ),
     ];
-    for particles in [400u64, 10_000, 100_000] {
+    for particles in [400u64, 1_000, 10_000, 100_000] {
         for (name, cfg) in &backends {
             let mut sim = warm(particles, cfg);
             group.throughput(Throughput::Elements(sim.particles().len() as u64));
@@ -60,5 +61,42 @@ fn steps(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, steps);
+/// The two phase functions alone, on one thread, against a snapshot of a warmed-up dam break.
+fn phases(c: &mut Criterion) {
+    let mut group = c.benchmark_group("phase");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(3))
+        .warm_up_time(Duration::from_secs(1));
+    for particles in [1_000u64, 10_000, 100_000] {
+        let sim = warm(particles, &config(BackendKind::Seq, 1, SnapshotMode::Arc));
+        let world = sim.world();
+        let mut grid = world.boundary.grid.clone();
+        let mut sorted = Vec::new();
+        grid.sort(sim.particles(), |p| p.position_m, &mut sorted);
+        let snapshot = Snapshot {
+            particles: sorted,
+            grid,
+        };
+        let ctx = StepContext {
+            step: 20,
+            dt_s: sim.last_dt_s(),
+        };
+        let mut out = snapshot.particles.clone();
+        group.throughput(Throughput::Elements(out.len() as u64));
+        for (name, phase) in [
+            ("density", Phase::DensityPressure),
+            ("forces", Phase::ForcesIntegration),
+        ] {
+            group.bench_function(BenchmarkId::new(name, particles), |b| {
+                b.iter(|| {
+                    sph2d::solver::run_phase(phase, &mut out, 0, &snapshot, world, ctx).unwrap()
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, phases, steps);
 criterion_main!(benches);

@@ -56,6 +56,22 @@ impl Simulation {
         })
     }
 
+    /// Continues from a checkpoint: `particles` in their snapshot order, as saved.
+    pub fn restore(
+        setup: &Setup,
+        config: &BackendConfig,
+        fixed_dt_s: Option<f32>,
+        particles: Vec<Particle>,
+        (steps, time_s, last_dt_s): (u64, f64, f32),
+    ) -> std::io::Result<Self> {
+        let mut sim = Self::new(setup, config, fixed_dt_s)?;
+        Arc::make_mut(&mut sim.snapshot).particles = particles;
+        sim.steps = steps;
+        sim.time_s = time_s;
+        sim.last_dt_s = last_dt_s;
+        Ok(sim)
+    }
+
     /// Advances one time step.
     pub fn step(&mut self) -> Result<(), StepError> {
         let _step = tracing::info_span!("step", step = self.steps).entered();

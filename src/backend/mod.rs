@@ -11,12 +11,12 @@ pub use sequential::SequentialBackend;
 
 use crate::particle::Particle;
 use crate::solver::{ParticleFault, Phase, Snapshot, StepContext, World};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use std::time::Duration;
 
 /// The backends `--backend` names.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum BackendKind {
     /// One thread, one batch.
@@ -41,7 +41,7 @@ impl BackendKind {
 }
 
 /// How the actor backends hand the snapshot to each worker.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SnapshotMode {
     /// One immutable snapshot shared by reference count (Pony's `val`).

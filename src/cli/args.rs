@@ -18,6 +18,14 @@ pub struct Cli {
 pub enum Command {
     /// Run a scenario and report on it.
     Run(RunArgs),
+    /// Continue a run from a checkpoint, bit for bit, with the same outputs.
+    Resume(ResumeArgs),
+    /// Draw one saved state or checkpoint as PNG.
+    Render(RenderArgs),
+    /// List the scenario presets.
+    Scenarios,
+    /// Print a complete, commented config file for a scenario (for `run --config`).
+    Config(ConfigArgs),
     /// Plot a dam-break run's front position against the experiments, as SVG.
     PlotFront(PlotFrontArgs),
     /// Measure steps/s of backends, particle counts, workers, batches and snapshot modes.
@@ -30,11 +38,15 @@ impl Default for Command {
     }
 }
 
-#[derive(Debug, Args, Clone)]
+#[derive(Debug, Args, Clone, Default)]
 pub struct RunArgs {
-    /// The scenario preset.
-    #[arg(long, value_enum, default_value_t = ScenarioKind::DamBreak)]
-    pub scenario: ScenarioKind,
+    /// A TOML file describing the run (`sph2d config` prints one); options override it.
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+
+    /// The scenario preset [default: dam-break].
+    #[arg(long, value_enum)]
+    pub scenario: Option<ScenarioKind>,
 
     /// Approximate number of fluid particles [default: 10000].
     #[arg(long, conflicts_with = "spacing")]
@@ -57,22 +69,8 @@ pub struct RunArgs {
     #[arg(long, value_name = "SECONDS")]
     pub dt: Option<f64>,
 
-    /// Who computes the batches.
-    #[arg(long, value_enum, default_value_t = BackendKind::Actix)]
-    pub backend: BackendKind,
-
-    /// Worker threads (actors) for the parallel backends [default: the cores].
-    #[arg(long)]
-    pub workers: Option<usize>,
-
-    /// Batches per phase for the parallel backends [default: one per worker].
-    #[arg(long)]
-    pub batches: Option<usize>,
-
-    /// How actor workers get the snapshot: shared by `Arc`, or a deep copy each
-    /// (the seed report's Pony approach, for measuring its cost).
-    #[arg(long, value_enum, default_value_t = SnapshotMode::Arc)]
-    pub snapshot: SnapshotMode,
+    #[command(flatten)]
+    pub backend: BackendArgs,
 
     /// Write run.json and series.csv into this folder (created if missing).
     #[arg(long, value_name = "DIR")]
@@ -87,30 +85,122 @@ pub struct RunArgs {
     #[arg(long, value_name = "FILE.json")]
     pub trace: Option<PathBuf>,
 
+    /// Write PNG frames into this folder, every --every seconds of simulated time.
+    #[arg(long, value_name = "DIR")]
+    pub frames: Option<PathBuf>,
+
+    /// Simulated time between frames, VTK and CSV particle files [default: 0.01].
+    #[arg(long, value_name = "SECONDS")]
+    pub every: Option<f64>,
+
+    /// What the frames' colours show [default: speed].
+    #[arg(long, value_enum)]
+    pub color: Option<crate::render::ColorBy>,
+
+    /// Write an animated GIF of the frames.
+    #[arg(long, value_name = "FILE.gif")]
+    pub gif: Option<PathBuf>,
+
+    /// Write VTK files for ParaView (one .vtp per output time and a .pvd collection).
+    #[arg(long, value_name = "DIR")]
+    pub vtk: Option<PathBuf>,
+
+    /// Write the particles as CSV (one file per output time), for pandas.
+    #[arg(long, value_name = "DIR")]
+    pub csv_particles: Option<PathBuf>,
+
+    /// Write a checkpoint into OUT/checkpoints every this much simulated time (needs --out).
+    #[arg(long, value_name = "SECONDS")]
+    pub checkpoint_every: Option<f64>,
+
     /// No progress bar and no summary.
     #[arg(long, short)]
     pub quiet: bool,
 }
 
-impl Default for RunArgs {
-    fn default() -> Self {
-        Self {
-            scenario: ScenarioKind::DamBreak,
-            particles: None,
-            spacing: None,
-            until: None,
-            steps: None,
-            dt: None,
-            backend: BackendKind::Actix,
-            workers: None,
-            batches: None,
-            snapshot: SnapshotMode::Arc,
-            out: None,
-            save_state: None,
-            trace: None,
-            quiet: false,
-        }
-    }
+/// Who computes, and how: shared by `run` and `resume`.
+#[derive(Debug, Args, Clone, Default)]
+pub struct BackendArgs {
+    /// Who computes the batches [default: actix].
+    #[arg(long, value_enum)]
+    pub backend: Option<BackendKind>,
+
+    /// Worker threads (actors) for the parallel backends [default: the cores].
+    #[arg(long)]
+    pub workers: Option<usize>,
+
+    /// Batches per phase for the parallel backends [default: one per worker].
+    #[arg(long)]
+    pub batches: Option<usize>,
+
+    /// How actor workers get the snapshot: shared by `Arc`, or a deep copy each
+    /// (the seed report's Pony approach, for measuring its cost) [default: arc].
+    #[arg(long, value_enum)]
+    pub snapshot: Option<SnapshotMode>,
+}
+
+/// `sph2d resume`: continue a run from a checkpoint, with the same outputs.
+#[derive(Debug, Args, Clone)]
+pub struct ResumeArgs {
+    /// A checkpoint written by `--checkpoint-every`.
+    pub checkpoint: PathBuf,
+
+    /// Run until this simulated time instead of the original target.
+    #[arg(long, value_name = "SECONDS", conflicts_with = "steps")]
+    pub until: Option<f64>,
+
+    /// Run until this many steps in all instead of the original target.
+    #[arg(long)]
+    pub steps: Option<u64>,
+
+    #[command(flatten)]
+    pub backend: BackendArgs,
+
+    /// Write run.json and series.csv here instead of the original folder.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+
+    /// Write the final state here.
+    #[arg(long, value_name = "FILE")]
+    pub save_state: Option<PathBuf>,
+
+    /// No progress bar and no summary.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// `sph2d render`: one picture of a saved state or checkpoint.
+#[derive(Debug, Args, Clone)]
+pub struct RenderArgs {
+    /// A state file (`--save-state`) or a checkpoint.
+    pub state: PathBuf,
+
+    /// The PNG to write.
+    #[arg(long, short, value_name = "FILE.png")]
+    pub output: PathBuf,
+
+    /// For a state file: the scenario it was run with [default: dam-break].
+    #[arg(long, value_enum)]
+    pub scenario: Option<ScenarioKind>,
+
+    /// For a state file: its --particles [default: 10000].
+    #[arg(long, conflicts_with = "spacing")]
+    pub particles: Option<u64>,
+
+    /// For a state file: its --spacing.
+    #[arg(long, value_name = "METRES")]
+    pub spacing: Option<f64>,
+
+    /// What the colours show.
+    #[arg(long, value_enum, default_value_t)]
+    pub color: crate::render::ColorBy,
+}
+
+/// `sph2d config`: print a complete, commented configuration file.
+#[derive(Debug, Args, Clone)]
+pub struct ConfigArgs {
+    #[arg(long, value_enum, default_value_t = ScenarioKind::DamBreak)]
+    pub scenario: ScenarioKind,
 }
 
 #[derive(Debug, Args, Clone)]

@@ -5,7 +5,10 @@ mod bench;
 mod plot;
 mod run;
 
-pub use args::{BenchArgs, Cli, Command, PlotFrontArgs, RunArgs};
+pub use args::{
+    BackendArgs, BenchArgs, Cli, Command, ConfigArgs, PlotFrontArgs, RenderArgs, ResumeArgs,
+    RunArgs,
+};
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -31,6 +34,16 @@ pub fn main() -> ExitCode {
     };
     let result = match cli.command.unwrap_or_default() {
         Command::Run(args) => run::run(&args),
+        Command::Resume(args) => run::resume(&args),
+        Command::Render(args) => run::render(&args),
+        Command::Scenarios => {
+            run::scenarios();
+            Ok(())
+        }
+        Command::Config(args) => {
+            print!("{}", crate::config::template(args.scenario));
+            Ok(())
+        }
         Command::PlotFront(args) => plot::plot_front(&args),
         Command::Bench(args) => bench::bench(&args),
     };

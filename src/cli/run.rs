@@ -1,46 +1,30 @@
-//! `sph2d run`: check every input first, then run with a progress bar, writing as it goes.
+//! `sph2d run`, `resume`, `render` and `scenarios`: turn options (and a config file) into a
+//! [`RunSpec`], drive a [`Runner`] with a progress bar, and report.
 
-use super::{CliError, RunArgs};
-use crate::backend::BackendConfig;
-use crate::diagnostics::Diagnostics;
-use crate::io::run_info::{RunInfo, RunSummary};
-use crate::io::series::SeriesWriter;
-use crate::scenario::{self, Resolution, Setup};
-use crate::sim::Simulation;
+use super::{BackendArgs, CliError, RenderArgs, ResumeArgs, RunArgs};
+use crate::backend::{BackendConfig, BackendKind, SnapshotMode};
+use crate::config::Settings;
+use crate::io::run_info::RunSummary;
+use crate::render::ColorBy;
+use crate::runner::{Ending, OutputSpec, ResumeChanges, RunError, RunSpec, Runner, Target};
+use crate::scenario::{Resolution, ScenarioKind};
 use indicatif::{ProgressBar, ProgressStyle};
-use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 /// The main job's resolution.
 pub const DEFAULT_PARTICLES: u64 = 10_000;
-/// Rows a run writes to series.csv, at least.
-const SERIES_ROWS: u64 = 400;
+/// Simulated time between frames and particle files, unless --every says otherwise.
+pub const DEFAULT_EVERY_S: f64 = 0.01;
 
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
-/// When a run ends.
-#[derive(Clone, Copy, Debug)]
-enum Target {
-    Until(f64),
-    Steps(u64),
-}
-
-impl Target {
-    fn reached(self, sim: &Simulation) -> bool {
-        match self {
-            Target::Until(t) => sim.time_s() >= t,
-            Target::Steps(n) => sim.steps() >= n,
+impl From<RunError> for CliError {
+    fn from(e: RunError) -> Self {
+        match e {
+            RunError::Usage(m) => CliError::Usage(m),
+            RunError::Failed(m) => CliError::Failed(m),
         }
-    }
-
-    /// Progress from 0 to 1.
-    fn fraction(self, sim: &Simulation) -> f64 {
-        match self {
-            Target::Until(t) => sim.time_s() / t,
-            Target::Steps(n) => sim.steps() as f64 / n as f64,
-        }
-        .min(1.0)
     }
 }
 
@@ -54,179 +38,121 @@ fn positive(name: &str, value: f64, unit: &str) -> Result<f64, CliError> {
     }
 }
 
-/// Everything `run` needs, checked.
-struct Plan {
-    setup: Setup,
-    backend: BackendConfig,
-    target: Target,
-    fixed_dt_s: Option<f32>,
+fn target(steps: Option<u64>, until: Option<f64>) -> Result<Option<Target>, CliError> {
+    Ok(match (steps, until) {
+        (Some(0), _) => return Err(CliError::Usage("--steps must be at least 1".into())),
+        (Some(n), _) => Some(Target::Steps(n)),
+        (None, Some(t)) => Some(Target::Until(positive("--until", t, "seconds")?)),
+        (None, None) => None,
+    })
 }
 
-fn plan(args: &RunArgs) -> Result<Plan, CliError> {
-    let resolution = match (args.particles, args.spacing) {
-        (_, Some(s)) => Resolution::Spacing(positive("--spacing", s, "metres")? as f32),
-        (Some(n), None) => Resolution::Particles(n),
-        (None, None) => Resolution::Particles(DEFAULT_PARTICLES),
-    };
-    let setup = scenario::build(args.scenario, resolution, args.scenario.physics())
-        .map_err(|e| CliError::Usage(e.to_string()))?;
-    let target = match (args.steps, args.until) {
-        (Some(0), _) => return Err(CliError::Usage("--steps must be at least 1".into())),
-        (Some(n), _) => Target::Steps(n),
-        (None, Some(t)) => Target::Until(positive("--until", t, "seconds")?),
-        (None, None) => Target::Until(setup.geometry.default_until_s),
-    };
-    let fixed_dt_s = args
-        .dt
-        .map(|dt| positive("--dt", dt, "seconds").map(|dt| dt as f32))
-        .transpose()?;
+fn backend(args: &BackendArgs, file: &Settings) -> Result<BackendConfig, CliError> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let workers = args.workers.unwrap_or(cores);
+    let workers = args.workers.or(file.workers).unwrap_or(cores);
     if !(1..=1024).contains(&workers) {
         return Err(CliError::Usage(format!(
             "--workers must be between 1 and 1024, got {workers}"
         )));
     }
-    if args.batches == Some(0) {
+    let batches = args.batches.or(file.batches);
+    if batches == Some(0) {
         return Err(CliError::Usage("--batches must be at least 1".into()));
     }
-    Ok(Plan {
-        setup,
-        backend: BackendConfig {
-            kind: args.backend,
-            workers,
-            batches: args.batches,
-            snapshot: args.snapshot,
-        },
-        target,
-        fixed_dt_s,
+    Ok(BackendConfig {
+        kind: args.backend.or(file.backend).unwrap_or(BackendKind::Actix),
+        workers,
+        batches,
+        snapshot: args.snapshot.or(file.snapshot).unwrap_or(SnapshotMode::Arc),
     })
 }
 
-/// The output files, opened before the run starts.
-struct Outputs {
-    dir: Option<PathBuf>,
-    series: Option<SeriesWriter>,
-    info: RunInfo,
-}
-
-impl Outputs {
-    fn open(args: &RunArgs, plan: &Plan) -> Result<Self, CliError> {
-        for path in args.save_state.iter().chain(&args.trace) {
-            crate::io::check_writable(path)
-                .map_err(|e| CliError::Usage(format!("cannot write {}: {e}", path.display())))?;
-        }
-        let info = RunInfo::new(&plan.setup, &plan.backend, plan.fixed_dt_s);
-        let Some(dir) = args.out.clone() else {
-            return Ok(Self {
-                dir: None,
-                series: None,
-                info,
-            });
-        };
-        let unwritable =
-            |e: std::io::Error| CliError::Usage(format!("cannot write to {}: {e}", dir.display()));
-        std::fs::create_dir_all(&dir).map_err(unwritable)?;
-        let series = SeriesWriter::create(&dir.join("series.csv")).map_err(unwritable)?;
-        if let Err(e) = info.write(&dir.join("run.json")) {
-            let _ = std::fs::remove_file(dir.join("series.csv"));
-            return Err(unwritable(e));
-        }
-        Ok(Self {
-            dir: Some(dir),
-            series: Some(series),
-            info,
-        })
-    }
-
-    fn row(&mut self, sim: &Simulation) -> Result<Diagnostics, CliError> {
-        let d = Diagnostics::measure(sim.particles(), sim.world());
-        if let Some(series) = &mut self.series {
-            series
-                .row(sim.steps(), sim.time_s(), sim.last_dt_s(), &d)
-                .map_err(|e| CliError::Failed(format!("cannot write series.csv: {e}")))?;
-        }
-        Ok(d)
-    }
-
-    fn finish(&mut self, summary: RunSummary) -> Result<(), CliError> {
-        self.info.summary = Some(summary);
-        if let Some(dir) = &self.dir {
-            self.info
-                .write(&dir.join("run.json"))
-                .map_err(|e| CliError::Failed(format!("cannot write run.json: {e}")))?;
-        }
-        Ok(())
-    }
+/// The run the options describe: options first, then the config file, then the preset.
+fn spec(args: &RunArgs, file: &Settings) -> Result<RunSpec, CliError> {
+    let scenario = args
+        .scenario
+        .or(file.scenario)
+        .unwrap_or(ScenarioKind::DamBreak);
+    let resolution = match (args.particles, args.spacing) {
+        (_, Some(s)) => Resolution::Spacing(positive("--spacing", s, "metres")? as f32),
+        (Some(n), None) => Resolution::Particles(n),
+        (None, None) => match (file.particles, file.spacing_m) {
+            (_, Some(s)) => Resolution::Spacing(s as f32),
+            (Some(n), None) => Resolution::Particles(n),
+            (None, None) => Resolution::Particles(DEFAULT_PARTICLES),
+        },
+    };
+    let geometry = file
+        .geometry(scenario.geometry())
+        .map_err(CliError::Usage)?;
+    let default_until = geometry.default_until_s;
+    let fixed_dt_s = match args.dt {
+        Some(dt) => Some(positive("--dt", dt, "seconds")? as f32),
+        None => file.dt_s.map(|dt| dt as f32),
+    };
+    let every_s = match args.every {
+        Some(e) => positive("--every", e, "seconds")?,
+        None => file
+            .output
+            .every_s
+            .as_ref()
+            .map_or(DEFAULT_EVERY_S, |e| *e.get_ref()),
+    };
+    let checkpoint_every_s = match args.checkpoint_every {
+        Some(c) => Some(positive("--checkpoint-every", c, "seconds")?),
+        None => file
+            .output
+            .checkpoint_every_s
+            .as_ref()
+            .map(|c| *c.get_ref()),
+    };
+    let o = &file.output;
+    Ok(RunSpec {
+        scenario,
+        physics: file.physics.apply(scenario.physics()),
+        geometry,
+        resolution,
+        target: target(args.steps, args.until)?
+            .or(file.steps.map(Target::Steps))
+            .or(file.until_s.map(Target::Until))
+            .unwrap_or(Target::Until(default_until)),
+        fixed_dt_s,
+        outputs: OutputSpec {
+            out: args.out.clone().or(o.out.clone()),
+            save_state: args.save_state.clone().or(o.save_state.clone()),
+            frames: args.frames.clone().or(o.frames.clone()),
+            color: args.color.or(o.color).unwrap_or(ColorBy::Speed),
+            gif: args.gif.clone().or(o.gif.clone()),
+            vtk: args.vtk.clone().or(o.vtk.clone()),
+            csv_particles: args.csv_particles.clone().or(o.csv_particles.clone()),
+            every_s,
+            checkpoint_every_s,
+        },
+    })
 }
 
 pub fn run(args: &RunArgs) -> Result<(), CliError> {
-    let plan = plan(args)?;
-    let mut outputs = Outputs::open(args, &plan)?;
+    let file = match &args.config {
+        Some(path) => crate::config::load(path).map_err(|e| CliError::Usage(e.to_string()))?,
+        None => Settings::default(),
+    };
+    let spec = spec(args, &file)?;
+    let backend = backend(&args.backend, &file)?;
+    let trace_path = args.trace.clone().or(file.output.trace.clone());
+    if let Some(path) = &trace_path {
+        crate::io::check_writable(path)
+            .map_err(|e| CliError::Usage(format!("cannot write {}: {e}", path.display())))?;
+    }
+    let runner = Runner::new(spec, backend)?;
     let trace =
-        match &args.trace {
+        match &trace_path {
             Some(path) => Some(crate::io::trace::Trace::start(path).map_err(|e| {
                 CliError::Failed(format!("cannot trace to {}: {e}", path.display()))
             })?),
             None => None,
         };
-    let mut sim = Simulation::new(&plan.setup, &plan.backend, plan.fixed_dt_s).map_err(|e| {
-        CliError::Failed(format!(
-            "cannot start the {} backend: {e}",
-            plan.backend.kind.name()
-        ))
-    })?;
-    // A second handler cannot be installed in the same process; the first one serves.
-    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
-
-    let bar = progress_bar(args.quiet);
-    let start = Instant::now();
-    let mut max_density_error = 0.0f32;
-    let mut next_row = 0.0f64;
-    let row_interval = 1.0 / SERIES_ROWS as f64;
-    let mut last_draw = Instant::now();
-    let mut last_row = outputs.row(&sim)?;
-    let mut interrupted = false;
-    let mut failure = None;
-    while !plan.target.reached(&sim) {
-        if INTERRUPTED.load(Ordering::SeqCst) {
-            interrupted = true;
-            break;
-        }
-        if let Err(e) = sim.step() {
-            failure = Some(e);
-            break;
-        }
-        let fraction = plan.target.fraction(&sim);
-        if fraction >= next_row || plan.target.reached(&sim) {
-            next_row = (fraction / row_interval).floor() * row_interval + row_interval;
-            last_row = outputs.row(&sim)?;
-            max_density_error = max_density_error.max(last_row.max_density_error);
-        }
-        if last_draw.elapsed() > Duration::from_millis(100) {
-            last_draw = Instant::now();
-            bar.set_position((fraction * 1000.0) as u64);
-            let rate = sim.steps() as f64 / start.elapsed().as_secs_f64();
-            bar.set_message(format!("t = {:.4} s, {rate:.0} steps/s", sim.time_s()));
-        }
-    }
-    bar.finish_and_clear();
-    let wall = start.elapsed().as_secs_f64();
-    let steps_per_s = sim.steps() as f64 / wall.max(1e-9);
-    let summary = RunSummary {
-        steps: sim.steps(),
-        simulated_time_s: sim.time_s(),
-        wall_time_s: wall,
-        steps_per_s,
-        particle_steps_per_s: steps_per_s * sim.particles().len() as f64,
-        max_density_error,
-        outside_particles: last_row.outside,
-        interrupted,
-    };
-    outputs.finish(summary.clone())?;
-    let result = finish_run(args, &plan, &sim, &summary, failure, interrupted);
-    drop(sim); // joins the workers, so every span is closed before the trace is written
-    if let (Some(trace), Some(path)) = (trace, &args.trace) {
+    let result = drive(runner, args.quiet);
+    if let (Some(trace), Some(path)) = (trace, &trace_path) {
         trace
             .finish()
             .map_err(|e| CliError::Failed(format!("cannot write {}: {e}", path.display())))?;
@@ -234,29 +160,47 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
     result
 }
 
-/// Reports how the run ended and writes the final state of one that completed.
-fn finish_run(
-    args: &RunArgs,
-    plan: &Plan,
-    sim: &Simulation,
-    summary: &RunSummary,
-    failure: Option<crate::sim::StepError>,
-    interrupted: bool,
-) -> Result<(), CliError> {
-    if let Some(e) = failure {
-        return Err(CliError::Failed(format!("the run stopped at {e}")));
+pub fn resume(args: &ResumeArgs) -> Result<(), CliError> {
+    let backend = backend(&args.backend, &Settings::default())?;
+    let changes = ResumeChanges {
+        target: target(args.steps, args.until)?,
+        out: args.out.clone(),
+        save_state: args.save_state.clone(),
+    };
+    drive(
+        Runner::resume(&args.checkpoint, backend, changes)?,
+        args.quiet,
+    )
+}
+
+/// Runs to the end with a progress bar; reports, and maps the ending to an exit status.
+/// The runner (and with it every worker thread) is dropped before this returns.
+fn drive(mut runner: Runner, quiet: bool) -> Result<(), CliError> {
+    // A second handler cannot be installed in the same process; the first one serves.
+    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
+    let bar = progress_bar(quiet);
+    let start = Instant::now();
+    let first_step = runner.sim.steps();
+    let mut last_draw = Instant::now();
+    let (ending, summary) = runner.run(&INTERRUPTED, &mut |sim, fraction| {
+        if last_draw.elapsed() > Duration::from_millis(100) {
+            last_draw = Instant::now();
+            bar.set_position((fraction * 1000.0) as u64);
+            let rate = (sim.steps() - first_step) as f64 / start.elapsed().as_secs_f64();
+            bar.set_message(format!("t = {:.4} s, {rate:.0} steps/s", sim.time_s()));
+        }
+    })?;
+    bar.finish_and_clear();
+    match ending {
+        Ending::Failed(e) => Err(CliError::Failed(format!("the run stopped at {e}"))),
+        Ending::Interrupted => Err(CliError::Interrupted),
+        Ending::Finished => {
+            if !quiet {
+                print_summary(&runner, &summary);
+            }
+            Ok(())
+        }
     }
-    if interrupted {
-        return Err(CliError::Interrupted);
-    }
-    if let Some(path) = &args.save_state {
-        crate::io::state::write(path, sim.steps(), sim.time_s(), &sim.particles_by_id())
-            .map_err(|e| CliError::Failed(format!("cannot write {}: {e}", path.display())))?;
-    }
-    if !args.quiet {
-        print_summary(plan, sim, summary);
-    }
-    Ok(())
 }
 
 fn progress_bar(quiet: bool) -> ProgressBar {
@@ -272,11 +216,11 @@ fn progress_bar(quiet: bool) -> ProgressBar {
     bar
 }
 
-fn print_summary(plan: &Plan, sim: &Simulation, s: &RunSummary) {
-    let b = &plan.backend;
+fn print_summary(runner: &Runner, s: &RunSummary) {
+    let (b, sim) = (&runner.backend, &runner.sim);
     println!(
         "{} on {} ({} workers, {} batches, {:?} snapshot): {} fluid + {} boundary particles",
-        plan.setup.kind.name(),
+        runner.spec.scenario.name(),
         b.kind.name(),
         b.workers(),
         b.batches(),
@@ -305,4 +249,66 @@ fn print_summary(plan: &Plan, sim: &Simulation, s: &RunSummary) {
         per_step(c.forces.busy_max),
         per_step(c.forces.overhead()),
     );
+}
+
+pub fn render(args: &RenderArgs) -> Result<(), CliError> {
+    crate::io::check_writable(&args.output)
+        .map_err(|e| CliError::Usage(format!("cannot write {}: {e}", args.output.display())))?;
+    let checkpoint = crate::io::checkpoint::read::<crate::runner::CheckpointHeader>(&args.state);
+    let (setup, particles, time_s) = match checkpoint {
+        Ok(c) => (c.header.spec.build()?, c.particles, c.time_s),
+        Err(crate::io::checkpoint::CheckpointError::NotACheckpoint(_)) => {
+            let state =
+                crate::io::state::read(&args.state).map_err(|e| CliError::Usage(e.to_string()))?;
+            let kind = args.scenario.unwrap_or(ScenarioKind::DamBreak);
+            let resolution = match (args.particles, args.spacing) {
+                (_, Some(s)) => Resolution::Spacing(positive("--spacing", s, "metres")? as f32),
+                (n, None) => Resolution::Particles(n.unwrap_or(DEFAULT_PARTICLES)),
+            };
+            let setup = crate::scenario::build(kind, resolution, kind.physics())
+                .map_err(|e| CliError::Usage(e.to_string()))?;
+            if setup.particles.len() != state.particles.len() {
+                return Err(CliError::Usage(format!(
+                    "{} holds {} particles, but {} at this resolution has {}: pass the run's --scenario and --particles or --spacing",
+                    args.state.display(),
+                    state.particles.len(),
+                    kind.name(),
+                    setup.particles.len()
+                )));
+            }
+            (setup, state.particles, state.time_s)
+        }
+        Err(e) => return Err(CliError::Usage(e.to_string())),
+    };
+    let picture = crate::render::draw(&particles, &setup.world, time_s, args.color);
+    crate::render::write_png(&picture, &args.output)
+        .map_err(|e| CliError::Failed(format!("cannot write {}: {e}", args.output.display())))
+}
+
+pub fn scenarios() {
+    for kind in [
+        ScenarioKind::DamBreak,
+        ScenarioKind::Hydrostatic,
+        ScenarioKind::Drop,
+    ] {
+        let g = kind.geometry();
+        let what = match kind {
+            ScenarioKind::DamBreak => {
+                "a water column L = 0.146 m wide and 2L high collapses in a closed tank 4L × 3L (Martin & Moyce 1952; Koshizuka & Oka 1996)"
+            }
+            ScenarioKind::Hydrostatic => {
+                "water 0.1 m deep at rest in a tank 0.2 m wide: the pressure must be ρ0 g (H − y)"
+            }
+            ScenarioKind::Drop => "a 0.1 m block of water falls from 0.2 m into a pool 0.1 m deep",
+        };
+        println!(
+            "{:<12} {what}\n{:<12} tank {} m × {} m, {} block(s), runs to t = {} s by default",
+            kind.name(),
+            "",
+            g.tank_m.x,
+            g.tank_m.y,
+            g.blocks.len(),
+            g.default_until_s
+        );
+    }
 }

@@ -2,6 +2,8 @@
 //! (binary). Files that are written whole are written atomically: into a temporary file in the
 //! same folder, synced, then renamed, so a failed or interrupted write never leaves half a file.
 
+pub mod checkpoint;
+pub mod particles;
 pub mod run_info;
 pub mod series;
 pub mod state;

@@ -20,6 +20,30 @@ impl SeriesWriter {
         Ok(Self { out })
     }
 
+    /// Opens an existing series to continue it after step `steps`: rows of later steps (written
+    /// after the checkpoint by a run that then stopped) are dropped first.
+    pub fn resume(path: &Path, steps: u64) -> std::io::Result<Self> {
+        let text = std::fs::read_to_string(path)?;
+        let mut lines = text.lines();
+        if lines.next() != Some(HEADER) {
+            return Err(std::io::Error::other(format!(
+                "{} is not an sph2d series.csv of this version",
+                path.display()
+            )));
+        }
+        let kept: Vec<&str> = lines
+            .take_while(|l| l.split(',').next().and_then(|s| s.parse::<u64>().ok()) <= Some(steps))
+            .collect();
+        super::write_atomically(path, |out| {
+            writeln!(out, "{HEADER}")?;
+            kept.iter().try_for_each(|l| writeln!(out, "{l}"))
+        })?;
+        let file = std::fs::OpenOptions::new().append(true).open(path)?;
+        Ok(Self {
+            out: std::io::BufWriter::new(file),
+        })
+    }
+
     pub fn row(
         &mut self,
         step: u64,

@@ -19,7 +19,44 @@ use std::path::Path;
 pub const MAGIC: [u8; 8] = *b"SPH2DST\0";
 pub const VERSION: u32 = 1;
 const HEADER_BYTES: usize = 8 + 4 + 8 + 8 + 8;
-const RECORD_BYTES: usize = 4 + 8 * 4 + 4;
+/// Bytes of one particle record.
+pub const RECORD_BYTES: usize = 4 + 8 * 4 + 4;
+
+/// One particle's record: id; position, velocity, acceleration, density, pressure; wall contacts.
+pub fn encode(p: &Particle) -> [u8; RECORD_BYTES] {
+    let mut out = [0u8; RECORD_BYTES];
+    out[..4].copy_from_slice(&p.id.to_le_bytes());
+    let values = [
+        p.position_m.x,
+        p.position_m.y,
+        p.velocity_m_s.x,
+        p.velocity_m_s.y,
+        p.acceleration_m_s2.x,
+        p.acceleration_m_s2.y,
+        p.density_kg_m3,
+        p.pressure_pa,
+    ];
+    for (k, v) in values.iter().enumerate() {
+        out[4 + 4 * k..8 + 4 * k].copy_from_slice(&v.to_le_bytes());
+    }
+    out[36..].copy_from_slice(&p.wall_contacts.to_le_bytes());
+    out
+}
+
+/// The inverse of [`encode`], for a slice of exactly [`RECORD_BYTES`].
+pub fn decode(r: &[u8]) -> Particle {
+    let u32_at = |at: usize| u32::from_le_bytes([r[at], r[at + 1], r[at + 2], r[at + 3]]);
+    let f = |k: usize| f32::from_bits(u32_at(4 + 4 * k));
+    Particle {
+        id: u32_at(0),
+        position_m: Vec2::new(f(0), f(1)),
+        velocity_m_s: Vec2::new(f(2), f(3)),
+        acceleration_m_s2: Vec2::new(f(4), f(5)),
+        density_kg_m3: f(6),
+        pressure_pa: f(7),
+        wall_contacts: u32_at(36),
+    }
+}
 
 /// A saved state.
 #[derive(Clone, Debug, PartialEq)]
@@ -61,20 +98,7 @@ pub fn write(path: &Path, steps: u64, time_s: f64, particles: &[Particle]) -> st
         out.write_all(&steps.to_le_bytes())?;
         out.write_all(&time_s.to_le_bytes())?;
         for p in particles {
-            out.write_all(&p.id.to_le_bytes())?;
-            for v in [
-                p.position_m.x,
-                p.position_m.y,
-                p.velocity_m_s.x,
-                p.velocity_m_s.y,
-                p.acceleration_m_s2.x,
-                p.acceleration_m_s2.y,
-                p.density_kg_m3,
-                p.pressure_pa,
-            ] {
-                out.write_all(&v.to_le_bytes())?;
-            }
-            out.write_all(&p.wall_contacts.to_le_bytes())?;
+            out.write_all(&encode(p))?;
         }
         Ok(())
     })
@@ -95,7 +119,6 @@ pub fn read(path: &Path) -> Result<SavedState, StateError> {
     }
     let u32_at = |at: usize| u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap());
     let u64_at = |at: usize| u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap());
-    let f32_at = |at: usize| f32::from_le_bytes(bytes[at..at + 4].try_into().unwrap());
     let version = u32_at(8);
     if version != VERSION {
         return Err(StateError::Version {
@@ -115,20 +138,9 @@ pub fn read(path: &Path) -> Result<SavedState, StateError> {
             count,
         });
     }
-    let particles = (0..count as usize)
-        .map(|i| {
-            let at = HEADER_BYTES + i * RECORD_BYTES;
-            let f = |k: usize| f32_at(at + 4 + 4 * k);
-            Particle {
-                id: u32_at(at),
-                position_m: Vec2::new(f(0), f(1)),
-                velocity_m_s: Vec2::new(f(2), f(3)),
-                acceleration_m_s2: Vec2::new(f(4), f(5)),
-                density_kg_m3: f(6),
-                pressure_pa: f(7),
-                wall_contacts: u32_at(at + 36),
-            }
-        })
+    let particles = bytes[HEADER_BYTES..]
+        .chunks_exact(RECORD_BYTES)
+        .map(decode)
         .collect();
     Ok(SavedState {
         steps: u64_at(20),

@@ -14,10 +14,10 @@ use crate::kernel::{Poly6, Spiky, Viscosity};
 use crate::particle::Particle;
 use crate::solver::{Tait, World, timestep::TimeStepRule};
 use glam::Vec2;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The presets `sph2d run --scenario` knows.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ScenarioKind {
     /// The collapse of a water column (Martin & Moyce 1952; Koshizuka & Oka 1996).
@@ -61,7 +61,7 @@ impl ScenarioKind {
 }
 
 /// An axis-aligned rectangle of water, `min_m..max_m`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Block {
     pub min_m: Vec2,
     pub max_m: Vec2,
@@ -75,7 +75,7 @@ impl Block {
 }
 
 /// What a preset fixes: the tank, the water, and the speed the flow can reach.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Geometry {
     /// The length the spacing divides exactly (the dam break's column width L).
     pub base_length_m: f32,
@@ -89,7 +89,7 @@ pub struct Geometry {
 }
 
 /// The physical model's parameters (SI units).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Physics {
     pub rest_density_kg_m3: f32,
     pub gravity_m_s2: f32,
@@ -119,7 +119,7 @@ impl Default for Physics {
 }
 
 /// How fine to resolve the water.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Resolution {
     /// About this many fluid particles.
     Particles(u64),
@@ -161,7 +161,16 @@ pub fn build(
     resolution: Resolution,
     physics: Physics,
 ) -> Result<Setup, SetupError> {
-    let geometry = kind.geometry();
+    build_with(kind, kind.geometry(), resolution, physics)
+}
+
+/// Builds `kind` with its geometry replaced by `geometry` (from a config file).
+pub fn build_with(
+    kind: ScenarioKind,
+    geometry: Geometry,
+    resolution: Resolution,
+    physics: Physics,
+) -> Result<Setup, SetupError> {
     let fluid_area: f32 = geometry.blocks.iter().map(Block::area_m2).sum();
     let target_spacing = match resolution {
         Resolution::Particles(0) => {
