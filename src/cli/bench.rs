@@ -267,13 +267,12 @@ fn breakdown(rows: &[Row]) -> String {
     );
     let _ = writeln!(
         s,
-        "{:<9} {:<5} {:>7} {:>9} {:>7} {:>8} {:>9} {:>9} {:>8} {:>9} {:>9} {:>8}  per worker: busy/idle µs, msgs, KiB per step",
+        "{:<9} {:<5} {:>7} {:>9} {:>8} {:>9} {:>9} {:>8} {:>9} {:>9} {:>8}  per worker: busy/idle µs, msgs, KiB per step",
         "backend",
         "snap",
         "workers",
         "particles",
-        "dt",
-        "grid",
+        "grid+dt",
         "dens",
         "compute",
         "gather",

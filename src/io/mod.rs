@@ -27,6 +27,13 @@ pub fn write_atomically(
         write(&mut out)?;
         out.flush()?;
     }
+    // A temporary file is private (0600); the result is an ordinary file like any other.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        temp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644))?;
+    }
     temp.as_file().sync_all()?;
     temp.persist(path).map_err(|e| e.error)?;
     Ok(())
