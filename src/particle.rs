@@ -18,3 +18,20 @@ pub struct Particle {
     /// (see [`crate::boundary::Boundary::contact`]).
     pub wall_contacts: u32,
 }
+
+impl Particle {
+    /// The eight floating-point fields, in the order the state files store them: position x, y;
+    /// velocity x, y; acceleration x, y; density; pressure.
+    pub fn values(&self) -> [f32; 8] {
+        [
+            self.position_m.x,
+            self.position_m.y,
+            self.velocity_m_s.x,
+            self.velocity_m_s.y,
+            self.acceleration_m_s2.x,
+            self.acceleration_m_s2.y,
+            self.density_kg_m3,
+            self.pressure_pa,
+        ]
+    }
+}

@@ -32,6 +32,20 @@ fn us_per_step(d: Duration, steps: u64) -> f64 {
     d.as_secs_f64() * 1e6 / steps.max(1) as f64
 }
 
+/// The stages of a step, as the CSV and the breakdown list them: grid+dt; density wall,
+/// compute, gather; forces wall, compute, gather.
+fn stages(c: &crate::stats::StageCounters) -> [Duration; 7] {
+    [
+        c.grid,
+        c.density.wall,
+        c.density.busy_max,
+        c.density.gather,
+        c.forces.wall,
+        c.forces.busy_max,
+        c.forces.gather,
+    ]
+}
+
 fn check(name: &str, ok: bool, what: &str) -> Result<(), CliError> {
     if ok {
         Ok(())
@@ -185,7 +199,7 @@ fn csv_row(row: &Row) -> String {
     };
     let overhead = c.density.overhead() + c.forces.overhead();
     format!(
-        "{},{},{},{},{},{},{median},{min},{max},{},{},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{},{},{},{}",
+        "{},{},{},{},{},{},{median},{min},{max},{},{},{},{:.1},{:.1},{:.1},{},{},{},{}",
         row.config.kind.name(),
         snapshot_name(&row.config),
         row.config.workers(),
@@ -194,13 +208,9 @@ fn csv_row(row: &Row) -> String {
         row.steps,
         median * row.particles as f64,
         row.peak_rss_bytes.map_or(String::new(), |b| b.to_string()),
-        us_per_step(c.grid, steps),
-        us_per_step(c.density.wall, steps),
-        us_per_step(c.density.busy_max, steps),
-        us_per_step(c.density.gather, steps),
-        us_per_step(c.forces.wall, steps),
-        us_per_step(c.forces.busy_max, steps),
-        us_per_step(c.forces.gather, steps),
+        stages(c)
+            .map(|d| format!("{:.1}", us_per_step(d, steps)))
+            .join(","),
         us_per_step(overhead, steps),
         (c.density.messages() + c.forces.messages()) as f64 / steps.max(1) as f64,
         (c.density.bytes() + c.forces.bytes()) as f64 / steps.max(1) as f64,
@@ -298,18 +308,17 @@ fn breakdown(rows: &[Row]) -> String {
             .collect();
         let _ = writeln!(
             s,
-            "{:<9} {:<5} {:>7} {:>9} {:>8.1} {:>9.1} {:>9.1} {:>8.1} {:>9.1} {:>9.1} {:>8.1}  {}",
+            "{:<9} {:<5} {:>7} {:>9} {}  {}",
             r.config.kind.name(),
             snapshot_name(&r.config),
             r.config.workers(),
             r.particles,
-            us_per_step(c.grid, n),
-            us_per_step(c.density.wall, n),
-            us_per_step(c.density.busy_max, n),
-            us_per_step(c.density.gather, n),
-            us_per_step(c.forces.wall, n),
-            us_per_step(c.forces.busy_max, n),
-            us_per_step(c.forces.gather, n),
+            stages(c)
+                .iter()
+                .zip([8, 9, 9, 8, 9, 9, 8])
+                .map(|(d, width)| format!("{:>width$.1}", us_per_step(*d, n)))
+                .collect::<Vec<_>>()
+                .join(" "),
             workers.join(" | ")
         );
     }

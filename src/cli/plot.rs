@@ -166,21 +166,14 @@ pub fn plot_bench(rows: &[super::bench::Row], path: &std::path::Path) -> Result<
             .draw()?;
         for &(kind, snapshot) in &series {
             let c = colour(kind, snapshot);
-            let mut points: Vec<(f64, f64)> = rows
+            let points: Vec<(f64, f64)> = rows
                 .iter()
                 .filter(default_batches)
                 .filter(|r| r.config.kind == kind && r.config.snapshot == snapshot)
                 .filter(|r| kind == BackendKind::Seq || r.config.workers() == max_workers)
                 .map(|r| (r.particles as f64, r.stats().0))
                 .collect();
-            points.sort_by(|a, b| a.0.total_cmp(&b.0));
-            chart
-                .draw_series(LineSeries::new(points.clone(), c.stroke_width(2)))?
-                .label(label(kind, snapshot))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                });
-            chart.draw_series(points.into_iter().map(|p| Circle::new(p, 3, c.filled())))?;
+            line_with_markers(&mut chart, points, c, label(kind, snapshot))?;
         }
         chart
             .configure_series_labels()
@@ -220,7 +213,7 @@ pub fn plot_bench(rows: &[super::bench::Row], path: &std::path::Path) -> Result<
         if let Some(seq) = seq {
             for &(kind, snapshot) in series.iter().filter(|s| s.0 != BackendKind::Seq) {
                 let c = colour(kind, snapshot);
-                let mut points: Vec<(f64, f64)> = rows
+                let points: Vec<(f64, f64)> = rows
                     .iter()
                     .filter(default_batches)
                     .filter(|r| {
@@ -230,14 +223,7 @@ pub fn plot_bench(rows: &[super::bench::Row], path: &std::path::Path) -> Result<
                     })
                     .map(|r| (r.config.workers() as f64, r.stats().0 / seq))
                     .collect();
-                points.sort_by(|a, b| a.0.total_cmp(&b.0));
-                chart
-                    .draw_series(LineSeries::new(points.clone(), c.stroke_width(2)))?
-                    .label(label(kind, snapshot))
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                    });
-                chart.draw_series(points.into_iter().map(|p| Circle::new(p, 3, c.filled())))?;
+                line_with_markers(&mut chart, points, c, label(kind, snapshot))?;
             }
         }
         chart
@@ -250,4 +236,28 @@ pub fn plot_bench(rows: &[super::bench::Row], path: &std::path::Path) -> Result<
         Ok(())
     };
     draw().map_err(|e| CliError::Failed(format!("cannot draw {}: {e}", path.display())))
+}
+
+/// One labelled series: a line through `points` (sorted by x) with a dot at each.
+fn line_with_markers<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    mut points: Vec<(f64, f64)>,
+    colour: RGBColor,
+    label: String,
+) -> Result<(), Box<dyn std::error::Error + 'a>>
+where
+    DB: DrawingBackend + 'a,
+    CT: plotters::coord::CoordTranslate<From = (f64, f64)>,
+{
+    points.sort_by(|a, b| a.0.total_cmp(&b.0));
+    chart
+        .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+    chart.draw_series(
+        points
+            .into_iter()
+            .map(|p| Circle::new(p, 3, colour.filled())),
+    )?;
+    Ok(())
 }

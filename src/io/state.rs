@@ -26,17 +26,7 @@ pub const RECORD_BYTES: usize = 4 + 8 * 4 + 4;
 pub fn encode(p: &Particle) -> [u8; RECORD_BYTES] {
     let mut out = [0u8; RECORD_BYTES];
     out[..4].copy_from_slice(&p.id.to_le_bytes());
-    let values = [
-        p.position_m.x,
-        p.position_m.y,
-        p.velocity_m_s.x,
-        p.velocity_m_s.y,
-        p.acceleration_m_s2.x,
-        p.acceleration_m_s2.y,
-        p.density_kg_m3,
-        p.pressure_pa,
-    ];
-    for (k, v) in values.iter().enumerate() {
+    for (k, v) in p.values().iter().enumerate() {
         out[4 + 4 * k..8 + 4 * k].copy_from_slice(&v.to_le_bytes());
     }
     out[36..].copy_from_slice(&p.wall_contacts.to_le_bytes());

@@ -149,17 +149,25 @@ pub struct Runner {
     schedule: Schedule,
 }
 
+/// A started simulation, or why its backend's threads could not start.
+fn started(
+    sim: std::io::Result<Simulation>,
+    backend: &BackendConfig,
+) -> Result<Simulation, RunError> {
+    sim.map_err(|e| {
+        RunError::Failed(format!(
+            "cannot start the {} backend: {e}",
+            backend.kind.name()
+        ))
+    })
+}
+
 impl Runner {
     /// Checks `spec`, opens its outputs and starts the backend.
     pub fn new(spec: RunSpec, backend: BackendConfig) -> Result<Self, RunError> {
         let setup = spec.build()?;
         let outputs = Outputs::open(&spec, &setup, &backend, None)?;
-        let sim = Simulation::new(&setup, &backend, spec.fixed_dt_s).map_err(|e| {
-            RunError::Failed(format!(
-                "cannot start the {} backend: {e}",
-                backend.kind.name()
-            ))
-        })?;
+        let sim = started(Simulation::new(&setup, &backend, spec.fixed_dt_s), &backend)?;
         Ok(Self {
             spec,
             setup,
@@ -205,19 +213,14 @@ impl Runner {
         }
         spec.outputs.gif = None;
         let outputs = Outputs::open(&spec, &setup, &backend, Some(saved.steps))?;
-        let sim = Simulation::restore(
+        let restored = Simulation::restore(
             &setup,
             &backend,
             spec.fixed_dt_s,
             saved.particles,
             (saved.steps, saved.time_s, saved.last_dt_s),
-        )
-        .map_err(|e| {
-            RunError::Failed(format!(
-                "cannot start the {} backend: {e}",
-                backend.kind.name()
-            ))
-        })?;
+        );
+        let sim = started(restored, &backend)?;
         Ok(Self {
             spec,
             setup,

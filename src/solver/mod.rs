@@ -145,17 +145,7 @@ pub fn run_phase(
 
 /// The fault for a particle whose written values are not all finite.
 fn check_finite(p: &Particle, phase: Phase) -> Result<(), ParticleFault> {
-    let values = [
-        p.position_m.x,
-        p.position_m.y,
-        p.velocity_m_s.x,
-        p.velocity_m_s.y,
-        p.acceleration_m_s2.x,
-        p.acceleration_m_s2.y,
-        p.density_kg_m3,
-        p.pressure_pa,
-    ];
-    if values.iter().all(|v| v.is_finite()) {
+    if p.values().iter().all(|v| v.is_finite()) {
         Ok(())
     } else {
         Err(ParticleFault {
