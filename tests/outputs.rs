@@ -165,6 +165,16 @@ fn a_config_file_sets_the_run_and_options_override_it() {
         err.contains("c.toml:2") && err.contains("physics.viscosity_alpha"),
         "{err}"
     );
+    // A resolution the machine cannot hold is refused with the file's line too.
+    std::fs::write(
+        &config,
+        "[scenario]\nname = \"dam-break\"\nparticles = 100000000000\n",
+    )
+    .unwrap();
+    let o = sph2d(&["run", "--config", config.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(err.contains("c.toml:3") && err.contains("MiB"), "{err}");
     let o = sph2d(&["scenarios"]);
     let list = String::from_utf8_lossy(&o.stdout);
     assert!(list.contains("dam-break") && list.contains("hydrostatic") && list.contains("drop"));

@@ -143,7 +143,13 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
         crate::io::check_writable(path)
             .map_err(|e| CliError::Usage(format!("cannot write {}: {e}", path.display())))?;
     }
-    let runner = Runner::new(spec, backend)?;
+    let from_file = args.particles.is_none() && args.spacing.is_none();
+    let runner = Runner::new(spec, backend).map_err(|e| match (e, &file.resolution_at) {
+        (RunError::Usage(m), Some((name, line))) if from_file => {
+            CliError::Usage(format!("{name}:{line}: scenario resolution: {m}"))
+        }
+        (e, _) => e.into(),
+    })?;
     let trace =
         match &trace_path {
             Some(path) => Some(crate::io::trace::Trace::start(path).map_err(|e| {

@@ -103,6 +103,9 @@ pub struct ConfigError {
 /// The validated overrides a config file makes.
 #[derive(Debug, Default)]
 pub struct Settings {
+    /// The file, and the line of its `particles` or `spacing_m`, to name in a resolution error
+    /// found only when the scenario is built (one that would not fit in memory).
+    pub resolution_at: Option<(String, usize)>,
     pub scenario: Option<ScenarioKind>,
     pub particles: Option<u64>,
     pub spacing_m: Option<f64>,
@@ -289,7 +292,13 @@ pub fn parse(text: &str, file: &str) -> Result<Settings, ConfigError> {
             "geometry.blocks needs at least one block".into(),
         ));
     }
+    let resolution_span = sc
+        .spacing_m
+        .as_ref()
+        .map(|s| s.span())
+        .or(sc.particles.as_ref().map(|p| p.span()));
     let settings = Settings {
+        resolution_at: resolution_span.map(|span| (file.to_string(), line_of(span.start))),
         scenario: sc.name,
         particles: int("scenario.particles", &sc.particles, 1..=i64::MAX)?,
         spacing_m: float("scenario.spacing_m", &sc.spacing_m, 0.0..=10.0, true)?,
