@@ -16,7 +16,7 @@ mod actix_pool;
 mod channel_pool;
 mod unwind;
 
-pub use actix_pool::ActixPool;
+pub use actix_pool::{ActixPool, Placement};
 pub use channel_pool::ChannelPool;
 
 use std::sync::Arc;

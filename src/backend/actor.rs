@@ -4,7 +4,7 @@ use super::{
 };
 use crate::particle::Particle;
 use crate::solver::{ParticleFault, Snapshot};
-use actors::{ActixPool, Batch, ChannelPool, ForkJoin, ShareFn, WorkFn};
+use actors::{ActixPool, Batch, ChannelPool, ForkJoin, Placement, ShareFn, WorkFn};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -34,6 +34,12 @@ impl ActorBackend {
         let workers = config.workers();
         let pool: Box<dyn ForkJoin<Particle, PhaseJob, ParticleFault>> = match config.kind {
             BackendKind::Channels => Box::new(ChannelPool::new(workers, work, share)?),
+            BackendKind::ActixSync => Box::new(ActixPool::with_placement(
+                workers,
+                work,
+                share,
+                Placement::SyncArbiter,
+            )?),
             _ => Box::new(ActixPool::new(workers, work, share)?),
         };
         Ok(Self {

@@ -23,8 +23,10 @@ pub enum BackendKind {
     Seq,
     /// rayon's `par_chunks_mut` in a pool of `--workers` threads: the OpenMP `parallel for`.
     Rayon,
-    /// A coordinator actor and `--workers` worker actors on actix.
+    /// A coordinator actor and `--workers` worker actors on actix, one `Arbiter` each.
     Actix,
+    /// The same on an actix `SyncArbiter`: `--workers` threads serving one shared mailbox.
+    ActixSync,
     /// The same coordinator/worker protocol on OS threads with crossbeam-channel mailboxes.
     Channels,
 }
@@ -35,6 +37,7 @@ impl BackendKind {
             BackendKind::Seq => "seq",
             BackendKind::Rayon => "rayon",
             BackendKind::Actix => "actix",
+            BackendKind::ActixSync => "actix-sync",
             BackendKind::Channels => "channels",
         }
     }
@@ -82,7 +85,9 @@ impl BackendConfig {
         Ok(match self.kind {
             BackendKind::Seq => Box::new(SequentialBackend),
             BackendKind::Rayon => Box::new(RayonBackend::new(self.workers(), self.batches())?),
-            BackendKind::Actix | BackendKind::Channels => Box::new(ActorBackend::new(self)?),
+            BackendKind::Actix | BackendKind::ActixSync | BackendKind::Channels => {
+                Box::new(ActorBackend::new(self)?)
+            }
         })
     }
 }

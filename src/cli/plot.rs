@@ -118,6 +118,8 @@ pub fn plot_bench(rows: &[super::bench::Row], path: &std::path::Path) -> Result<
         (BackendKind::Rayon, _) => RGBColor(0, 114, 178),
         (BackendKind::Actix, SnapshotMode::Arc) => RGBColor(213, 94, 0),
         (BackendKind::Actix, SnapshotMode::Copy) => RGBColor(230, 159, 0),
+        (BackendKind::ActixSync, SnapshotMode::Arc) => RGBColor(204, 121, 167),
+        (BackendKind::ActixSync, SnapshotMode::Copy) => RGBColor(240, 228, 66),
         (BackendKind::Channels, SnapshotMode::Arc) => RGBColor(0, 158, 115),
         (BackendKind::Channels, SnapshotMode::Copy) => RGBColor(86, 180, 233),
     };

@@ -1,9 +1,11 @@
 //! The coordinator/worker protocol on actix: a `Coordinator` actor on the system arbiter and one
 //! `Worker` actor on an `Arbiter` (a thread with its own event loop) each.
 //!
-//! Arbiters rather than a `SyncArbiter`: a `SyncArbiter` serves all its actors from one shared
-//! queue, so a message cannot be addressed to worker `i`, and batch-to-worker placement (which the
-//! per-worker counters report) would be up to the scheduler.
+//! Two ways to give each worker a thread, both measured in REPORT.md:
+//! - [`Placement::Arbiters`]: one `Arbiter` (a thread with its own event loop) per worker, each
+//!   with its own mailbox, so batch `i` goes to worker `i mod K`;
+//! - [`Placement::SyncArbiter`]: one `SyncArbiter` of K threads serving one shared mailbox:
+//!   whichever thread is free takes the next batch, so placement is the scheduler's.
 //!
 //! The caller's thread is outside the actor system: it sends the coordinator one `Scatter`
 //! message per phase and blocks on the answer.
@@ -57,8 +59,65 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Handler<Work<T, S,
     }
 }
 
+/// A worker on a `SyncArbiter` thread; its index is the order in which its thread started.
+struct SyncWorker<T, S, E> {
+    index: usize,
+    work: WorkFn<T, S, E>,
+    /// Held while the thread runs (see [`ActixPool::drop`]).
+    _alive: std::sync::Arc<()>,
+}
+
+impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Actor for SyncWorker<T, S, E> {
+    type Context = SyncContext<Self>;
+}
+
+impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Handler<Work<T, S, E>>
+    for SyncWorker<T, S, E>
+{
+    type Result = MessageResult<Work<T, S, E>>;
+
+    fn handle(&mut self, msg: Work<T, S, E>, _: &mut Self::Context) -> Self::Result {
+        MessageResult(execute(
+            self.index,
+            &self.work,
+            msg.batch,
+            msg.shared,
+            msg.sent_at,
+            msg.msg,
+        ))
+    }
+}
+
+/// Where the coordinator's messages go.
+enum Workers<T: Send + 'static, S: Send + 'static, E: Send + 'static> {
+    Arbiters(Vec<Addr<Worker<T, S, E>>>),
+    Sync(Addr<SyncWorker<T, S, E>>),
+}
+
+/// How the actix pool gives its workers threads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Placement {
+    /// One arbiter per worker; batch `i` to worker `i mod K`.
+    Arbiters,
+    /// One `SyncArbiter` of K threads and one shared mailbox.
+    SyncArbiter,
+}
+
+type Reply<T, E> =
+    std::pin::Pin<Box<dyn std::future::Future<Output = Result<Done<T, E>, MailboxError>>>>;
+
+impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Workers<T, S, E> {
+    fn send(&self, worker: usize, work: Work<T, S, E>) -> Reply<T, E> {
+        match self {
+            Workers::Arbiters(addrs) => Box::pin(addrs[worker].send(work)),
+            Workers::Sync(addr) => Box::pin(addr.send(work)),
+        }
+    }
+}
+
 struct Coordinator<T: Send + 'static, S: Send + 'static, E: Send + 'static> {
-    workers: Vec<Addr<Worker<T, S, E>>>,
+    workers: Workers<T, S, E>,
+    count: usize,
     share: ShareFn<S>,
     /// Phases run so far, for message ids.
     phases: u64,
@@ -84,7 +143,7 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Handler<Scatter<T,
     type Result = ResponseFuture<Result<Gathered<T>, Failure<E>>>;
 
     fn handle(&mut self, msg: Scatter<T, S, E>, _: &mut Self::Context) -> Self::Result {
-        let k = self.workers.len();
+        let k = self.count;
         self.phases += 1;
         let mut requests = Vec::with_capacity(msg.batches.len());
         for batch in msg.batches {
@@ -98,7 +157,7 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Handler<Scatter<T,
                 msg: id,
                 answer: PhantomData,
             };
-            requests.push((worker, self.workers[worker].send(work)));
+            requests.push((worker, self.workers.send(worker, work)));
         }
         drop(msg.shared);
         Box::pin(async move {
@@ -119,32 +178,63 @@ pub struct ActixPool<T: Send + 'static, S: Send + 'static, E: Send + 'static> {
     system: System,
     thread: Option<JoinHandle<()>>,
     workers: usize,
+    /// A `SyncArbiter` does not hand out its threads' join handles; each of its workers holds a
+    /// clone of this token until its thread ends, so the count tells when they all have.
+    sync_threads: Option<std::sync::Arc<()>>,
 }
 
 impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> ActixPool<T, S, E> {
     /// Starts an actix system on its own thread with `workers` arbiters (at least one).
     pub fn new(workers: usize, work: WorkFn<T, S, E>, share: ShareFn<S>) -> std::io::Result<Self> {
+        Self::with_placement(workers, work, share, Placement::Arbiters)
+    }
+
+    /// Starts an actix system with `workers` worker threads placed as `placement` says.
+    pub fn with_placement(
+        workers: usize,
+        work: WorkFn<T, S, E>,
+        share: ShareFn<S>,
+        placement: Placement,
+    ) -> std::io::Result<Self> {
         let workers = workers.max(1);
+        let sync_threads = (placement == Placement::SyncArbiter).then(|| std::sync::Arc::new(()));
+        let alive = sync_threads.clone().unwrap_or_default();
         let (tx, rx) = std::sync::mpsc::channel();
         let thread = std::thread::Builder::new()
             .name("sph2d-actix".into())
             .spawn(move || {
                 let system = System::new();
-                let arbiters: Vec<Arbiter> = (0..workers).map(|_| Arbiter::new()).collect();
+                let arbiters: Vec<Arbiter> = match placement {
+                    Placement::Arbiters => (0..workers).map(|_| Arbiter::new()).collect(),
+                    Placement::SyncArbiter => Vec::new(),
+                };
                 let coordinator = system.block_on(async {
-                    let addrs = arbiters
-                        .iter()
-                        .enumerate()
-                        .map(|(index, arbiter)| {
-                            let work = work.clone();
-                            Worker::start_in_arbiter(&arbiter.handle(), move |_| Worker {
-                                index,
-                                work,
-                            })
-                        })
-                        .collect();
+                    let targets = match placement {
+                        Placement::Arbiters => Workers::Arbiters(
+                            arbiters
+                                .iter()
+                                .enumerate()
+                                .map(|(index, arbiter)| {
+                                    let work = work.clone();
+                                    Worker::start_in_arbiter(&arbiter.handle(), move |_| Worker {
+                                        index,
+                                        work,
+                                    })
+                                })
+                                .collect(),
+                        ),
+                        Placement::SyncArbiter => {
+                            let next = std::sync::atomic::AtomicUsize::new(0);
+                            Workers::Sync(SyncArbiter::start(workers, move || SyncWorker {
+                                index: next.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+                                work: work.clone(),
+                                _alive: alive.clone(),
+                            }))
+                        }
+                    };
                     Coordinator {
-                        workers: addrs,
+                        workers: targets,
+                        count: workers,
                         share,
                         phases: 0,
                     }
@@ -167,6 +257,7 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> ActixPool<T, S, E>
             system,
             thread: Some(thread),
             workers,
+            sync_threads,
         })
     }
 }
@@ -196,11 +287,20 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> ForkJoin<T, S, E>
 }
 
 impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Drop for ActixPool<T, S, E> {
-    /// Stops the system, then every arbiter, and joins all their threads.
+    /// Stops the system, then every arbiter, and joins all their threads. (A `SyncArbiter`'s
+    /// threads end when the system stops and their mailbox closes.)
     fn drop(&mut self) {
         self.system.stop();
         if let Some(thread) = self.thread.take() {
             let _ = thread.join();
+        }
+        if let Some(alive) = &self.sync_threads {
+            // The coordinator (and its address of the SyncArbiter) went with the system; the
+            // sync threads see their mailbox close and end. Wait for that, boundedly.
+            let deadline = Instant::now() + std::time::Duration::from_secs(2);
+            while std::sync::Arc::strong_count(alive) > 1 && Instant::now() < deadline {
+                std::thread::sleep(std::time::Duration::from_millis(1));
+            }
         }
     }
 }
