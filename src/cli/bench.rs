@@ -232,7 +232,7 @@ fn table(rows: &[Row]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<9} {:<5} {:>7} {:>7} {:>9} {:>11} {:>19} {:>14} {:>8} {:>9} {:>11}",
+        "{:<10} {:<5} {:>7} {:>7} {:>9} {:>11} {:>19} {:>14} {:>8} {:>9} {:>11}",
         "backend",
         "snap",
         "workers",
@@ -253,7 +253,7 @@ fn table(rows: &[Row]) -> String {
             sequential(rows, r.particles).map_or("".into(), |seq| format!("{:.2}×", median / seq));
         let _ = writeln!(
             s,
-            "{:<9} {:<5} {:>7} {:>7} {:>9} {:>11.1} {:>19} {:>14.3e} {:>8} {:>9} {:>11.1}",
+            "{:<10} {:<5} {:>7} {:>7} {:>9} {:>11.1} {:>19} {:>14.3e} {:>8} {:>9} {:>11.1}",
             r.config.kind.name(),
             snapshot_name(&r.config),
             r.config.workers(),
@@ -277,7 +277,7 @@ fn breakdown(rows: &[Row]) -> String {
     );
     let _ = writeln!(
         s,
-        "{:<9} {:<5} {:>7} {:>9} {:>8} {:>9} {:>9} {:>8} {:>9} {:>9} {:>8}  per worker: busy/idle µs, msgs, KiB per step",
+        "{:<10} {:<5} {:>7} {:>9} {:>8} {:>9} {:>9} {:>8} {:>9} {:>9} {:>8}  per worker: busy/idle µs, msgs, KiB per step",
         "backend",
         "snap",
         "workers",
@@ -308,7 +308,7 @@ fn breakdown(rows: &[Row]) -> String {
             .collect();
         let _ = writeln!(
             s,
-            "{:<9} {:<5} {:>7} {:>9} {}  {}",
+            "{:<10} {:<5} {:>7} {:>9} {}  {}",
             r.config.kind.name(),
             snapshot_name(&r.config),
             r.config.workers(),
