@@ -13,6 +13,8 @@ pub struct WorkerCounters {
     pub idle: Duration,
     pub messages: u64,
     pub bytes: u64,
+    /// Its messages' time in transit (part of `idle`).
+    pub in_transit: Duration,
 }
 
 /// Time spent in one phase over a run.
@@ -46,6 +48,7 @@ impl PhaseCounters {
             total.idle += wall.saturating_sub(w.busy);
             total.messages += w.messages;
             total.bytes += w.bytes;
+            total.in_transit += w.in_transit;
         }
     }
 

@@ -95,6 +95,7 @@ impl Backend for ActorBackend {
         for (report, batch) in gathered.reports.iter().zip(&gathered.batches) {
             let w = &mut workers[report.worker];
             w.busy += report.busy;
+            w.in_transit += report.queued + report.reply;
             w.messages += 2;
             w.bytes += 2 * batch.items.len() as u64 * item + shared;
         }

@@ -130,6 +130,9 @@ pub struct WorkerTiming {
     pub messages: u64,
     /// Bytes those messages moved: the batches, the shared handle, the snapshot in copy mode.
     pub bytes: u64,
+    /// Time its messages spent in transit: from sending to the worker starting, and from the
+    /// worker finishing to the coordinator having the reply.
+    pub in_transit: Duration,
 }
 
 /// Time one phase took, as the coordinator saw it.

@@ -26,7 +26,7 @@ impl Row {
     }
 }
 
-const CSV_HEADER: &str = "backend,snapshot,workers,batches,particles,steps,steps_per_s_median,steps_per_s_min,steps_per_s_max,particle_steps_per_s_median,peak_rss_bytes,grid_us,density_us,density_compute_us,density_gather_us,forces_us,forces_compute_us,forces_gather_us,overhead_us,messages_per_step,message_bytes_per_step,worker_busy_us,worker_idle_us,worker_messages_per_step,worker_bytes_per_step";
+const CSV_HEADER: &str = "backend,snapshot,workers,batches,particles,steps,steps_per_s_median,steps_per_s_min,steps_per_s_max,particle_steps_per_s_median,peak_rss_bytes,grid_us,density_us,density_compute_us,density_gather_us,forces_us,forces_compute_us,forces_gather_us,overhead_us,messages_per_step,message_bytes_per_step,worker_busy_us,worker_idle_us,worker_in_transit_us,worker_messages_per_step,worker_bytes_per_step";
 
 fn us_per_step(d: Duration, steps: u64) -> f64 {
     d.as_secs_f64() * 1e6 / steps.max(1) as f64
@@ -199,7 +199,7 @@ fn csv_row(row: &Row) -> String {
     };
     let overhead = c.density.overhead() + c.forces.overhead();
     format!(
-        "{},{},{},{},{},{},{median},{min},{max},{},{},{},{:.1},{:.1},{:.1},{},{},{},{}",
+        "{},{},{},{},{},{},{median},{min},{max},{},{},{},{:.1},{:.1},{:.1},{},{},{},{},{}",
         row.config.kind.name(),
         snapshot_name(&row.config),
         row.config.workers(),
@@ -216,6 +216,7 @@ fn csv_row(row: &Row) -> String {
         (c.density.bytes() + c.forces.bytes()) as f64 / steps.max(1) as f64,
         per_worker(&|w| both(w, &|x| x.busy.as_secs_f64() * 1e6) / steps.max(1) as f64),
         per_worker(&|w| both(w, &|x| x.idle.as_secs_f64() * 1e6) / steps.max(1) as f64),
+        per_worker(&|w| both(w, &|x| x.in_transit.as_secs_f64() * 1e6) / steps.max(1) as f64),
         per_worker(&|w| both(w, &|x| x.messages as f64) / steps.max(1) as f64),
         per_worker(&|w| both(w, &|x| x.bytes as f64) / steps.max(1) as f64),
     )
@@ -277,7 +278,7 @@ fn breakdown(rows: &[Row]) -> String {
     );
     let _ = writeln!(
         s,
-        "{:<10} {:<5} {:>7} {:>9} {:>8} {:>9} {:>9} {:>8} {:>9} {:>9} {:>8}  per worker: busy/idle µs, msgs, KiB per step",
+        "{:<10} {:<5} {:>7} {:>9} {:>8} {:>9} {:>9} {:>8} {:>9} {:>9} {:>8}  per worker: busy/idle (of it in transit) µs, msgs, KiB per step",
         "backend",
         "snap",
         "workers",
@@ -298,9 +299,10 @@ fn breakdown(rows: &[Row]) -> String {
                 let d = &c.density.workers[w];
                 let f = c.forces.workers.get(w).cloned().unwrap_or_default();
                 format!(
-                    "{:.0}/{:.0}, {:.0}, {:.0}",
+                    "{:.0}/{:.0} ({:.0}), {:.0}, {:.0}",
                     us_per_step(d.busy + f.busy, n),
                     us_per_step(d.idle + f.idle, n),
+                    us_per_step(d.in_transit + f.in_transit, n),
                     (d.messages + f.messages) as f64 / n.max(1) as f64,
                     (d.bytes + f.bytes) as f64 / 1024.0 / n.max(1) as f64
                 )

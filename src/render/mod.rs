@@ -120,7 +120,12 @@ pub fn draw(particles: &[Particle], world: &World, time_s: f64, color: ColorBy) 
     text::draw(&mut pixmap, bx - 4.0, MARGIN_PX + 4.0, label);
     text::draw(&mut pixmap, bx + 24.0, by, &format!("{hi:.3}"));
     text::draw(&mut pixmap, bx + 24.0, by + bh - 10.0, &format!("{lo:.3}"));
-    text::draw(&mut pixmap, ix0 + 6.0, iy0 + 6.0, &format!("t = {time_s:.4} s"));
+    text::draw(
+        &mut pixmap,
+        ix0 + 6.0,
+        iy0 + 6.0,
+        &format!("t = {time_s:.4} s"),
+    );
     pixmap
 }
 
