@@ -42,20 +42,30 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Message for Work<T
     type Result = Done<T, E>;
 }
 
+impl<T, S, E> Work<T, S, E> {
+    /// Runs this message's batch as worker `index`: what both kinds of worker actor do.
+    fn run(self, index: usize, work: &WorkFn<T, S, E>) -> MessageResult<Self>
+    where
+        Self: Message<Result = Done<T, E>>,
+    {
+        MessageResult(execute(
+            index,
+            work,
+            self.batch,
+            self.shared,
+            self.sent_at,
+            self.msg,
+        ))
+    }
+}
+
 impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Handler<Work<T, S, E>>
     for Worker<T, S, E>
 {
     type Result = MessageResult<Work<T, S, E>>;
 
     fn handle(&mut self, msg: Work<T, S, E>, _: &mut Self::Context) -> Self::Result {
-        MessageResult(execute(
-            self.index,
-            &self.work,
-            msg.batch,
-            msg.shared,
-            msg.sent_at,
-            msg.msg,
-        ))
+        msg.run(self.index, &self.work)
     }
 }
 
@@ -77,14 +87,7 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Handler<Work<T, S,
     type Result = MessageResult<Work<T, S, E>>;
 
     fn handle(&mut self, msg: Work<T, S, E>, _: &mut Self::Context) -> Self::Result {
-        MessageResult(execute(
-            self.index,
-            &self.work,
-            msg.batch,
-            msg.shared,
-            msg.sent_at,
-            msg.msg,
-        ))
+        msg.run(self.index, &self.work)
     }
 }
 
