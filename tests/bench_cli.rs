@@ -80,6 +80,7 @@ fn bad_lists_are_refused() {
     for args in [
         vec!["bench", "--particles", "0"],
         vec!["bench", "--workers", "0"],
+        vec!["bench", "--batches", "100000000"],
         vec!["bench", "--backends", "seq,gpu"],
         vec!["bench", "--steps", "0"],
     ] {

@@ -128,6 +128,7 @@ fn bad_input_is_refused_with_one_line_and_status_2() {
         vec!["run", "--spacing", "0"],
         vec!["run", "--workers", "0"],
         vec!["run", "--batches", "0"],
+        vec!["run", "--batches", "100000000"],
         vec!["run", "--scenario", "tsunami"],
         vec!["run", "--backend", "mpi"],
         vec!["run", "--save-state", missing.to_str().unwrap()],

@@ -55,6 +55,10 @@ pub enum SnapshotMode {
     Copy,
 }
 
+/// The most batches a phase may be cut into: each costs a message and an allocation, and
+/// more batches than this only add overhead.
+pub const MAX_BATCHES: usize = 65_536;
+
 /// How a backend is set up.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub struct BackendConfig {

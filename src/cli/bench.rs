@@ -67,8 +67,10 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
     )?;
     check(
         "--batches",
-        args.batches.iter().all(|&b| b > 0),
-        "must all be at least 1",
+        args.batches
+            .iter()
+            .all(|b| (1..=crate::backend::MAX_BATCHES).contains(b)),
+        "must all be between 1 and 65536",
     )?;
     check("--steps", args.steps != Some(0), "must be at least 1")?;
     check(

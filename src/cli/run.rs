@@ -56,8 +56,11 @@ fn backend(args: &BackendArgs, file: &Settings) -> Result<BackendConfig, CliErro
         )));
     }
     let batches = args.batches.or(file.batches);
-    if batches == Some(0) {
-        return Err(CliError::Usage("--batches must be at least 1".into()));
+    if let Some(b) = batches.filter(|b| !(1..=crate::backend::MAX_BATCHES).contains(b)) {
+        return Err(CliError::Usage(format!(
+            "--batches must be between 1 and {}, got {b}",
+            crate::backend::MAX_BATCHES
+        )));
     }
     Ok(BackendConfig {
         kind: args.backend.or(file.backend).unwrap_or(BackendKind::Actix),

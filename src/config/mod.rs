@@ -318,7 +318,12 @@ pub fn parse(text: &str, file: &str) -> Result<Settings, ConfigError> {
         physics,
         backend: config.backend.kind,
         workers: int("backend.workers", &config.backend.workers, 1..=1024)?.map(|w| w as usize),
-        batches: int("backend.batches", &config.backend.batches, 1..=1 << 20)?.map(|b| b as usize),
+        batches: int(
+            "backend.batches",
+            &config.backend.batches,
+            1..=crate::backend::MAX_BATCHES as i64,
+        )?
+        .map(|b| b as usize),
         snapshot: config.backend.snapshot,
         output: config.output,
     };
@@ -385,7 +390,7 @@ cfl_factor = {cfl}           # CFL number, in (0, 1]
 [backend]
 kind = "actix"             # seq | rayon | actix | channels
 workers = 2                # in [1, 1024]
-# batches = 2              # batches per phase, >= 1; default: one per worker
+# batches = 2              # batches per phase, in [1, 65536]; default: one per worker
 snapshot = "arc"           # arc | copy
 
 [output]
