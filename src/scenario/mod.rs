@@ -199,10 +199,12 @@ pub fn build_with(
     let support_m = physics.support_factor * spacing_m;
     let layers = (physics.support_factor.ceil() as usize).max(1);
     let boundary_count = Boundary::count(geometry.tank_m, spacing_m, layers) as u64;
-    check_memory(fluid_count + boundary_count)?;
-
     // The grid covers the tank and its walls, with one cell to spare on each side.
     let margin = Vec2::splat(layers as f32 * spacing_m + support_m);
+    let cells = ((geometry.tank_m + 2.0 * margin) / support_m)
+        .ceil()
+        .as_dvec2();
+    check_memory(fluid_count + boundary_count, cells.x * cells.y)?;
     let grid = Grid::new(-margin, geometry.tank_m + margin, support_m);
     let boundary = Boundary::tank(geometry.tank_m, spacing_m, layers, grid.clone());
 
@@ -305,20 +307,18 @@ fn lattice_gradient_sum(kernel: &Spiky, support_m: f32, spacing_m: f32, volume_m
     -sum as f32
 }
 
-fn check_memory(particles: u64) -> Result<(), SetupError> {
-    if particles > u32::MAX as u64 {
-        return Err(SetupError::TooLarge {
-            particles,
-            needed_mib: particles.saturating_mul(BYTES_PER_PARTICLE) >> 20,
-            available_mib: available_memory_bytes() >> 20,
-        });
-    }
-    let needed = particles * BYTES_PER_PARTICLE;
+/// Memory a grid cell costs: its start index in the fluid and the wall grids, and the sort's
+/// cursor.
+const BYTES_PER_CELL: f64 = 16.0;
+
+/// Refuses a setup of `particles` and `cells` grid cells that would not fit in memory.
+fn check_memory(particles: u64, cells: f64) -> Result<(), SetupError> {
+    let needed_f = particles as f64 * BYTES_PER_PARTICLE as f64 + cells * BYTES_PER_CELL;
     let available = available_memory_bytes();
-    if needed > available {
+    if particles > u32::MAX as u64 || needed_f > available as f64 {
         return Err(SetupError::TooLarge {
             particles,
-            needed_mib: needed >> 20,
+            needed_mib: (needed_f / 1048576.0) as u64,
             available_mib: available >> 20,
         });
     }

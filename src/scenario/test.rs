@@ -96,3 +96,18 @@ fn the_gradient_normalisation_is_the_lattice_consistency_sum() {
     let setup = build(ScenarioKind::DamBreak, Resolution::Particles(1000), wide).unwrap();
     assert!((1.0 / setup.world.pressure_gradient_normalisation - 0.985).abs() < 0.01);
 }
+
+#[test]
+fn a_tank_too_large_for_its_grid_is_refused() {
+    // 100 particles in a 1 km tank: few particles, but ~10¹¹ grid cells.
+    let mut geometry = ScenarioKind::DamBreak.geometry();
+    geometry.tank_m = Vec2::splat(1000.0);
+    let err = build_with(
+        ScenarioKind::DamBreak,
+        geometry,
+        Resolution::Particles(100_000),
+        Physics::default(),
+    )
+    .unwrap_err();
+    assert!(matches!(err, SetupError::TooLarge { .. }), "{err}");
+}
