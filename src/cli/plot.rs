@@ -97,12 +97,7 @@ pub fn plot_front(args: &PlotFrontArgs) -> Result<(), CliError> {
             )?
             .label("Martin & Moyce 1952, n² = 2 (experiment)")
             .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, BLACK.filled()));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
+        legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
         root.present()?;
         Ok(())
     };
@@ -177,12 +172,7 @@ pub fn plot_bench(rows: &[super::bench::Row], path: &std::path::Path) -> Result<
                 .collect();
             line_with_markers(&mut chart, points, c, label(kind, snapshot))?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight)?;
 
         let seq = rows
             .iter()
@@ -228,12 +218,7 @@ pub fn plot_bench(rows: &[super::bench::Row], path: &std::path::Path) -> Result<
                 line_with_markers(&mut chart, points, c, label(kind, snapshot))?;
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
+        legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
         root.present()?;
         Ok(())
     };
@@ -261,5 +246,23 @@ where
             .into_iter()
             .map(|p| Circle::new(p, 3, colour.filled())),
     )?;
+    Ok(())
+}
+
+/// The legend of a chart's labelled series, boxed on white.
+fn legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> Result<(), Box<dyn std::error::Error + 'a>>
+where
+    DB: DrawingBackend + 'a,
+    CT: plotters::coord::CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
     Ok(())
 }

@@ -12,22 +12,22 @@ pub mod trace;
 use std::io::Write;
 use std::path::Path;
 
-/// Writes a file whole and atomically with `write`.
-pub fn write_atomically(
-    path: &Path,
-    write: impl FnOnce(&mut std::io::BufWriter<&mut std::fs::File>) -> std::io::Result<()>,
-) -> std::io::Result<()> {
-    let folder = match path.parent() {
+/// The folder a file at `path` goes into (`.` for a bare file name).
+pub fn folder_of(path: &Path) -> &Path {
+    match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
-    };
-    let mut temp = tempfile::NamedTempFile::new_in(folder)?;
-    {
-        let mut out = std::io::BufWriter::new(temp.as_file_mut());
-        write(&mut out)?;
-        out.flush()?;
     }
-    // A temporary file is private (0600); the result is an ordinary file like any other.
+}
+
+/// A temporary file beside `path`, for [`publish`] to rename into place.
+pub fn temporary_beside(path: &Path) -> std::io::Result<tempfile::NamedTempFile> {
+    tempfile::NamedTempFile::new_in(folder_of(path))
+}
+
+/// Makes a finished temporary file an ordinary file (a temporary file is private, 0600), syncs
+/// it, and renames it to `path`.
+pub fn publish(temp: tempfile::NamedTempFile, path: &Path) -> std::io::Result<()> {
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
@@ -39,15 +39,25 @@ pub fn write_atomically(
     Ok(())
 }
 
+/// Writes a file whole and atomically with `write`.
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<&mut std::fs::File>) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    let mut temp = temporary_beside(path)?;
+    {
+        let mut out = std::io::BufWriter::new(temp.as_file_mut());
+        write(&mut out)?;
+        out.flush()?;
+    }
+    publish(temp, path)
+}
+
 /// Fails unless a file could be created at `path` (the folder exists and is writable, and the
 /// path is not a folder), without leaving anything behind.
 pub fn check_writable(path: &Path) -> std::io::Result<()> {
     if path.is_dir() {
         return Err(std::io::Error::other("it is a folder"));
     }
-    let folder = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    tempfile::NamedTempFile::new_in(folder).map(drop)
+    temporary_beside(path).map(drop)
 }

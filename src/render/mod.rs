@@ -144,11 +144,7 @@ pub struct GifWriter {
 
 impl GifWriter {
     pub fn create(path: &Path, first: &Pixmap) -> std::io::Result<Self> {
-        let folder = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
-        let temp = tempfile::NamedTempFile::new_in(folder)?;
+        let temp = crate::io::temporary_beside(path)?;
         let size = (first.width() as u16, first.height() as u16);
         let mut encoder = gif::Encoder::new(std::io::BufWriter::new(temp), size.0, size.1, &[])
             .map_err(std::io::Error::other)?;
@@ -179,14 +175,6 @@ impl GifWriter {
             .map_err(std::io::Error::other)?
             .into_inner()
             .map_err(|e| e.into_error())?;
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            temp.as_file()
-                .set_permissions(std::fs::Permissions::from_mode(0o644))?;
-        }
-        temp.as_file().sync_all()?;
-        temp.persist(&self.path).map_err(|e| e.error)?;
-        Ok(())
+        crate::io::publish(temp, &self.path)
     }
 }

@@ -160,9 +160,12 @@ impl Outputs {
                     .map_err(|e| RunError::Failed(format!("cannot write the GIF: {e}")))?;
             }
         }
+        // Both particle files list the particles in id order: sort once.
+        let by_id = (o.vtk.is_some() || o.csv_particles.is_some()).then(|| sim.particles_by_id());
+        let by_id = by_id.as_deref().unwrap_or_default();
         if let Some(dir) = &o.vtk {
             let name = particles::numbered(dir, "particles", step, "vtp");
-            particles::write_vtp(&name, &sim.particles_by_id()).map_err(|e| failed(&name, e))?;
+            particles::write_vtp(&name, by_id).map_err(|e| failed(&name, e))?;
             let file = name
                 .file_name()
                 .unwrap_or_default()
@@ -174,7 +177,7 @@ impl Outputs {
         }
         if let Some(dir) = &o.csv_particles {
             let path = particles::numbered(dir, "particles", step, "csv");
-            particles::write_csv(&path, &sim.particles_by_id()).map_err(|e| failed(&path, e))?;
+            particles::write_csv(&path, by_id).map_err(|e| failed(&path, e))?;
         }
         Ok(())
     }
