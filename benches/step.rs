@@ -74,10 +74,7 @@ fn phases(c: &mut Criterion) {
         let mut grid = world.boundary.grid.clone();
         let mut sorted = Vec::new();
         grid.sort(sim.particles(), |p| p.position_m, &mut sorted);
-        let snapshot = Snapshot {
-            particles: sorted,
-            grid,
-        };
+        let snapshot = Snapshot::new(sorted, grid);
         let ctx = StepContext {
             step: 20,
             dt_s: sim.last_dt_s(),

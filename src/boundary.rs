@@ -4,17 +4,36 @@
 //! pressure each boundary particle exerts is extrapolated in the force phase.
 
 use crate::grid::Grid;
+use crate::solver::lanes::Column;
 use glam::Vec2;
 
 #[derive(Clone, Debug)]
 pub struct Boundary {
     /// Sorted by `grid`'s cells.
     pub positions_m: Vec<Vec2>,
+    /// `positions_m` as columns, for the neighbour sums.
+    pub columns: Coordinates,
     pub grid: Grid,
     /// The tank's inner width and height; its inner bottom-left corner is the origin.
     pub tank_m: Vec2,
     /// False for open space (no walls, nothing to contain).
     pub walls: bool,
+}
+
+/// The x and y columns of a set of points.
+#[derive(Clone, Debug)]
+pub struct Coordinates {
+    pub x_m: Column,
+    pub y_m: Column,
+}
+
+impl Coordinates {
+    fn of(points: &[Vec2]) -> Self {
+        Self {
+            x_m: Column::new(points.iter().map(|p| p.x)),
+            y_m: Column::new(points.iter().map(|p| p.y)),
+        }
+    }
 }
 
 impl Boundary {
@@ -48,6 +67,7 @@ impl Boundary {
         let mut positions_m = Vec::with_capacity(points.len());
         grid.sort(&points, |p| *p, &mut positions_m);
         Self {
+            columns: Coordinates::of(&positions_m),
             positions_m,
             grid,
             tank_m,
@@ -61,6 +81,7 @@ impl Boundary {
         grid.sort(&[], |p: &Vec2| *p, &mut Vec::new());
         Self {
             positions_m: Vec::new(),
+            columns: Coordinates::of(&[]),
             grid,
             tank_m: Vec2::ZERO,
             walls: false,

@@ -42,10 +42,7 @@ impl Simulation {
         let grid = world.boundary.grid.clone();
         Ok(Self {
             world: Arc::new(world),
-            snapshot: Arc::new(Snapshot {
-                particles: setup.particles.clone(),
-                grid,
-            }),
+            snapshot: Arc::new(Snapshot::new(setup.particles.clone(), grid)),
             scratch: Vec::with_capacity(setup.particles.len()),
             backend: config.start()?,
             fixed_dt_s,
@@ -81,7 +78,10 @@ impl Simulation {
         // acceleration for the time step are gathered on the way.
         let (mut v2_max, mut a2_max) = (0.0f32, 0.0f32);
         let mut sorted = std::mem::take(&mut self.scratch);
-        let Snapshot { particles, grid } = self.snapshot_mut();
+        let snapshot = self.snapshot_mut();
+        let Snapshot {
+            particles, grid, ..
+        } = snapshot;
         grid.sort(
             particles,
             |p| {
@@ -92,6 +92,7 @@ impl Simulation {
             &mut sorted,
         );
         std::mem::swap(particles, &mut sorted);
+        snapshot.refresh_motion();
         self.scratch = sorted;
         let dt_s = self
             .fixed_dt_s
@@ -121,7 +122,11 @@ impl Simulation {
                     source,
                 })?;
             let mut next = std::mem::take(&mut self.scratch);
-            std::mem::swap(&mut self.snapshot_mut().particles, &mut next);
+            let snapshot = self.snapshot_mut();
+            std::mem::swap(&mut snapshot.particles, &mut next);
+            if phase == Phase::DensityPressure {
+                snapshot.refresh_pressure();
+            }
             self.scratch = next;
             let counters = match phase {
                 Phase::DensityPressure => &mut self.counters.density,

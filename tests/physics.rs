@@ -31,11 +31,16 @@ fn a_tank_at_rest_has_hydrostatic_pressure() {
     // Time-average over 0.5..1.0 s, after settling, two measures of the pressure at the floor:
     // the bulk's profile (a kernel away from the floor and the surface) extrapolated to y = 0,
     // and the bottom row itself, which the wall condition perturbs.
+    // The largest speed is one particle's (a surface particle in a top corner), so it is averaged
+    // over the same window, and its peak bounded separately.
     let (mut profile_sum, mut row_sum, mut slope_sum, mut samples) = (0.0, 0.0, 0.0, 0u32);
-    let sim = common::run_until(&setup, 1.0, |sim, _| {
+    let (mut max_speed_sum, mut max_speed_peak) = (0.0f64, 0.0f32);
+    let sim = common::run_until(&setup, 1.0, |sim, d| {
         if sim.time_s() < 0.5 {
             return;
         }
+        max_speed_sum += d.max_speed_m_s as f64;
+        max_speed_peak = max_speed_peak.max(d.max_speed_m_s);
         let bulk: Vec<(f64, f64)> = sim
             .particles()
             .iter()
@@ -69,11 +74,15 @@ fn a_tank_at_rest_has_hydrostatic_pressure() {
         "bottom row pressure / ρ0 g (H − y) = {row}"
     );
     let d = sph2d::diagnostics::Diagnostics::measure(sim.particles(), sim.world());
-    let wave_speed = (9.81 * depth).sqrt() as f32;
+    let wave_speed = (9.81 * depth).sqrt();
     assert!(
-        d.max_speed_m_s < 0.1 * wave_speed,
-        "largest speed {} m/s",
-        d.max_speed_m_s
+        max_speed_sum / n < 0.1 * wave_speed,
+        "largest speed {} m/s on average, against √(gH) = {wave_speed} m/s",
+        max_speed_sum / n
+    );
+    assert!(
+        (max_speed_peak as f64) < 0.2 * wave_speed,
+        "largest speed peaked at {max_speed_peak} m/s, against √(gH) = {wave_speed} m/s"
     );
     assert_eq!(d.outside, 0);
     // The wall guard is a rare correction, not what holds the water.

@@ -3,7 +3,7 @@ use super::{
     WorkerTiming, batch_range,
 };
 use crate::particle::Particle;
-use crate::solver::{ParticleFault, Snapshot};
+use crate::solver::{Columns, ParticleFault, Snapshot};
 use actors::{ActixPool, Batch, ChannelPool, ForkJoin, Placement, ShareFn, WorkFn};
 use std::sync::Arc;
 use std::time::Instant;
@@ -86,10 +86,11 @@ impl Backend for ActorBackend {
         let gather = start.elapsed();
         // Out: the batch, the shared handle (and in copy mode the snapshot); back: the batch.
         let item = std::mem::size_of::<Particle>() as u64;
+        let snapshot_item = item + Columns::BYTES_PER_PARTICLE as u64;
         let shared = std::mem::size_of::<PhaseJob>() as u64
             + match self.snapshot {
                 SnapshotMode::Arc => 0,
-                SnapshotMode::Copy => n as u64 * item,
+                SnapshotMode::Copy => n as u64 * snapshot_item,
             };
         let mut workers = vec![WorkerTiming::default(); self.pool.workers()];
         for (report, batch) in gathered.reports.iter().zip(&gathered.batches) {

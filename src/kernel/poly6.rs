@@ -1,5 +1,6 @@
 use glam::Vec2;
 use std::f32::consts::PI;
+use wide::f32x8;
 
 /// The poly6 kernel, Müller et al. 2003 eq. (20), normalised in 2D:
 /// `W(r) = 4 / (π h⁸) · (h² − r²)³` for `r < h`.
@@ -33,6 +34,13 @@ impl Poly6 {
         } else {
             0.0
         }
+    }
+
+    /// [`Poly6::shape_r2`] for eight squared distances at once, without a branch.
+    #[inline(always)]
+    pub fn shape_r2_lanes(&self, r2_m2: f32x8) -> f32x8 {
+        let d = (f32x8::splat(self.support_sq_m2) - r2_m2).max(f32x8::ZERO);
+        d * d * d
     }
 
     /// `W` in 1/m² for a squared distance `r²` in m².

@@ -1,5 +1,6 @@
 use glam::Vec2;
 use std::f32::consts::PI;
+use wide::f32x8;
 
 /// The spiky kernel, Müller et al. 2003 eq. (21), normalised in 2D:
 /// `W(r) = 10 / (π h⁵) · (h − r)³` for `r < h`.
@@ -39,6 +40,13 @@ impl Spiky {
         } else {
             0.0
         }
+    }
+
+    /// [`Spiky::gradient_magnitude`] for eight distances at once, without a branch.
+    #[inline(always)]
+    pub fn gradient_magnitude_lanes(&self, r_m: f32x8) -> f32x8 {
+        let d = (f32x8::splat(self.support_m) - r_m).max(f32x8::ZERO);
+        f32x8::splat(-3.0 * self.norm) * d * d
     }
 
     /// `∇W` for the vector `r` from the neighbour to the particle; zero at `r = 0`, where the

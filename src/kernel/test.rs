@@ -144,3 +144,31 @@ fn gradients_point_from_the_neighbour_inwards() {
     assert!(Spiky::new(H).gradient(p).dot(p) < 0.0);
     assert_eq!(Spiky::new(H).gradient(Vec2::ZERO), Vec2::ZERO);
 }
+
+#[test]
+fn the_eight_lane_forms_give_the_scalar_values() {
+    // Exactly equal (bit for bit but for the sign of a zero beyond the support).
+    use wide::f32x8;
+    let poly6 = Poly6::new(H);
+    let spiky = Spiky::new(H);
+    let visc = Viscosity::new(H);
+    // Distances across the support, exactly at it, and beyond it.
+    let distances: Vec<f32> = (0..=96).map(|i| H * i as f32 / 64.0).collect();
+    for r in distances.chunks(8).filter(|c| c.len() == 8) {
+        let lanes = f32x8::new(r.try_into().unwrap());
+        let r2: Vec<f32> = r.iter().map(|r| r * r).collect();
+        let poly = poly6.shape_r2_lanes(f32x8::new(r2.as_slice().try_into().unwrap()));
+        let grad = spiky.gradient_magnitude_lanes(lanes);
+        let lap = visc.laplacian_lanes(lanes);
+        for k in 0..8 {
+            assert_eq!(poly.to_array()[k], poly6.shape_r2(r2[k]), "r = {}", r[k]);
+            assert_eq!(
+                grad.to_array()[k],
+                spiky.gradient_magnitude(r[k]),
+                "r = {}",
+                r[k]
+            );
+            assert_eq!(lap.to_array()[k], visc.laplacian(r[k]), "r = {}", r[k]);
+        }
+    }
+}

@@ -1,4 +1,5 @@
 use std::f32::consts::PI;
+use wide::f32x8;
 
 /// The viscosity kernel of Müller et al. 2003 (eq. (22) in 3D), rebuilt for 2D.
 ///
@@ -45,5 +46,11 @@ impl Viscosity {
         } else {
             0.0
         }
+    }
+
+    /// [`Viscosity::laplacian`] for eight distances at once, without a branch.
+    #[inline(always)]
+    pub fn laplacian_lanes(&self, r_m: f32x8) -> f32x8 {
+        f32x8::splat(self.norm) * (f32x8::splat(self.support_m) - r_m).max(f32x8::ZERO)
     }
 }

@@ -10,6 +10,7 @@
 mod density;
 pub mod eos;
 mod forces;
+pub mod lanes;
 pub mod timestep;
 
 use crate::boundary::Boundary;
@@ -17,6 +18,7 @@ use crate::grid::Grid;
 use crate::kernel::{Poly6, Spiky, Viscosity};
 use crate::particle::Particle;
 use glam::Vec2;
+use lanes::Column;
 
 pub use eos::Tait;
 
@@ -25,6 +27,64 @@ pub use eos::Tait;
 pub struct Snapshot {
     pub particles: Vec<Particle>,
     pub grid: Grid,
+    /// The fields neighbour sums read, copied out of `particles` by the driver
+    /// ([`Snapshot::refresh_motion`], [`Snapshot::refresh_pressure`]).
+    pub columns: Columns,
+}
+
+/// The fields of the snapshot's particles that neighbour sums read, one [`Column`] each
+/// (structure of arrays), so that eight candidates load as one vector.
+#[derive(Clone, Debug, Default)]
+pub struct Columns {
+    pub x_m: Column,
+    pub y_m: Column,
+    pub vx_m_s: Column,
+    pub vy_m_s: Column,
+    /// `p/ρ²` in Pa·m⁶/kg², the term of the symmetric momentum equation.
+    pub pressure_over_density_sq: Column,
+    /// `1/ρ` in m³/kg.
+    pub specific_volume_m3_kg: Column,
+}
+
+impl Columns {
+    /// Bytes per particle.
+    pub const BYTES_PER_PARTICLE: usize = 6 * std::mem::size_of::<f32>();
+}
+
+impl Snapshot {
+    /// A snapshot of `particles`, which must be in `grid`'s order.
+    pub fn new(particles: Vec<Particle>, grid: Grid) -> Self {
+        let mut snapshot = Self {
+            particles,
+            grid,
+            columns: Columns::default(),
+        };
+        snapshot.refresh_motion();
+        snapshot.refresh_pressure();
+        snapshot
+    }
+
+    /// Copies positions and velocities into the columns: after the particles moved or were
+    /// reordered.
+    pub fn refresh_motion(&mut self) {
+        let (particles, c) = (&self.particles, &mut self.columns);
+        c.x_m.fill(particles.iter().map(|p| p.position_m.x));
+        c.y_m.fill(particles.iter().map(|p| p.position_m.y));
+        c.vx_m_s.fill(particles.iter().map(|p| p.velocity_m_s.x));
+        c.vy_m_s.fill(particles.iter().map(|p| p.velocity_m_s.y));
+    }
+
+    /// Copies the pressure terms into the columns: after the density phase.
+    pub fn refresh_pressure(&mut self) {
+        let (particles, c) = (&self.particles, &mut self.columns);
+        c.pressure_over_density_sq.fill(
+            particles
+                .iter()
+                .map(|p| p.pressure_pa / (p.density_kg_m3 * p.density_kg_m3)),
+        );
+        c.specific_volume_m3_kg
+            .fill(particles.iter().map(|p| 1.0 / p.density_kg_m3));
+    }
 }
 
 /// Which half of a step to run.
