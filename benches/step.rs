@@ -10,12 +10,14 @@ use sph2d::sim::Simulation;
 use sph2d::solver::{Phase, Snapshot, StepContext};
 use std::time::Duration;
 
-/// A dam break warmed up for 20 steps, so the particles are no longer on their lattice.
+/// A dam break warmed up for 400 steps, so the column is collapsing and the particles are off
+/// their lattice: on the lattice every neighbour test repeats the same pattern, which flatters any
+/// code that branches on it.
 fn warm(particles: u64, config: &BackendConfig) -> Simulation {
     let kind = ScenarioKind::DamBreak;
     let setup = scenario::build(kind, Resolution::Particles(particles), kind.physics()).unwrap();
     let mut sim = Simulation::new(&setup, config, None).unwrap();
-    for _ in 0..20 {
+    for _ in 0..400 {
         sim.step().unwrap();
     }
     sim
@@ -76,7 +78,7 @@ fn phases(c: &mut Criterion) {
         grid.sort(sim.particles(), |p| p.position_m, &mut sorted);
         let snapshot = Snapshot::new(sorted, grid);
         let ctx = StepContext {
-            step: 20,
+            step: 400,
             dt_s: sim.last_dt_s(),
         };
         let mut out = snapshot.particles.clone();

@@ -39,7 +39,7 @@ impl Poly6 {
     /// [`Poly6::shape_r2`] for eight squared distances at once, without a branch.
     #[inline(always)]
     pub fn shape_r2_lanes(&self, r2_m2: f32x8) -> f32x8 {
-        let d = (f32x8::splat(self.support_sq_m2) - r2_m2).max(f32x8::ZERO);
+        let d = (f32x8::splat(self.support_sq_m2) - r2_m2).fast_max(f32x8::ZERO);
         d * d * d
     }
 

@@ -45,7 +45,7 @@ impl Spiky {
     /// [`Spiky::gradient_magnitude`] for eight distances at once, without a branch.
     #[inline(always)]
     pub fn gradient_magnitude_lanes(&self, r_m: f32x8) -> f32x8 {
-        let d = (f32x8::splat(self.support_m) - r_m).max(f32x8::ZERO);
+        let d = (f32x8::splat(self.support_m) - r_m).fast_max(f32x8::ZERO);
         f32x8::splat(-3.0 * self.norm) * d * d
     }
 

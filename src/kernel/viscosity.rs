@@ -51,6 +51,6 @@ impl Viscosity {
     /// [`Viscosity::laplacian`] for eight distances at once, without a branch.
     #[inline(always)]
     pub fn laplacian_lanes(&self, r_m: f32x8) -> f32x8 {
-        f32x8::splat(self.norm) * (f32x8::splat(self.support_m) - r_m).max(f32x8::ZERO)
+        f32x8::splat(self.norm) * (f32x8::splat(self.support_m) - r_m).fast_max(f32x8::ZERO)
     }
 }

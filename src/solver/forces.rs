@@ -81,7 +81,8 @@ pub(super) fn forces_integration(
                 let y = walls.y_m.load_coordinate(first, valid);
                 let (dx, dy, near, r, grad_over_r) = pairs(px, py, x, y);
                 // p_b = p_i + ρ_i g·(r_b − r_i), and r_b − r_i = −(dx, dy).
-                let wall_pressure = (p_lanes - rho_lanes * (gx * dx + gy * dy)).max(f32x8::ZERO);
+                let wall_pressure =
+                    (p_lanes - rho_lanes * (gx * dx + gy * dy)).fast_max(f32x8::ZERO);
                 let pressure = near.select(
                     (p_over_rho2 + wall_pressure / (rho_lanes * rho_lanes)) * grad_over_r,
                     f32x8::ZERO,
