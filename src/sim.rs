@@ -77,23 +77,12 @@ impl Simulation {
         // One pass over memory: the sort reads every particle, and the largest speed and
         // acceleration for the time step are gathered on the way.
         let (mut v2_max, mut a2_max) = (0.0f32, 0.0f32);
-        let mut sorted = std::mem::take(&mut self.scratch);
-        let snapshot = self.snapshot_mut();
-        let Snapshot {
-            particles, grid, ..
-        } = snapshot;
-        grid.sort(
-            particles,
-            |p| {
-                v2_max = v2_max.max(p.velocity_m_s.length_squared());
-                a2_max = a2_max.max(p.acceleration_m_s2.length_squared());
-                p.position_m
-            },
-            &mut sorted,
-        );
-        std::mem::swap(particles, &mut sorted);
-        snapshot.refresh_motion();
-        self.scratch = sorted;
+        let mut scratch = std::mem::take(&mut self.scratch);
+        self.snapshot_mut().sort(&mut scratch, |p| {
+            v2_max = v2_max.max(p.velocity_m_s.length_squared());
+            a2_max = a2_max.max(p.acceleration_m_s2.length_squared());
+        });
+        self.scratch = scratch;
         let dt_s = self
             .fixed_dt_s
             .unwrap_or_else(|| self.world.time_step.dt_for(v2_max.sqrt(), a2_max.sqrt()));

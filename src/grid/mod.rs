@@ -61,12 +61,14 @@ impl Grid {
     }
 
     /// Writes `src` into `dst` ordered by cell, keeping the input order within a cell (stable),
-    /// and records where each cell starts. `position` is called once per item, in order, so a
-    /// caller can gather other per-item facts in the same pass over memory.
+    /// and records where each cell starts. `position` is called once per item, in order, and
+    /// `placed(index, item)` once per item with its index in `dst`, so a caller can gather other
+    /// per-item facts, or fill other arrays in the new order, in the same passes over memory.
     pub fn sort<T: Copy>(
         &mut self,
         src: &[T],
         mut position: impl FnMut(&T) -> Vec2,
+        mut placed: impl FnMut(usize, &T),
         dst: &mut Vec<T>,
     ) {
         self.cell_of.clear();
@@ -90,6 +92,7 @@ impl Grid {
         for (item, &cell) in src.iter().zip(&self.cell_of) {
             let slot = &mut cursor[cell as usize];
             spare[*slot as usize].write(*item);
+            placed(*slot as usize, item);
             *slot += 1;
         }
         // SAFETY: the cursors partition 0..src.len(), so every element up to len was written.
@@ -113,7 +116,7 @@ impl Grid {
     }
 
     /// Indices `j` of `positions` (sorted by this grid) with `|p − positions[j]| < radius_m`, in
-    /// query order. For tests and tools; the phases inline the same loop.
+    /// query order. For tests and tools; the phases run the same query eight candidates at a time.
     pub fn neighbours(&self, p: Vec2, positions: &[Vec2], radius_m: f32) -> Vec<usize> {
         let r2 = radius_m * radius_m;
         let mut found = Vec::new();

@@ -41,6 +41,17 @@ impl Column {
         self.0.extend([FAR_M; LANES]);
     }
 
+    /// Makes room for `n` values (their contents are to be [`Column::set`]), then the padding.
+    pub fn resize(&mut self, n: usize) {
+        self.0.resize(n + LANES, FAR_M);
+        self.0[n..].fill(FAR_M);
+    }
+
+    #[inline(always)]
+    pub fn set(&mut self, index: usize, value: f32) {
+        self.0[index] = value;
+    }
+
     /// The eight values from `first`, which must be an index of the column's values.
     #[inline(always)]
     pub(crate) fn load(&self, first: usize) -> f32x8 {

@@ -28,7 +28,7 @@ pub struct Snapshot {
     pub particles: Vec<Particle>,
     pub grid: Grid,
     /// The fields neighbour sums read, copied out of `particles` by the driver
-    /// ([`Snapshot::refresh_motion`], [`Snapshot::refresh_pressure`]).
+    /// ([`Snapshot::sort`], [`Snapshot::refresh_pressure`]).
     pub columns: Columns,
 }
 
@@ -64,9 +64,34 @@ impl Snapshot {
         snapshot
     }
 
-    /// Copies positions and velocities into the columns: after the particles moved or were
-    /// reordered.
-    pub fn refresh_motion(&mut self) {
+    /// Reorders the particles by the grid's cells (through `scratch`, which gets the old order's
+    /// buffer), filling the position and velocity columns in the same pass. `visit` sees every
+    /// particle once, for facts gathered on the way.
+    pub fn sort(&mut self, scratch: &mut Vec<Particle>, mut visit: impl FnMut(&Particle)) {
+        let n = self.particles.len();
+        let c = &mut self.columns;
+        for column in [&mut c.x_m, &mut c.y_m, &mut c.vx_m_s, &mut c.vy_m_s] {
+            column.resize(n);
+        }
+        self.grid.sort(
+            &self.particles,
+            |p| {
+                visit(p);
+                p.position_m
+            },
+            |i, p| {
+                c.x_m.set(i, p.position_m.x);
+                c.y_m.set(i, p.position_m.y);
+                c.vx_m_s.set(i, p.velocity_m_s.x);
+                c.vy_m_s.set(i, p.velocity_m_s.y);
+            },
+            scratch,
+        );
+        std::mem::swap(&mut self.particles, scratch);
+    }
+
+    /// Copies positions and velocities into the columns.
+    fn refresh_motion(&mut self) {
         let (particles, c) = (&self.particles, &mut self.columns);
         c.x_m.fill(particles.iter().map(|p| p.position_m.x));
         c.y_m.fill(particles.iter().map(|p| p.position_m.y));
@@ -74,7 +99,8 @@ impl Snapshot {
         c.vy_m_s.fill(particles.iter().map(|p| p.velocity_m_s.y));
     }
 
-    /// Copies the pressure terms into the columns: after the density phase.
+    /// Copies the pressure terms into the columns: after the density phase, whose results the
+    /// particles now hold.
     pub fn refresh_pressure(&mut self) {
         let (particles, c) = (&self.particles, &mut self.columns);
         c.pressure_over_density_sq.fill(
