@@ -2,7 +2,7 @@
 //! overrides the file, and the file overrides the scenario's preset.
 //!
 //! Errors name the file, the line, the key and what is allowed: unknown keys and wrong types are
-//! caught by the parser (`deny_unknown_fields`), ranges by [`Config::validate`], which knows
+//! caught by the parser (`deny_unknown_fields`), ranges by [`parse`], which knows
 //! each value's position through `toml::Spanned`.
 
 use crate::backend::{BackendKind, SnapshotMode};

@@ -6,7 +6,7 @@
 //! straight-line arithmetic in [`f32x8`] lanes, and a mask keeps the true neighbours.
 //!
 //! Determinism: a candidate's lane is its offset from the start of its cell row, a fact of the
-//! snapshot, and the lanes are added up in one fixed tree ([`sum_lanes`]). So a particle's sums
+//! snapshot, and the lanes are added up in one fixed tree (`sum_lanes`). So a particle's sums
 //! still depend only on the snapshot, never on the batch it is computed in. Only correctly
 //! rounded operations (add, mul, div, sqrt, compare, and max of finite values) are used, never a
 //! fused multiply-add, so the bits are the same whether the eight lanes run as one AVX register or
