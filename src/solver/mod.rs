@@ -13,6 +13,9 @@ mod forces;
 pub mod lanes;
 pub mod timestep;
 
+#[cfg(test)]
+mod test;
+
 use crate::boundary::Boundary;
 use crate::grid::Grid;
 use crate::kernel::{Poly6, Spiky, Viscosity};
