@@ -52,6 +52,27 @@ pub struct Columns {
 impl Columns {
     /// Bytes per particle.
     pub const BYTES_PER_PARTICLE: usize = 6 * std::mem::size_of::<f32>();
+
+    /// Makes room in the position and velocity columns for `n` particles.
+    fn resize_motion(&mut self, n: usize) {
+        for column in [
+            &mut self.x_m,
+            &mut self.y_m,
+            &mut self.vx_m_s,
+            &mut self.vy_m_s,
+        ] {
+            column.resize(n);
+        }
+    }
+
+    /// Writes particle `i`'s position and velocity.
+    #[inline(always)]
+    fn set_motion(&mut self, i: usize, p: &Particle) {
+        self.x_m.set(i, p.position_m.x);
+        self.y_m.set(i, p.position_m.y);
+        self.vx_m_s.set(i, p.velocity_m_s.x);
+        self.vy_m_s.set(i, p.velocity_m_s.y);
+    }
 }
 
 impl Snapshot {
@@ -71,23 +92,15 @@ impl Snapshot {
     /// buffer), filling the position and velocity columns in the same pass. `visit` sees every
     /// particle once, for facts gathered on the way.
     pub fn sort(&mut self, scratch: &mut Vec<Particle>, mut visit: impl FnMut(&Particle)) {
-        let n = self.particles.len();
-        let c = &mut self.columns;
-        for column in [&mut c.x_m, &mut c.y_m, &mut c.vx_m_s, &mut c.vy_m_s] {
-            column.resize(n);
-        }
+        let columns = &mut self.columns;
+        columns.resize_motion(self.particles.len());
         self.grid.sort(
             &self.particles,
             |p| {
                 visit(p);
                 p.position_m
             },
-            |i, p| {
-                c.x_m.set(i, p.position_m.x);
-                c.y_m.set(i, p.position_m.y);
-                c.vx_m_s.set(i, p.velocity_m_s.x);
-                c.vy_m_s.set(i, p.velocity_m_s.y);
-            },
+            |i, p| columns.set_motion(i, p),
             scratch,
         );
         std::mem::swap(&mut self.particles, scratch);
@@ -95,11 +108,10 @@ impl Snapshot {
 
     /// Copies positions and velocities into the columns.
     fn refresh_motion(&mut self) {
-        let (particles, c) = (&self.particles, &mut self.columns);
-        c.x_m.fill(particles.iter().map(|p| p.position_m.x));
-        c.y_m.fill(particles.iter().map(|p| p.position_m.y));
-        c.vx_m_s.fill(particles.iter().map(|p| p.velocity_m_s.x));
-        c.vy_m_s.fill(particles.iter().map(|p| p.velocity_m_s.y));
+        self.columns.resize_motion(self.particles.len());
+        for (i, p) in self.particles.iter().enumerate() {
+            self.columns.set_motion(i, p);
+        }
     }
 
     /// Copies the pressure terms into the columns: after the density phase, whose results the
