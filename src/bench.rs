@@ -4,8 +4,9 @@
 use crate::backend::{BackendConfig, BackendKind, SnapshotMode};
 use crate::scenario::Setup;
 use crate::sim::Simulation;
-use crate::stats::StageCounters;
-use std::time::Instant;
+use crate::stats::{StageCounters, WorkerCounters};
+use std::path::Path;
+use std::time::{Duration, Instant};
 
 /// One timed measurement of one configuration.
 #[derive(Clone, Debug)]
@@ -26,18 +27,38 @@ pub enum StepBudget {
     Seconds(f64),
 }
 
+/// Why a measurement failed.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    #[error("cannot start the {backend} backend: {source}")]
+    Start {
+        backend: &'static str,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{backend}: the run stopped at {source}")]
+    Step {
+        backend: &'static str,
+        #[source]
+        source: crate::sim::StepError,
+    },
+}
+
 /// Runs `warmup` steps, then times the budget's steps of `setup` on `config`.
 pub fn measure(
     setup: &Setup,
     config: &BackendConfig,
     warmup: u64,
     budget: StepBudget,
-) -> Result<Measurement, String> {
+) -> Result<Measurement, BenchError> {
     reset_peak_rss();
-    let mut sim = Simulation::new(setup, config, None).map_err(|e| e.to_string())?;
+    let backend = config.kind.name();
+    let mut sim = Simulation::new(setup, config, None)
+        .map_err(|source| BenchError::Start { backend, source })?;
+    let step_error = |source| BenchError::Step { backend, source };
     let start = Instant::now();
     for _ in 0..warmup.max(1) {
-        sim.step().map_err(|e| e.to_string())?;
+        sim.step().map_err(step_error)?;
     }
     let per_step = start.elapsed().as_secs_f64() / warmup.max(1) as f64;
     let steps = match budget {
@@ -47,7 +68,7 @@ pub fn measure(
     sim.reset_counters();
     let start = Instant::now();
     for _ in 0..steps {
-        sim.step().map_err(|e| e.to_string())?;
+        sim.step().map_err(step_error)?;
     }
     let seconds = start.elapsed().as_secs_f64();
     let counters = sim.counters().clone();
@@ -102,6 +123,144 @@ pub fn configurations(
         }
     }
     out
+}
+
+/// One configuration's results over all repeats.
+pub struct Row {
+    pub config: BackendConfig,
+    pub particles: usize,
+    pub steps: u64,
+    pub steps_per_s: Vec<f64>,
+    /// The measurement with the median steps/s: its counters describe the row.
+    pub median: Measurement,
+    pub peak_rss_bytes: Option<u64>,
+}
+
+impl Row {
+    pub fn stats(&self) -> (f64, f64, f64) {
+        median_min_max(&self.steps_per_s)
+    }
+
+    /// The row as `--csv` writes it.
+    pub fn record(&self) -> CsvRecord {
+        let c = &self.median.counters;
+        let steps = c.steps;
+        let per_step = |x: f64| x / steps.max(1) as f64;
+        let us = |d: Duration| us_per_step(d, steps);
+        let (median, min, max) = self.stats();
+        let workers = c.density.workers.len().max(c.forces.workers.len());
+        // Per worker, both phases, joined by `;` (one CSV field for any worker count).
+        let per_worker = |f: &dyn Fn(&WorkerCounters) -> f64| {
+            (0..workers)
+                .map(|w| {
+                    let both = c.density.workers.get(w).map_or(0.0, f)
+                        + c.forces.workers.get(w).map_or(0.0, f);
+                    format!("{:.1}", per_step(both))
+                })
+                .collect::<Vec<_>>()
+                .join(";")
+        };
+        let micros = |d: Duration| d.as_secs_f64() * 1e6;
+        let [
+            grid,
+            density,
+            density_compute,
+            density_gather,
+            forces,
+            forces_compute,
+            forces_gather,
+        ] = stages(c).map(us);
+        CsvRecord {
+            backend: self.config.kind.name(),
+            snapshot: self.config.snapshot.name(),
+            workers: self.config.workers(),
+            batches: self.config.batches(),
+            particles: self.particles,
+            steps: self.steps,
+            steps_per_s_median: median,
+            steps_per_s_min: min,
+            steps_per_s_max: max,
+            particle_steps_per_s_median: median * self.particles as f64,
+            peak_rss_bytes: self.peak_rss_bytes,
+            grid_us: grid,
+            density_us: density,
+            density_compute_us: density_compute,
+            density_gather_us: density_gather,
+            forces_us: forces,
+            forces_compute_us: forces_compute,
+            forces_gather_us: forces_gather,
+            overhead_us: us(c.density.overhead() + c.forces.overhead()),
+            messages_per_step: per_step((c.density.messages() + c.forces.messages()) as f64),
+            message_bytes_per_step: per_step((c.density.bytes() + c.forces.bytes()) as f64),
+            worker_busy_us: per_worker(&|w| micros(w.busy)),
+            worker_idle_us: per_worker(&|w| micros(w.idle)),
+            worker_in_transit_us: per_worker(&|w| micros(w.in_transit)),
+            worker_messages_per_step: per_worker(&|w| w.messages as f64),
+            worker_bytes_per_step: per_worker(&|w| w.bytes as f64),
+        }
+    }
+}
+
+/// One row of `sph2d bench --csv`: a configuration's median steps/s with its spread, and the
+/// breakdown of the median repeat (µs per step; per-worker fields list the workers, `;`-joined).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct CsvRecord {
+    pub backend: &'static str,
+    pub snapshot: &'static str,
+    pub workers: usize,
+    pub batches: usize,
+    pub particles: usize,
+    pub steps: u64,
+    pub steps_per_s_median: f64,
+    pub steps_per_s_min: f64,
+    pub steps_per_s_max: f64,
+    pub particle_steps_per_s_median: f64,
+    pub peak_rss_bytes: Option<u64>,
+    pub grid_us: f64,
+    pub density_us: f64,
+    pub density_compute_us: f64,
+    pub density_gather_us: f64,
+    pub forces_us: f64,
+    pub forces_compute_us: f64,
+    pub forces_gather_us: f64,
+    pub overhead_us: f64,
+    pub messages_per_step: f64,
+    pub message_bytes_per_step: f64,
+    pub worker_busy_us: String,
+    pub worker_idle_us: String,
+    pub worker_in_transit_us: String,
+    pub worker_messages_per_step: String,
+    pub worker_bytes_per_step: String,
+}
+
+/// Writes one [`CsvRecord`] per row, atomically.
+pub fn write_csv(path: &Path, rows: &[Row]) -> std::io::Result<()> {
+    crate::io::write_atomically(path, |out| {
+        let mut writer = csv::Writer::from_writer(out);
+        for row in rows {
+            writer.serialize(row.record())?;
+        }
+        writer.flush()
+    })
+}
+
+/// `d` per step, in µs.
+pub fn us_per_step(d: Duration, steps: u64) -> f64 {
+    d.as_secs_f64() * 1e6 / steps.max(1) as f64
+}
+
+/// The stages of a step, as the CSV and the breakdown list them: grid+dt; density wall,
+/// compute, gather; forces wall, compute, gather.
+pub fn stages(c: &StageCounters) -> [Duration; 7] {
+    [
+        c.grid,
+        c.density.wall,
+        c.density.busy_max,
+        c.density.gather,
+        c.forces.wall,
+        c.forces.busy_max,
+        c.forces.gather,
+    ]
 }
 
 /// Median, smallest and largest of some values (at least one).

@@ -4,7 +4,7 @@
 //! pressure each boundary particle exerts is extrapolated in the force phase.
 
 use crate::grid::Grid;
-use crate::solver::lanes::Column;
+use crate::lanes::Column;
 use glam::Vec2;
 
 #[derive(Clone, Debug)]

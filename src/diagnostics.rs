@@ -5,7 +5,7 @@ use crate::solver::World;
 use glam::DVec2;
 
 /// Whole-system measurements of one state, in SI units.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Diagnostics {
     /// Largest x of any fluid particle, from the tank's left wall (the dam-break front).
     pub front_x_m: f32,

@@ -4,7 +4,7 @@
 use crate::backend::PhaseTiming;
 use std::time::Duration;
 
-/// One worker's share of a phase over a run.
+/// One worker's share of one phase, or of a phase over a run.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct WorkerCounters {
     /// Inside the phase function.

@@ -53,6 +53,7 @@ fn every_backend_worker_and_batch_count_gives_the_same_bits() {
     for kind in [
         BackendKind::Rayon,
         BackendKind::Actix,
+        BackendKind::ActixSync,
         BackendKind::Channels,
     ] {
         for workers in [1, 2, 3, 7] {
@@ -120,6 +121,7 @@ fn a_panicking_worker_stops_the_run_with_its_name() {
         BackendKind::Seq,
         BackendKind::Rayon,
         BackendKind::Actix,
+        BackendKind::ActixSync,
         BackendKind::Channels,
     ] {
         if kind == BackendKind::Seq {
@@ -135,6 +137,7 @@ fn a_non_finite_value_stops_the_run_with_its_particle() {
         BackendKind::Seq,
         BackendKind::Rayon,
         BackendKind::Actix,
+        BackendKind::ActixSync,
         BackendKind::Channels,
     ] {
         fault_stops_the_run(kind, FaultKind::NotANumber, Phase::DensityPressure);

@@ -148,47 +148,60 @@ fn bad_input_is_refused_with_one_line_and_status_2() {
     assert_eq!(files_in(dir.path()), vec!["a-file".to_string()]);
 }
 
+/// SIGINT, SIGTERM and SIGHUP each stop the run after a step: series.csv keeps its rows,
+/// run.json says the run was interrupted and by what, the trace is valid JSON, and the exit
+/// status is 128 + the signal's number.
 #[test]
-fn ctrl_c_keeps_the_series_and_exits_130() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("out");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_sph2d"))
-        .args([
-            "run",
-            "--particles",
-            "2000",
-            "--until",
-            "100",
-            "-q",
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .spawn()
-        .unwrap();
-    // Wait until the run has written some rows, then interrupt it.
-    let series = out.join("series.csv");
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
-    while std::fs::read_to_string(&series).map_or(0, |s| s.lines().count()) < 3 {
+fn a_signal_keeps_the_series_records_the_ending_and_exits_128_plus_its_number() {
+    for (signal, status) in [("INT", 130), ("TERM", 143), ("HUP", 129)] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let trace = dir.path().join("trace.json");
+        let mut child = Command::new(env!("CARGO_BIN_EXE_sph2d"))
+            .args([
+                "run",
+                "--particles",
+                "500",
+                "--until",
+                "10",
+                "-q",
+                "--out",
+                out.to_str().unwrap(),
+                "--trace",
+                trace.to_str().unwrap(),
+            ])
+            .spawn()
+            .unwrap();
+        // Wait until the run has written some rows, then interrupt it.
+        let series = out.join("series.csv");
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+        while std::fs::read_to_string(&series).map_or(0, |s| s.lines().count()) < 3 {
+            assert!(
+                std::time::Instant::now() < deadline,
+                "the run wrote no rows"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        let pid = child.id().to_string();
         assert!(
-            std::time::Instant::now() < deadline,
-            "the run wrote no rows"
+            Command::new("kill")
+                .args([&format!("-{signal}"), &pid])
+                .status()
+                .unwrap()
+                .success()
         );
-        std::thread::sleep(std::time::Duration::from_millis(50));
+        let code = child.wait().unwrap();
+        assert_eq!(code.code(), Some(status), "SIG{signal}");
+        let rows = std::fs::read_to_string(&series).unwrap();
+        assert!(rows.lines().count() >= 3);
+        assert!(rows.ends_with('\n'), "the last row is whole");
+        let info: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+        assert_eq!(info["status"], "interrupted", "SIG{signal}");
+        assert_eq!(info["error"], format!("SIG{signal}"));
+        let events: Vec<serde_json::Value> =
+            serde_json::from_str(&std::fs::read_to_string(&trace).unwrap())
+                .expect("the trace is valid JSON");
+        assert!(!events.is_empty());
     }
-    let pid = child.id().to_string();
-    assert!(
-        Command::new("kill")
-            .args(["-INT", &pid])
-            .status()
-            .unwrap()
-            .success()
-    );
-    let status = child.wait().unwrap();
-    assert_eq!(status.code(), Some(130));
-    let rows = std::fs::read_to_string(&series).unwrap();
-    assert!(rows.lines().count() >= 3);
-    assert!(rows.ends_with('\n'), "the last row is whole");
-    let info: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
-    assert_eq!(info["summary"]["interrupted"], true);
 }

@@ -218,10 +218,13 @@ fn a_resumed_run_ends_bit_for_bit_like_an_uninterrupted_one() {
         3,
         "the last three are kept: {checkpoints:?}"
     );
-    // Resume from the oldest kept one, elsewhere, with another backend and worker count.
+    // Resume from the oldest kept one, into a copy of the run's folder, with another backend and
+    // worker count.
     let copy = d.path().join("c");
     std::fs::create_dir(&copy).unwrap();
-    std::fs::copy(d.path().join("b/series.csv"), copy.join("series.csv")).unwrap();
+    for file in ["series.csv", "run.json"] {
+        std::fs::copy(d.path().join("b").join(file), copy.join(file)).unwrap();
+    }
     ok(&[
         "resume",
         checkpoints[0].to_str().unwrap(),
@@ -233,6 +236,8 @@ fn a_resumed_run_ends_bit_for_bit_like_an_uninterrupted_one() {
         &p("c"),
         "--save-state",
         &p("c.state"),
+        // The copied run had finished: redoing its end is a rewrite, and must be asked for.
+        "--overwrite",
         "-q",
     ]);
     assert!(std::fs::read(p("a.state")).unwrap() == std::fs::read(p("c.state")).unwrap());

@@ -18,6 +18,7 @@ fn every_worker_thread_is_joined_when_the_run_ends() {
     for kind in [
         BackendKind::Rayon,
         BackendKind::Actix,
+        BackendKind::ActixSync,
         BackendKind::Channels,
     ] {
         let config = BackendConfig {

@@ -12,12 +12,17 @@
 //!
 //! See `README.md` in this crate for the protocol, the ownership rules and shutdown.
 
+#![forbid(unsafe_code)]
+
 mod actix_pool;
 mod channel_pool;
 mod unwind;
 
 pub use actix_pool::{ActixPool, Placement};
 pub use channel_pool::ChannelPool;
+/// Runs a closure, turning a panic into its message: for callers that run work on threads of
+/// their own (a rayon pool) and want the same answer as the actors give.
+pub use unwind::catch as catch_panic;
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -98,6 +103,9 @@ struct Done<T, E> {
     outcome: Result<(), Outcome<E>>,
     report: WorkReport,
     finished_at: Instant,
+    /// When the coordinator had this answer: stamped by it as each one arrives, so a worker that
+    /// finishes early is not charged the time the coordinator then waits for a slower one.
+    received_at: Instant,
 }
 
 enum Outcome<E> {
@@ -138,6 +146,15 @@ fn execute<T, S, E>(
         batch,
         outcome,
         finished_at,
+        received_at: finished_at,
+    }
+}
+
+impl<T, E> Done<T, E> {
+    /// Stamps the answer's arrival at the coordinator.
+    fn received(mut self) -> Self {
+        self.received_at = Instant::now();
+        self
     }
 }
 
@@ -149,7 +166,6 @@ fn message_id(phase: u64, batch: usize) -> u64 {
 
 /// Puts the answers of one phase back in batch order, or returns the lowest batch's failure.
 fn gather<T, E>(mut answers: Vec<Done<T, E>>) -> Result<Gathered<T>, Failure<E>> {
-    let now = Instant::now();
     answers.sort_by_key(|d| d.batch.index);
     for done in &answers {
         tracing::info!(msg = done.msg, kind = "gathered");
@@ -176,7 +192,7 @@ fn gather<T, E>(mut answers: Vec<Done<T, E>>) -> Result<Gathered<T>, Failure<E>>
             }
         }
         reports.push(WorkReport {
-            reply: now.saturating_duration_since(done.finished_at),
+            reply: done.received_at.saturating_duration_since(done.finished_at),
             ..done.report
         });
         batches.push(done.batch);

@@ -134,6 +134,30 @@ pub(crate) fn a_copying_share_gives_the_same_answer(make: MakePool) {
     assert_eq!(a.batches, b.batches);
 }
 
+/// `SLOW` makes its item's batch take a while.
+const SLOW: u64 = u64::MAX - 2;
+
+pub(crate) fn a_reply_is_stamped_when_it_arrives(make: MakePool) {
+    let slow: WorkFn<u64, Arc<Vec<u64>>, String> =
+        Arc::new(|shared: &Arc<Vec<u64>>, batch: &mut Batch<u64>| {
+            if shared[batch.first] == SLOW {
+                std::thread::sleep(std::time::Duration::from_millis(300));
+            }
+            Ok(())
+        });
+    let mut pool = make(2, slow, share());
+    let mut data: Vec<u64> = (0..20).collect();
+    data[0] = SLOW; // batch 0 (worker 0) is slow; batch 1 (worker 1) answers at once
+    let gathered = pool.scatter_gather(batches(20, 2), Arc::new(data)).unwrap();
+    let fast = &gathered.reports[1];
+    assert!(
+        fast.reply < std::time::Duration::from_millis(150),
+        "the fast worker's reply was charged {:?}, the slow one's wait",
+        fast.reply
+    );
+    assert!(gathered.reports[0].busy >= std::time::Duration::from_millis(300));
+}
+
 /// Runs every helper above on one runtime.
 macro_rules! protocol_tests {
     ($make:expr) => {
@@ -152,6 +176,10 @@ macro_rules! protocol_tests {
         #[test]
         fn dropping_the_pool_ends_every_worker() {
             crate::test::dropping_the_pool_ends_every_worker($make);
+        }
+        #[test]
+        fn a_reply_is_stamped_when_it_arrives() {
+            crate::test::a_reply_is_stamped_when_it_arrives($make);
         }
         #[test]
         fn a_copying_share_gives_the_same_answer() {

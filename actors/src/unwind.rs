@@ -4,7 +4,7 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 /// Runs `f`, turning a panic into its message.
-pub(crate) fn catch<R>(f: impl FnOnce() -> R) -> Result<R, String> {
+pub fn catch<R>(f: impl FnOnce() -> R) -> Result<R, String> {
     // The batch and the shared input are dropped right after a panic and never observed again,
     // so no broken invariant can leak out: asserting unwind safety is sound here.
     catch_unwind(AssertUnwindSafe(f)).map_err(|payload| {

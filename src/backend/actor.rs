@@ -1,9 +1,10 @@
 use super::{
     Backend, BackendConfig, BackendError, BackendKind, PhaseJob, PhaseTiming, SnapshotMode,
-    WorkerTiming, batch_range,
+    batch_range,
 };
 use crate::particle::Particle;
 use crate::solver::{Columns, ParticleFault, Snapshot};
+use crate::stats::WorkerCounters;
 use actors::{ActixPool, Batch, ChannelPool, ForkJoin, Placement, ShareFn, WorkFn};
 use std::sync::Arc;
 use std::time::Instant;
@@ -92,7 +93,7 @@ impl Backend for ActorBackend {
                 SnapshotMode::Arc => 0,
                 SnapshotMode::Copy => n as u64 * snapshot_item,
             };
-        let mut workers = vec![WorkerTiming::default(); self.pool.workers()];
+        let mut workers = vec![WorkerCounters::default(); self.pool.workers()];
         for (report, batch) in gathered.reports.iter().zip(&gathered.batches) {
             let w = &mut workers[report.worker];
             w.busy += report.busy;

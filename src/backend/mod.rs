@@ -11,6 +11,7 @@ pub use sequential::SequentialBackend;
 
 use crate::particle::Particle;
 use crate::solver::{ParticleFault, Phase, Snapshot, StepContext, World};
+use crate::stats::WorkerCounters;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use std::time::Duration;
@@ -53,6 +54,15 @@ pub enum SnapshotMode {
     /// A deep copy of the whole particle array per worker per phase, as the report's Pony
     /// version had to make.
     Copy,
+}
+
+impl SnapshotMode {
+    pub fn name(self) -> &'static str {
+        match self {
+            SnapshotMode::Arc => "arc",
+            SnapshotMode::Copy => "copy",
+        }
+    }
 }
 
 /// The most batches a phase may be cut into: each costs a message and an allocation, and
@@ -125,72 +135,18 @@ impl PhaseJob {
     }
 }
 
-/// What one worker did in one phase.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct WorkerTiming {
-    /// Time inside the phase function.
-    pub busy: Duration,
-    /// Messages to and from it (a batch out and back is two; zero without messages).
-    pub messages: u64,
-    /// Bytes those messages moved: the batches, the shared handle, the snapshot in copy mode.
-    pub bytes: u64,
-    /// Time its messages spent in transit: from sending to the worker starting, and from the
-    /// worker finishing to the coordinator having the reply.
-    pub in_transit: Duration,
-}
-
 /// Time one phase took, as the coordinator saw it.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PhaseTiming {
-    pub workers: Vec<WorkerTiming>,
+    /// Per worker; `idle` is left for [`crate::stats::PhaseCounters::add`] to fill in.
+    pub workers: Vec<WorkerCounters>,
     /// Copying the gathered batches into the next snapshot.
     pub gather: Duration,
 }
 
-/// Why a phase failed, with the worker that failed.
-#[derive(Debug, thiserror::Error, PartialEq)]
-pub enum BackendError {
-    #[error("worker {worker} (batch {batch}): {fault}")]
-    Fault {
-        worker: usize,
-        batch: usize,
-        fault: ParticleFault,
-    },
-    #[error("worker {worker} (batch {batch}) panicked: {message}")]
-    Panic {
-        worker: usize,
-        batch: usize,
-        message: String,
-    },
-    #[error("worker {worker} stopped answering: {detail}")]
-    Lost { worker: usize, detail: String },
-}
-
-impl From<actors::Failure<ParticleFault>> for BackendError {
-    fn from(failure: actors::Failure<ParticleFault>) -> Self {
-        match failure {
-            actors::Failure::Failed {
-                worker,
-                batch,
-                error,
-            } => BackendError::Fault {
-                worker,
-                batch,
-                fault: error,
-            },
-            actors::Failure::Panicked {
-                worker,
-                batch,
-                message,
-            } => BackendError::Panic {
-                worker,
-                batch,
-                message,
-            },
-            actors::Failure::Lost { worker, detail } => BackendError::Lost { worker, detail },
-        }
-    }
-}
+/// Why a phase failed, naming the worker (and the batch): the actor runtime's own failure,
+/// which the rayon and sequential backends report in the same terms.
+pub type BackendError = actors::Failure<ParticleFault>;
 
 pub trait Backend: Send {
     /// Runs `job` for every particle of its snapshot, writing all of `out` (resized to fit).

@@ -1,5 +1,6 @@
-use super::{Backend, BackendError, PhaseJob, PhaseTiming, WorkerTiming, batch_range};
+use super::{Backend, BackendError, PhaseJob, PhaseTiming, batch_range};
 use crate::particle::Particle;
+use crate::stats::WorkerCounters;
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -46,30 +47,23 @@ impl Backend for RayonBackend {
                     let worker = rayon::current_thread_index().unwrap_or(0);
                     let first = batch_range(n, count, index).start;
                     // Caught here, not on the caller, so the error can name the worker.
-                    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                        job.run(piece, first)
-                    }));
-                    match outcome {
+                    match actors::catch_panic(|| job.run(piece, first)) {
                         Ok(Ok(())) => Ok((worker, start.elapsed())),
-                        Ok(Err(fault)) => Err(BackendError::Fault {
+                        Ok(Err(error)) => Err(BackendError::Failed {
                             worker,
                             batch: index,
-                            fault,
+                            error,
                         }),
-                        Err(payload) => Err(BackendError::Panic {
+                        Err(message) => Err(BackendError::Panicked {
                             worker,
                             batch: index,
-                            message: payload
-                                .downcast_ref::<&str>()
-                                .map(|s| s.to_string())
-                                .or_else(|| payload.downcast_ref::<String>().cloned())
-                                .unwrap_or_default(),
+                            message,
                         }),
                     }
                 })
                 .collect::<Result<Vec<_>, _>>()
         })?;
-        let mut timings = vec![WorkerTiming::default(); workers];
+        let mut timings = vec![WorkerCounters::default(); workers];
         for (worker, time) in done {
             timings[worker.min(workers - 1)].busy += time;
         }

@@ -1,5 +1,6 @@
-use super::{Backend, BackendError, PhaseJob, PhaseTiming, WorkerTiming};
+use super::{Backend, BackendError, PhaseJob, PhaseTiming};
 use crate::particle::Particle;
+use crate::stats::WorkerCounters;
 use std::time::Instant;
 
 /// One thread, one batch: the reference every other backend must match bit for bit.
@@ -13,15 +14,15 @@ impl Backend for SequentialBackend {
     ) -> Result<PhaseTiming, BackendError> {
         out.resize(job.snapshot.particles.len(), Particle::default());
         let start = Instant::now();
-        job.run(out, 0).map_err(|fault| BackendError::Fault {
+        job.run(out, 0).map_err(|error| BackendError::Failed {
             worker: 0,
             batch: 0,
-            fault,
+            error,
         })?;
         Ok(PhaseTiming {
-            workers: vec![WorkerTiming {
+            workers: vec![WorkerCounters {
                 busy: start.elapsed(),
-                ..WorkerTiming::default()
+                ..WorkerCounters::default()
             }],
             ..PhaseTiming::default()
         })

@@ -72,7 +72,8 @@ pub struct RunArgs {
     #[command(flatten)]
     pub backend: BackendArgs,
 
-    /// Write run.json and series.csv into this folder (created if missing).
+    /// Write run.json, series.csv (and checkpoints/) into this folder (created if missing). A
+    /// folder that holds another run's files, or one a running sph2d is writing, is refused.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
 
@@ -112,6 +113,11 @@ pub struct RunArgs {
     /// Write a checkpoint into OUT/checkpoints every this much simulated time (needs --out).
     #[arg(long, value_name = "SECONDS")]
     pub checkpoint_every: Option<f64>,
+
+    /// Let the run take an --out folder that holds another run's files: they are deleted
+    /// first (run.json, series.csv, its checkpoints). Without it such a folder is refused.
+    #[arg(long)]
+    pub overwrite: bool,
 
     /// No progress bar and no summary.
     #[arg(long, short)]
@@ -163,6 +169,12 @@ pub struct ResumeArgs {
     /// Write the final state here.
     #[arg(long, value_name = "FILE")]
     pub save_state: Option<PathBuf>,
+
+    /// Let the resume rewrite a run that already finished at or past the target (series.csv
+    /// is cut back to the checkpoint, the final state and run.json are replaced), or take an
+    /// --out folder that holds another run's files. Without it both are refused.
+    #[arg(long)]
+    pub overwrite: bool,
 
     /// No progress bar and no summary.
     #[arg(long, short)]

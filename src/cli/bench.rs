@@ -2,55 +2,18 @@
 //! breakdown, writes a CSV and an SVG plot.
 
 use super::{BenchArgs, CliError};
-use crate::backend::{BackendConfig, BackendKind};
-use crate::bench::{self, Measurement};
+use crate::backend::BackendKind;
+use crate::bench::{self, Measurement, Row, us_per_step};
+use crate::io::paths::{self, Claim};
 use crate::scenario::{self, Resolution, ScenarioKind, Setup};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
-use std::time::Duration;
-
-/// One configuration's results over all repeats.
-pub struct Row {
-    pub config: BackendConfig,
-    pub particles: usize,
-    pub steps: u64,
-    pub steps_per_s: Vec<f64>,
-    /// The measurement with the median steps/s: its counters describe the row.
-    pub median: Measurement,
-    pub peak_rss_bytes: Option<u64>,
-}
-
-impl Row {
-    pub fn stats(&self) -> (f64, f64, f64) {
-        bench::median_min_max(&self.steps_per_s)
-    }
-}
-
-const CSV_HEADER: &str = "backend,snapshot,workers,batches,particles,steps,steps_per_s_median,steps_per_s_min,steps_per_s_max,particle_steps_per_s_median,peak_rss_bytes,grid_us,density_us,density_compute_us,density_gather_us,forces_us,forces_compute_us,forces_gather_us,overhead_us,messages_per_step,message_bytes_per_step,worker_busy_us,worker_idle_us,worker_in_transit_us,worker_messages_per_step,worker_bytes_per_step";
-
-fn us_per_step(d: Duration, steps: u64) -> f64 {
-    d.as_secs_f64() * 1e6 / steps.max(1) as f64
-}
-
-/// The stages of a step, as the CSV and the breakdown list them: grid+dt; density wall,
-/// compute, gather; forces wall, compute, gather.
-fn stages(c: &crate::stats::StageCounters) -> [Duration; 7] {
-    [
-        c.grid,
-        c.density.wall,
-        c.density.busy_max,
-        c.density.gather,
-        c.forces.wall,
-        c.forces.busy_max,
-        c.forces.gather,
-    ]
-}
 
 fn check(name: &str, ok: bool, what: &str) -> Result<(), CliError> {
     if ok {
         Ok(())
     } else {
-        Err(CliError::Usage(format!("{name} {what}")))
+        Err(CliError::Invalid(format!("{name} {what}")))
     }
 }
 
@@ -83,9 +46,13 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         None => bench::StepBudget::Seconds(args.seconds),
     };
     check("--repeat", args.repeat > 0, "must be at least 1")?;
+    let outputs: Vec<Claim> = [("--csv", &args.csv), ("--plot", &args.plot)]
+        .into_iter()
+        .filter_map(|(role, path)| Some(Claim::file(role, path.as_ref()?)))
+        .collect();
+    paths::check(&outputs)?;
     for path in args.csv.iter().chain(&args.plot) {
-        crate::io::check_writable(path)
-            .map_err(|e| CliError::Usage(format!("cannot write {}: {e}", path.display())))?;
+        super::check_writable(path)?;
     }
     let kind = ScenarioKind::DamBreak;
     let setups: Vec<Setup> = args
@@ -93,7 +60,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         .iter()
         .map(|&n| scenario::build(kind, Resolution::Particles(n), kind.physics()))
         .collect::<Result<_, _>>()
-        .map_err(|e| CliError::Usage(e.to_string()))?;
+        .map_err(crate::runner::RunError::from)?;
     let batches: Vec<Option<usize>> = if args.batches.is_empty() {
         vec![None]
     } else {
@@ -122,8 +89,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
                     config.workers(),
                     setup.particles.len()
                 ));
-                let m = bench::measure(setup, config, args.warmup, budget)
-                    .map_err(|e| CliError::Failed(format!("{}: {e}", config.kind.name())))?;
+                let m = bench::measure(setup, config, args.warmup, budget)?;
                 results[s * configs.len() + c].push(m);
                 bar.inc(1);
             }
@@ -162,66 +128,15 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         print!("{}", breakdown(&rows));
     }
     if let Some(path) = &args.csv {
-        crate::io::write_atomically(path, |out| {
-            use std::io::Write;
-            writeln!(out, "{CSV_HEADER}")?;
-            for row in &rows {
-                writeln!(out, "{}", csv_row(row))?;
-            }
-            Ok(())
-        })
-        .map_err(|e| CliError::Failed(format!("cannot write {}: {e}", path.display())))?;
+        bench::write_csv(path, &rows).map_err(|source| CliError::Write {
+            path: path.clone(),
+            source,
+        })?;
     }
     if let Some(path) = &args.plot {
-        super::plot::plot_bench(&rows, path)?;
+        crate::plot::plot_bench(&rows, path)?;
     }
     Ok(())
-}
-
-fn snapshot_name(config: &BackendConfig) -> &'static str {
-    match config.snapshot {
-        crate::backend::SnapshotMode::Arc => "arc",
-        crate::backend::SnapshotMode::Copy => "copy",
-    }
-}
-
-fn csv_row(row: &Row) -> String {
-    let c = &row.median.counters;
-    let steps = c.steps;
-    let (median, min, max) = row.stats();
-    let workers = c.density.workers.len().max(c.forces.workers.len());
-    let per_worker = |f: &dyn Fn(usize) -> f64| {
-        (0..workers)
-            .map(|w| format!("{:.1}", f(w)))
-            .collect::<Vec<_>>()
-            .join(";")
-    };
-    let both = |w: usize, f: &dyn Fn(&crate::stats::WorkerCounters) -> f64| {
-        c.density.workers.get(w).map_or(0.0, f) + c.forces.workers.get(w).map_or(0.0, f)
-    };
-    let overhead = c.density.overhead() + c.forces.overhead();
-    format!(
-        "{},{},{},{},{},{},{median},{min},{max},{},{},{},{:.1},{:.1},{:.1},{},{},{},{},{}",
-        row.config.kind.name(),
-        snapshot_name(&row.config),
-        row.config.workers(),
-        row.config.batches(),
-        row.particles,
-        row.steps,
-        median * row.particles as f64,
-        row.peak_rss_bytes.map_or(String::new(), |b| b.to_string()),
-        stages(c)
-            .map(|d| format!("{:.1}", us_per_step(d, steps)))
-            .join(","),
-        us_per_step(overhead, steps),
-        (c.density.messages() + c.forces.messages()) as f64 / steps.max(1) as f64,
-        (c.density.bytes() + c.forces.bytes()) as f64 / steps.max(1) as f64,
-        per_worker(&|w| both(w, &|x| x.busy.as_secs_f64() * 1e6) / steps.max(1) as f64),
-        per_worker(&|w| both(w, &|x| x.idle.as_secs_f64() * 1e6) / steps.max(1) as f64),
-        per_worker(&|w| both(w, &|x| x.in_transit.as_secs_f64() * 1e6) / steps.max(1) as f64),
-        per_worker(&|w| both(w, &|x| x.messages as f64) / steps.max(1) as f64),
-        per_worker(&|w| both(w, &|x| x.bytes as f64) / steps.max(1) as f64),
-    )
 }
 
 /// The seq backend's median steps/s at this particle count, if it was measured.
@@ -258,7 +173,7 @@ fn table(rows: &[Row]) -> String {
             s,
             "{:<10} {:<5} {:>7} {:>7} {:>9} {:>11.1} {:>19} {:>14.3e} {:>8} {:>9} {:>11.1}",
             r.config.kind.name(),
-            snapshot_name(&r.config),
+            r.config.snapshot.name(),
             r.config.workers(),
             r.config.batches(),
             r.particles,
@@ -314,10 +229,10 @@ fn breakdown(rows: &[Row]) -> String {
             s,
             "{:<10} {:<5} {:>7} {:>9} {}  {}",
             r.config.kind.name(),
-            snapshot_name(&r.config),
+            r.config.snapshot.name(),
             r.config.workers(),
             r.particles,
-            stages(c)
+            bench::stages(c)
                 .iter()
                 .zip([8, 9, 9, 8, 9, 9, 8])
                 .map(|(d, width)| format!("{:>width$.1}", us_per_step(*d, n)))

@@ -2,7 +2,6 @@
 
 mod args;
 mod bench;
-mod plot;
 mod run;
 
 pub use args::{
@@ -10,21 +9,84 @@ pub use args::{
     RunArgs,
 };
 
+use crate::config::{ConfigError, FromConfig};
+use crate::runner::RunError;
 use clap::Parser;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// How a command failed, which decides the exit status.
+/// How a command failed, which decides the exit status: 2 for bad input (nothing was changed),
+/// 1 for a run that failed, 128 + the signal's number for an interrupted one.
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
-    /// Bad input: exit status 2.
+    /// An option's value is out of range.
     #[error("{0}")]
-    Usage(String),
-    /// The run itself failed: exit status 1.
-    #[error("{0}")]
-    Failed(String),
-    /// Ctrl-C: exit status 130, after writing what the run produced.
-    #[error("interrupted")]
-    Interrupted,
+    Invalid(String),
+    #[error(transparent)]
+    OutOfRange(#[from] crate::config::limits::OutOfRange),
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error(transparent)]
+    Run(Box<RunError>),
+    /// A run's error about a value that a config file gave.
+    #[error(transparent)]
+    RunFromConfig(Box<FromConfig<RunError>>),
+    #[error(transparent)]
+    Collision(#[from] crate::io::paths::Collision),
+    #[error(transparent)]
+    State(#[from] crate::io::state::StateError),
+    #[error(transparent)]
+    Checkpoint(#[from] crate::io::checkpoint::CheckpointError),
+    #[error(transparent)]
+    Plot(#[from] crate::plot::PlotError),
+    #[error(transparent)]
+    Bench(#[from] crate::bench::BenchError),
+    /// An output that cannot be written, found before anything was done.
+    #[error("cannot write {path}: {source}")]
+    Unwritable {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// An output that could not be written at the end.
+    #[error("cannot write {path}: {source}")]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("the run stopped at {0}")]
+    Step(#[source] crate::sim::StepError),
+    /// SIGINT, SIGTERM or SIGHUP: after writing what the run produced.
+    #[error("interrupted by {name}")]
+    Interrupted { name: String, number: i32 },
+}
+
+impl From<RunError> for CliError {
+    fn from(e: RunError) -> Self {
+        CliError::Run(Box::new(e))
+    }
+}
+
+impl From<FromConfig<RunError>> for CliError {
+    fn from(e: FromConfig<RunError>) -> Self {
+        CliError::RunFromConfig(Box::new(e))
+    }
+}
+
+impl CliError {
+    pub fn exit_status(&self) -> u8 {
+        match self {
+            CliError::Run(e) if !e.is_refusal() => 1,
+            CliError::RunFromConfig(e) if !e.source.is_refusal() => 1,
+            CliError::Plot(crate::plot::PlotError::Draw { .. })
+            | CliError::Bench(_)
+            | CliError::Write { .. }
+            | CliError::Step(_) => 1,
+            CliError::Interrupted { number, .. } => (128 + number) as u8,
+            _ => 2,
+        }
+    }
 }
 
 pub fn main() -> ExitCode {
@@ -44,22 +106,39 @@ pub fn main() -> ExitCode {
             print!("{}", crate::config::template(args.scenario));
             Ok(())
         }
-        Command::PlotFront(args) => plot::plot_front(&args),
+        Command::PlotFront(args) => plot_front(&args),
         Command::Bench(args) => bench::bench(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(CliError::Interrupted) => {
-            eprintln!("sph2d: interrupted; the output written so far is kept");
-            ExitCode::from(130)
+        Err(e @ CliError::Interrupted { .. }) => {
+            eprintln!("sph2d: {e}; the output written so far is kept");
+            ExitCode::from(e.exit_status())
         }
-        Err(e @ CliError::Usage(_)) => {
+        Err(e) => {
             eprintln!("sph2d: error: {e}");
-            ExitCode::from(2)
-        }
-        Err(e @ CliError::Failed(_)) => {
-            eprintln!("sph2d: error: {e}");
-            ExitCode::from(1)
+            ExitCode::from(e.exit_status())
         }
     }
+}
+
+/// `sph2d plot-front`: the run's files are inputs, which the SVG may not replace.
+fn plot_front(args: &PlotFrontArgs) -> Result<(), CliError> {
+    use crate::io::paths::{self, Claim};
+    let run = &args.run_dir;
+    paths::check(&[
+        Claim::input("the run's run.json", &run.join(crate::runner::RUN_JSON)),
+        Claim::input("the run's series.csv", &run.join(crate::runner::SERIES_CSV)),
+        Claim::file("-o", &args.output),
+    ])?;
+    check_writable(&args.output)?;
+    Ok(crate::plot::plot_front(run, &args.output)?)
+}
+
+/// Refuses an output file that cannot be created, naming it (not a temporary file).
+fn check_writable(path: &std::path::Path) -> Result<(), CliError> {
+    crate::io::check_writable(path).map_err(|source| CliError::Unwritable {
+        path: path.to_owned(),
+        source,
+    })
 }

@@ -3,13 +3,17 @@
 
 use super::{BackendArgs, CliError, RenderArgs, ResumeArgs, RunArgs};
 use crate::backend::{BackendConfig, BackendKind, SnapshotMode};
-use crate::config::Settings;
+use crate::config::limits::{self, Limit};
+use crate::config::{FromConfig, Located, Settings};
+use crate::io::paths::{self, Claim};
 use crate::io::run_info::RunSummary;
 use crate::render::ColorBy;
 use crate::runner::{Ending, OutputSpec, ResumeChanges, RunError, RunSpec, Runner, Target};
 use crate::scenario::{Resolution, ScenarioKind};
 use indicatif::{ProgressBar, ProgressStyle};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 /// The main job's resolution.
@@ -17,32 +21,20 @@ pub const DEFAULT_PARTICLES: u64 = 10_000;
 /// Simulated time between frames and particle files, unless --every says otherwise.
 pub const DEFAULT_EVERY_S: f64 = 0.01;
 
-static INTERRUPTED: AtomicBool = AtomicBool::new(false);
-
-impl From<RunError> for CliError {
-    fn from(e: RunError) -> Self {
-        match e {
-            RunError::Usage(m) => CliError::Usage(m),
-            RunError::Failed(m) => CliError::Failed(m),
-        }
-    }
+/// An option's value against the config key's range, as the type the solver uses.
+fn option_f32(option: &'static str, value: f64, limit: Limit) -> Result<f32, CliError> {
+    Ok(limit.for_option(option).check_f32(value)?)
 }
 
-fn positive(name: &str, value: f64, unit: &str) -> Result<f64, CliError> {
-    if value > 0.0 && value.is_finite() {
-        Ok(value)
-    } else {
-        Err(CliError::Usage(format!(
-            "{name} must be a positive number of {unit}, got {value}"
-        )))
-    }
+fn option_f64(option: &'static str, value: f64, limit: Limit) -> Result<f64, CliError> {
+    Ok(limit.for_option(option).check(value)?)
 }
 
 fn target(steps: Option<u64>, until: Option<f64>) -> Result<Option<Target>, CliError> {
     Ok(match (steps, until) {
-        (Some(0), _) => return Err(CliError::Usage("--steps must be at least 1".into())),
+        (Some(0), _) => return Err(CliError::Invalid("--steps must be at least 1".into())),
         (Some(n), _) => Some(Target::Steps(n)),
-        (None, Some(t)) => Some(Target::Until(positive("--until", t, "seconds")?)),
+        (None, Some(t)) => Some(Target::Until(option_f64("--until", t, limits::UNTIL)?)),
         (None, None) => None,
     })
 }
@@ -51,13 +43,13 @@ fn backend(args: &BackendArgs, file: &Settings) -> Result<BackendConfig, CliErro
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let workers = args.workers.or(file.workers).unwrap_or(cores);
     if !(1..=1024).contains(&workers) {
-        return Err(CliError::Usage(format!(
+        return Err(CliError::Invalid(format!(
             "--workers must be between 1 and 1024, got {workers}"
         )));
     }
     let batches = args.batches.or(file.batches);
     if let Some(b) = batches.filter(|b| !(1..=crate::backend::MAX_BATCHES).contains(b)) {
-        return Err(CliError::Usage(format!(
+        return Err(CliError::Invalid(format!(
             "--batches must be between 1 and {}, got {b}",
             crate::backend::MAX_BATCHES
         )));
@@ -70,14 +62,42 @@ fn backend(args: &BackendArgs, file: &Settings) -> Result<BackendConfig, CliErro
     })
 }
 
-/// The run the options describe: options first, then the config file, then the preset.
-fn spec(args: &RunArgs, file: &Settings) -> Result<RunSpec, CliError> {
+/// A path as the run stores it: absolute, so that a resume started from another folder writes
+/// where the run wrote.
+fn absolute(path: &Path) -> PathBuf {
+    std::path::absolute(path).unwrap_or_else(|_| path.to_owned())
+}
+
+/// An output path: the option's, else the config file's (remembered with its line, so that an
+/// error about it names the file and the line).
+fn output(
+    option: &Option<PathBuf>,
+    file: &Option<Located<PathBuf>>,
+    from_file: &mut Vec<Located<PathBuf>>,
+) -> Option<PathBuf> {
+    match (option, file) {
+        (Some(path), _) => Some(absolute(path)),
+        (None, Some(located)) => {
+            let path = absolute(&located.value);
+            from_file.push(Located {
+                value: path.clone(),
+                ..located.clone()
+            });
+            Some(path)
+        }
+        (None, None) => None,
+    }
+}
+
+/// The run the options describe: options first, then the config file, then the preset; with
+/// the output paths that came from the file.
+fn spec(args: &RunArgs, file: &Settings) -> Result<(RunSpec, Vec<Located<PathBuf>>), CliError> {
     let scenario = args
         .scenario
         .or(file.scenario)
         .unwrap_or(ScenarioKind::DamBreak);
     let resolution = match (args.particles, args.spacing) {
-        (_, Some(s)) => Resolution::Spacing(positive("--spacing", s, "metres")? as f32),
+        (_, Some(s)) => Resolution::Spacing(option_f32("--spacing", s, limits::SPACING)?),
         (Some(n), None) => Resolution::Particles(n),
         (None, None) => match (file.particles, file.spacing_m) {
             (_, Some(s)) => Resolution::Spacing(s as f32),
@@ -85,32 +105,39 @@ fn spec(args: &RunArgs, file: &Settings) -> Result<RunSpec, CliError> {
             (None, None) => Resolution::Particles(DEFAULT_PARTICLES),
         },
     };
-    let geometry = file
-        .geometry(scenario.geometry())
-        .map_err(CliError::Usage)?;
+    let geometry = file.geometry(scenario.geometry())?;
     let default_until = geometry.default_until_s;
     let fixed_dt_s = match args.dt {
-        Some(dt) => Some(positive("--dt", dt, "seconds")? as f32),
+        Some(dt) => Some(option_f32("--dt", dt, limits::DT)?),
         None => file.dt_s.map(|dt| dt as f32),
     };
     let every_s = match args.every {
-        Some(e) => positive("--every", e, "seconds")?,
-        None => file
-            .output
-            .every_s
-            .as_ref()
-            .map_or(DEFAULT_EVERY_S, |e| *e.get_ref()),
+        Some(e) => option_f64("--every", e, limits::EVERY)?,
+        None => file.every_s.unwrap_or(DEFAULT_EVERY_S),
     };
     let checkpoint_every_s = match args.checkpoint_every {
-        Some(c) => Some(positive("--checkpoint-every", c, "seconds")?),
-        None => file
-            .output
-            .checkpoint_every_s
-            .as_ref()
-            .map(|c| *c.get_ref()),
+        Some(c) => Some(option_f64(
+            "--checkpoint-every",
+            c,
+            limits::CHECKPOINT_EVERY,
+        )?),
+        None => file.checkpoint_every_s,
     };
     let o = &file.output;
-    Ok(RunSpec {
+    let mut from_file = Vec::new();
+    let outputs = OutputSpec {
+        out: output(&args.out, &o.out, &mut from_file),
+        save_state: output(&args.save_state, &o.save_state, &mut from_file),
+        frames: output(&args.frames, &o.frames, &mut from_file),
+        color: args.color.or(file.color).unwrap_or(ColorBy::Speed),
+        gif: output(&args.gif, &o.gif, &mut from_file),
+        trace: output(&args.trace, &o.trace, &mut from_file),
+        vtk: output(&args.vtk, &o.vtk, &mut from_file),
+        csv_particles: output(&args.csv_particles, &o.csv_particles, &mut from_file),
+        every_s,
+        checkpoint_every_s,
+    };
+    let spec = RunSpec {
         scenario,
         physics: file.physics.apply(scenario.physics()),
         geometry,
@@ -120,51 +147,110 @@ fn spec(args: &RunArgs, file: &Settings) -> Result<RunSpec, CliError> {
             .or(file.until_s.map(Target::Until))
             .unwrap_or(Target::Until(default_until)),
         fixed_dt_s,
-        outputs: OutputSpec {
-            out: args.out.clone().or(o.out.clone()),
-            save_state: args.save_state.clone().or(o.save_state.clone()),
-            frames: args.frames.clone().or(o.frames.clone()),
-            color: args.color.or(o.color).unwrap_or(ColorBy::Speed),
-            gif: args.gif.clone().or(o.gif.clone()),
-            vtk: args.vtk.clone().or(o.vtk.clone()),
-            csv_particles: args.csv_particles.clone().or(o.csv_particles.clone()),
-            every_s,
-            checkpoint_every_s,
-        },
-    })
+        outputs,
+    };
+    Ok((spec, from_file))
+}
+
+/// A run's refusal about a value from the config file, located there.
+fn located(
+    e: RunError,
+    file: &Settings,
+    args: &RunArgs,
+    from_file: &[Located<PathBuf>],
+) -> CliError {
+    let at = |key: &'static str, line: usize, source: RunError| {
+        FromConfig {
+            file: file.file.clone(),
+            line,
+            key,
+            source,
+        }
+        .into()
+    };
+    let resolution_from_file = args.particles.is_none() && args.spacing.is_none();
+    match (&e, file.resolution_line) {
+        (RunError::Setup(_), Some((key, line))) if resolution_from_file => return at(key, line, e),
+        _ => {}
+    }
+    // The output whose path is the longest prefix of the failing path.
+    let failing = e.path().map(paths::canonical);
+    let origin = failing.and_then(|failing| {
+        from_file
+            .iter()
+            .filter(|l| failing.starts_with(paths::canonical(&l.value)))
+            .max_by_key(|l| l.value.as_os_str().len())
+    });
+    match origin {
+        Some(l) => at(l.key, l.line, e),
+        None => e.into(),
+    }
+}
+
+/// The signal that asked the run to stop (0: none), set by the handlers [`watch_signals`]
+/// installs.
+fn stop_signal() -> &'static Arc<AtomicUsize> {
+    static SIGNAL: std::sync::OnceLock<Arc<AtomicUsize>> = std::sync::OnceLock::new();
+    SIGNAL.get_or_init(Default::default)
+}
+
+/// SIGINT, SIGTERM and SIGHUP all stop the run after its current step, keep what it wrote and
+/// exit with 128 + the signal's number. A second one ends the process at once.
+fn watch_signals() {
+    static INSTALLED: std::sync::Once = std::sync::Once::new();
+    INSTALLED.call_once(|| {
+        let asked = Arc::new(AtomicBool::new(false));
+        use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+        for signal in &[SIGINT, SIGTERM, SIGHUP] {
+            let _ = signal_hook::flag::register_conditional_shutdown(*signal, 1, asked.clone());
+            let _ = signal_hook::flag::register(*signal, asked.clone());
+            let _ =
+                signal_hook::flag::register_usize(*signal, stop_signal().clone(), *signal as usize);
+        }
+    });
+}
+
+fn signal_name(signal: i32) -> String {
+    match signal {
+        signal_hook::consts::SIGINT => "SIGINT".into(),
+        signal_hook::consts::SIGTERM => "SIGTERM".into(),
+        signal_hook::consts::SIGHUP => "SIGHUP".into(),
+        n => format!("signal {n}"),
+    }
 }
 
 pub fn run(args: &RunArgs) -> Result<(), CliError> {
     let file = match &args.config {
-        Some(path) => crate::config::load(path).map_err(|e| CliError::Usage(e.to_string()))?,
+        Some(path) => crate::config::load(path)?,
         None => Settings::default(),
     };
-    let spec = spec(args, &file)?;
+    let (spec, from_file) = spec(args, &file)?;
     let backend = backend(&args.backend, &file)?;
-    let trace_path = args.trace.clone().or(file.output.trace.clone());
-    if let Some(path) = &trace_path {
-        crate::io::check_writable(path)
-            .map_err(|e| CliError::Usage(format!("cannot write {}: {e}", path.display())))?;
-    }
-    let from_file = args.particles.is_none() && args.spacing.is_none();
-    let runner = Runner::new(spec, backend).map_err(|e| match (e, &file.resolution_at) {
-        (RunError::Usage(m), Some((name, line))) if from_file => {
-            CliError::Usage(format!("{name}:{line}: scenario resolution: {m}"))
+    let inputs: Vec<(&'static str, PathBuf)> = args
+        .config
+        .iter()
+        .map(|c| ("--config", c.clone()))
+        .collect();
+    let trace_path = spec.outputs.trace.clone();
+    let runner = Runner::new(spec, backend, &inputs, args.overwrite)
+        .map_err(|e| located(e, &file, args, &from_file))?;
+    let trace = match &trace_path {
+        Some(path) => {
+            Some(
+                crate::io::trace::Trace::start(path).map_err(|source| CliError::Write {
+                    path: path.clone(),
+                    source,
+                })?,
+            )
         }
-        (e, _) => e.into(),
-    })?;
-    let trace =
-        match &trace_path {
-            Some(path) => Some(crate::io::trace::Trace::start(path).map_err(|e| {
-                CliError::Failed(format!("cannot trace to {}: {e}", path.display()))
-            })?),
-            None => None,
-        };
+        None => None,
+    };
     let result = drive(runner, args.quiet);
     if let (Some(trace), Some(path)) = (trace, &trace_path) {
-        trace
-            .finish()
-            .map_err(|e| CliError::Failed(format!("cannot write {}: {e}", path.display())))?;
+        trace.finish().map_err(|source| CliError::Write {
+            path: path.clone(),
+            source,
+        })?;
     }
     result
 }
@@ -173,8 +259,9 @@ pub fn resume(args: &ResumeArgs) -> Result<(), CliError> {
     let backend = backend(&args.backend, &Settings::default())?;
     let changes = ResumeChanges {
         target: target(args.steps, args.until)?,
-        out: args.out.clone(),
-        save_state: args.save_state.clone(),
+        out: args.out.as_deref().map(absolute),
+        save_state: args.save_state.as_deref().map(absolute),
+        overwrite: args.overwrite,
     };
     drive(
         Runner::resume(&args.checkpoint, backend, changes)?,
@@ -185,13 +272,16 @@ pub fn resume(args: &ResumeArgs) -> Result<(), CliError> {
 /// Runs to the end with a progress bar; reports, and maps the ending to an exit status.
 /// The runner (and with it every worker thread) is dropped before this returns.
 fn drive(mut runner: Runner, quiet: bool) -> Result<(), CliError> {
-    // A second handler cannot be installed in the same process; the first one serves.
-    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
+    watch_signals();
     let bar = progress_bar(quiet);
     let start = Instant::now();
     let first_step = runner.sim.steps();
     let mut last_draw = Instant::now();
-    let (ending, summary) = runner.run(&INTERRUPTED, &mut |sim, fraction| {
+    let stop = || match stop_signal().load(Ordering::SeqCst) {
+        0 => None,
+        n => Some(signal_name(n as i32)),
+    };
+    let (ending, summary) = runner.run(&stop, &mut |sim, fraction| {
         if last_draw.elapsed() > Duration::from_millis(100) {
             last_draw = Instant::now();
             bar.set_position((fraction * 1000.0) as u64);
@@ -200,9 +290,21 @@ fn drive(mut runner: Runner, quiet: bool) -> Result<(), CliError> {
         }
     })?;
     bar.finish_and_clear();
+    if summary.density_error_exceeded {
+        eprintln!(
+            "sph2d: warning: the largest density error, {:.1}%, passed the bound of {:.0}%: the \
+             fluid was compressed far more than weakly compressible SPH allows (a time step too \
+             large, or too small a sound speed); the results are not physical",
+            100.0 * summary.max_density_error,
+            100.0 * summary.density_error_bound
+        );
+    }
     match ending {
-        Ending::Failed(e) => Err(CliError::Failed(format!("the run stopped at {e}"))),
-        Ending::Interrupted => Err(CliError::Interrupted),
+        Ending::Failed(e) => Err(CliError::Step(e)),
+        Ending::Interrupted(name) => Err(CliError::Interrupted {
+            name,
+            number: stop_signal().load(Ordering::SeqCst) as i32,
+        }),
         Ending::Finished => {
             if !quiet {
                 print_summary(&runner, &summary);
@@ -261,23 +363,25 @@ fn print_summary(runner: &Runner, s: &RunSummary) {
 }
 
 pub fn render(args: &RenderArgs) -> Result<(), CliError> {
-    crate::io::check_writable(&args.output)
-        .map_err(|e| CliError::Usage(format!("cannot write {}: {e}", args.output.display())))?;
+    paths::check(&[
+        Claim::input("the state", &args.state),
+        Claim::file("-o", &args.output),
+    ])?;
+    super::check_writable(&args.output)?;
     let checkpoint = crate::io::checkpoint::read::<crate::runner::CheckpointHeader>(&args.state);
     let (setup, particles, time_s) = match checkpoint {
         Ok(c) => (c.header.spec.build()?, c.particles, c.time_s),
         Err(crate::io::checkpoint::CheckpointError::NotACheckpoint(_)) => {
-            let state =
-                crate::io::state::read(&args.state).map_err(|e| CliError::Usage(e.to_string()))?;
+            let state = crate::io::state::read(&args.state)?;
             let kind = args.scenario.unwrap_or(ScenarioKind::DamBreak);
             let resolution = match (args.particles, args.spacing) {
-                (_, Some(s)) => Resolution::Spacing(positive("--spacing", s, "metres")? as f32),
+                (_, Some(s)) => Resolution::Spacing(option_f32("--spacing", s, limits::SPACING)?),
                 (n, None) => Resolution::Particles(n.unwrap_or(DEFAULT_PARTICLES)),
             };
-            let setup = crate::scenario::build(kind, resolution, kind.physics())
-                .map_err(|e| CliError::Usage(e.to_string()))?;
+            let setup =
+                crate::scenario::build(kind, resolution, kind.physics()).map_err(RunError::from)?;
             if setup.particles.len() != state.particles.len() {
-                return Err(CliError::Usage(format!(
+                return Err(CliError::Invalid(format!(
                     "{} holds {} particles, but {} at this resolution has {}: pass the run's --scenario and --particles or --spacing",
                     args.state.display(),
                     state.particles.len(),
@@ -287,11 +391,13 @@ pub fn render(args: &RenderArgs) -> Result<(), CliError> {
             }
             (setup, state.particles, state.time_s)
         }
-        Err(e) => return Err(CliError::Usage(e.to_string())),
+        Err(e) => return Err(e.into()),
     };
     let picture = crate::render::draw(&particles, &setup.world, time_s, args.color);
-    crate::render::write_png(&picture, &args.output)
-        .map_err(|e| CliError::Failed(format!("cannot write {}: {e}", args.output.display())))
+    crate::render::write_png(&picture, &args.output).map_err(|source| CliError::Write {
+        path: args.output.clone(),
+        source,
+    })
 }
 
 pub fn scenarios() {

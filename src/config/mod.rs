@@ -13,6 +13,10 @@ use std::ops::RangeInclusive;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
 
+pub mod limits;
+
+use limits::Limit;
+
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Config {
@@ -52,8 +56,9 @@ pub struct GeometrySection {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BlockSpec {
-    pub min_m: [f64; 2],
-    pub max_m: [f64; 2],
+    /// `[x, y]`; read as a list so that a corner of one or three numbers is refused by name.
+    pub min_m: Spanned<Vec<f64>>,
+    pub max_m: Spanned<Vec<f64>>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -79,16 +84,36 @@ pub struct BackendSection {
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OutputSection {
-    pub out: Option<PathBuf>,
-    pub save_state: Option<PathBuf>,
-    pub trace: Option<PathBuf>,
-    pub frames: Option<PathBuf>,
+    pub out: Option<Spanned<PathBuf>>,
+    pub save_state: Option<Spanned<PathBuf>>,
+    pub trace: Option<Spanned<PathBuf>>,
+    pub frames: Option<Spanned<PathBuf>>,
     pub every_s: Option<Spanned<f64>>,
     pub color: Option<crate::render::ColorBy>,
-    pub gif: Option<PathBuf>,
-    pub vtk: Option<PathBuf>,
-    pub csv_particles: Option<PathBuf>,
+    pub gif: Option<Spanned<PathBuf>>,
+    pub vtk: Option<Spanned<PathBuf>>,
+    pub csv_particles: Option<Spanned<PathBuf>>,
     pub checkpoint_every_s: Option<Spanned<f64>>,
+}
+
+/// The output paths a config file names, each with the line that names it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct OutputPaths {
+    pub out: Option<Located<PathBuf>>,
+    pub save_state: Option<Located<PathBuf>>,
+    pub trace: Option<Located<PathBuf>>,
+    pub frames: Option<Located<PathBuf>>,
+    pub gif: Option<Located<PathBuf>>,
+    pub vtk: Option<Located<PathBuf>>,
+    pub csv_particles: Option<Located<PathBuf>>,
+}
+
+/// A value from a config file and where it stands there.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Located<T> {
+    pub value: T,
+    pub key: &'static str,
+    pub line: usize,
 }
 
 /// A config error: `file:line: key: what` in one line.
@@ -100,12 +125,29 @@ pub struct ConfigError {
     pub what: String,
 }
 
+/// An error found later (building the scenario, opening an output) about a value that came from
+/// a config file: names the file and the value's line.
+#[derive(Debug, thiserror::Error)]
+#[error("{file}:{line}: {key}: {source}")]
+pub struct FromConfig<E: std::error::Error + 'static> {
+    pub file: String,
+    pub line: usize,
+    pub key: &'static str,
+    #[source]
+    pub source: E,
+}
+
 /// The validated overrides a config file makes.
 #[derive(Debug, Default)]
 pub struct Settings {
-    /// The file, and the line of its `particles` or `spacing_m`, to name in a resolution error
-    /// found only when the scenario is built (one that would not fit in memory).
-    pub resolution_at: Option<(String, usize)>,
+    /// The file's name, for errors found later.
+    pub file: String,
+    /// The line of `particles` or `spacing_m`, to name in a resolution error found only when
+    /// the scenario is built (one that would not fit in memory).
+    pub resolution_line: Option<(&'static str, usize)>,
+    /// The line of the geometry's first override, to name when the scenario's preset blocks do
+    /// not fit the resized tank.
+    pub geometry_line: Option<(&'static str, usize)>,
     pub scenario: Option<ScenarioKind>,
     pub particles: Option<u64>,
     pub spacing_m: Option<f64>,
@@ -119,7 +161,10 @@ pub struct Settings {
     pub workers: Option<usize>,
     pub batches: Option<usize>,
     pub snapshot: Option<SnapshotMode>,
-    pub output: OutputSection,
+    pub output: OutputPaths,
+    pub every_s: Option<f64>,
+    pub checkpoint_every_s: Option<f64>,
+    pub color: Option<crate::render::ColorBy>,
 }
 
 #[derive(Debug, Default, Clone, Copy)]
@@ -146,31 +191,53 @@ impl PhysicsOverrides {
 }
 
 impl Settings {
-    /// The preset's geometry with this file's overrides; checks that every block is in the tank.
-    pub fn geometry(&self, preset: Geometry) -> Result<Geometry, String> {
+    /// The preset's geometry with this file's overrides; checks that every block is in the tank
+    /// and names the file's line when one is not.
+    pub fn geometry(&self, preset: Geometry) -> Result<Geometry, ConfigError> {
         let tank_m = Vec2::new(
             self.tank_m.0.map_or(preset.tank_m.x, |w| w as f32),
             self.tank_m.1.map_or(preset.tank_m.y, |h| h as f32),
         );
         let blocks = self.blocks.clone().unwrap_or(preset.blocks.clone());
-        for (i, b) in blocks.iter().enumerate() {
-            let inside = b.min_m.cmpge(Vec2::ZERO).all() && b.max_m.cmple(tank_m).all();
-            if !inside || !b.min_m.cmplt(b.max_m).all() {
-                return Err(format!(
-                    "block {} ({:?}..{:?} m) must be a non-empty box inside the tank 0..{:?} m",
-                    i + 1,
-                    b.min_m.to_array(),
-                    b.max_m.to_array(),
-                    tank_m.to_array()
-                ));
-            }
-        }
-        Ok(Geometry {
+        let geometry = Geometry {
             tank_m,
             blocks,
             ..preset
-        })
+        };
+        check_blocks(&geometry).map_err(|what| {
+            let (key, line) = self.geometry_line.unwrap_or(("geometry", 0));
+            ConfigError {
+                file: self.file.clone(),
+                line,
+                what: format!("{key}: {what}"),
+            }
+        })?;
+        Ok(geometry)
     }
+}
+
+/// Every block must be a non-empty box inside the tank.
+pub fn check_blocks(g: &Geometry) -> Result<(), String> {
+    for (i, b) in g.blocks.iter().enumerate() {
+        let inside = b.min_m.cmpge(Vec2::ZERO).all() && b.max_m.cmple(g.tank_m).all();
+        if !inside || !b.min_m.cmplt(b.max_m).all() {
+            let which = if g.blocks.len() == 1 {
+                "the water block".to_string()
+            } else {
+                format!("block {}", i + 1)
+            };
+            return Err(format!(
+                "{which} ({:?}..{:?} m) must be a non-empty box inside the tank 0..{:?} m",
+                b.min_m.to_array(),
+                b.max_m.to_array(),
+                g.tank_m.to_array()
+            ));
+        }
+    }
+    if g.blocks.is_empty() {
+        return Err("needs at least one block of water".into());
+    }
+    Ok(())
 }
 
 /// Reads and validates `path`.
@@ -187,41 +254,40 @@ pub fn load(path: &Path) -> Result<Settings, ConfigError> {
 /// Parses and validates config `text` (named `file` in errors). Never panics.
 pub fn parse(text: &str, file: &str) -> Result<Settings, ConfigError> {
     let line_of = |offset: usize| text[..offset.min(text.len())].matches('\n').count() + 1;
-    let config: Config = toml::from_str(text).map_err(|e| ConfigError {
-        file: file.to_string(),
-        line: e.span().map_or(0, |s| line_of(s.start)),
-        what: e.message().to_string(),
-    })?;
     let err = |span: std::ops::Range<usize>, what: String| ConfigError {
         file: file.to_string(),
         line: line_of(span.start),
         what,
     };
-    let float =
-        |key: &str, v: &Option<Spanned<f64>>, range: RangeInclusive<f64>, open_low: bool| match v {
-            None => Ok(None),
-            Some(s) => {
-                let x = *s.get_ref();
-                let low_ok = if open_low {
-                    x > *range.start()
-                } else {
-                    x >= *range.start()
-                };
-                if low_ok && x <= *range.end() && x.is_finite() {
-                    Ok(Some(x))
-                } else {
-                    let low = if open_low { "(" } else { "[" };
-                    Err(err(
-                        s.span(),
-                        format!(
-                            "{key} = {x} is out of range; allowed: {low}{}, {}]",
-                            range.start(),
-                            range.end()
-                        ),
-                    ))
-                }
-            }
-        };
+    let toml_error = |e: &toml::de::Error, key: String| ConfigError {
+        file: file.to_string(),
+        line: e.span().map_or(0, |s| line_of(s.start)),
+        what: if key.is_empty() || key == "." {
+            e.message().to_string()
+        } else {
+            format!("{key}: {}", e.message())
+        },
+    };
+    let document = toml::Deserializer::parse(text).map_err(|e| toml_error(&e, String::new()))?;
+    // The path to the value a type error is about: `physics.gravity_m_s2: invalid type: …`.
+    let config: Config = serde_path_to_error::deserialize(document).map_err(|e| {
+        let key = e.path().to_string();
+        toml_error(e.inner(), key)
+    })?;
+    let float = |limit: Limit, v: &Option<Spanned<f64>>| match v {
+        None => Ok(None),
+        Some(s) => limit
+            .check(*s.get_ref())
+            .map(Some)
+            .map_err(|e| err(s.span(), e.to_string())),
+    };
+    let single = |limit: Limit, v: &Option<Spanned<f64>>| match v {
+        None => Ok(None),
+        Some(s) => limit
+            .check_f32(*s.get_ref())
+            .map(Some)
+            .map_err(|e| err(s.span(), e.to_string())),
+    };
     let int = |key: &str, v: &Option<Spanned<i64>>, range: RangeInclusive<i64>| match v {
         None => Ok(None),
         Some(s) if range.contains(s.get_ref()) => Ok(Some(*s.get_ref() as u64)),
@@ -235,84 +301,111 @@ pub fn parse(text: &str, file: &str) -> Result<Settings, ConfigError> {
             ),
         )),
     };
+    // Two keys that say the same thing in two ways: the later one is refused.
+    let exclusive = |a: (&str, Option<std::ops::Range<usize>>),
+                     b: (&str, Option<std::ops::Range<usize>>)| match (a.1, b.1)
+    {
+        (Some(x), Some(y)) => {
+            let later = if x.start > y.start { x } else { y };
+            Err(err(
+                later,
+                format!("{} and {} cannot both be given: choose one", a.0, b.0),
+            ))
+        }
+        _ => Ok(()),
+    };
     let sc = &config.scenario;
+    let span = |v: &Option<Spanned<f64>>| v.as_ref().map(|s| s.span());
+    let ispan = |v: &Option<Spanned<i64>>| v.as_ref().map(|s| s.span());
+    exclusive(
+        ("scenario.particles", ispan(&sc.particles)),
+        ("scenario.spacing_m", span(&sc.spacing_m)),
+    )?;
+    exclusive(
+        ("scenario.until_s", span(&sc.until_s)),
+        ("scenario.steps", ispan(&sc.steps)),
+    )?;
     let ph = &config.physics;
-    let f32_of = |x: Option<f64>| x.map(|v| v as f32);
     let physics = PhysicsOverrides {
-        rest_density_kg_m3: f32_of(float(
-            "physics.rest_density_kg_m3",
-            &ph.rest_density_kg_m3,
-            1.0..=1e5,
-            false,
-        )?),
-        gravity_m_s2: f32_of(float(
-            "physics.gravity_m_s2",
-            &ph.gravity_m_s2,
-            0.0..=1000.0,
-            false,
-        )?),
-        sound_speed_factor: f32_of(float(
-            "physics.sound_speed_factor",
-            &ph.sound_speed_factor,
-            1.0..=1000.0,
-            false,
-        )?),
-        viscosity_alpha: f32_of(float(
-            "physics.viscosity_alpha",
-            &ph.viscosity_alpha,
-            0.0..=10.0,
-            false,
-        )?),
-        support_factor: f32_of(float(
-            "physics.support_factor",
-            &ph.support_factor,
-            1.5..=6.0,
-            false,
-        )?),
-        cfl_factor: f32_of(float(
-            "physics.cfl_factor",
-            &ph.cfl_factor,
-            0.0..=1.0,
-            true,
-        )?),
+        rest_density_kg_m3: single(limits::REST_DENSITY, &ph.rest_density_kg_m3)?,
+        gravity_m_s2: single(limits::GRAVITY, &ph.gravity_m_s2)?,
+        sound_speed_factor: single(limits::SOUND_SPEED_FACTOR, &ph.sound_speed_factor)?,
+        viscosity_alpha: single(limits::VISCOSITY_ALPHA, &ph.viscosity_alpha)?,
+        support_factor: single(limits::SUPPORT_FACTOR, &ph.support_factor)?,
+        cfl_factor: single(limits::CFL_FACTOR, &ph.cfl_factor)?,
     };
     let geo = &config.geometry;
-    let blocks = geo.blocks.as_ref().map(|b| {
-        b.get_ref()
-            .iter()
-            .map(|s| Block {
-                min_m: Vec2::new(s.min_m[0] as f32, s.min_m[1] as f32),
-                max_m: Vec2::new(s.max_m[0] as f32, s.max_m[1] as f32),
-            })
-            .collect::<Vec<_>>()
-    });
-    if let Some(b) = geo.blocks.as_ref().filter(|b| b.get_ref().is_empty()) {
-        return Err(err(
-            b.span(),
-            "geometry.blocks needs at least one block".into(),
-        ));
-    }
-    let resolution_span = sc
-        .spacing_m
-        .as_ref()
-        .map(|s| s.span())
-        .or(sc.particles.as_ref().map(|p| p.span()));
+    let corner = |i: usize, name: &str, c: &Spanned<Vec<f64>>| match c.get_ref().as_slice() {
+        &[x, y] => {
+            let (x, y) = (x as f32, y as f32);
+            if x.is_finite() && y.is_finite() {
+                Ok(Vec2::new(x, y))
+            } else {
+                Err(err(
+                    c.span(),
+                    format!("geometry.blocks[{i}].{name} must be finite"),
+                ))
+            }
+        }
+        other => Err(err(
+            c.span(),
+            format!(
+                "geometry.blocks[{i}].{name} is a corner [x, y] of two numbers in metres, got {}",
+                other.len()
+            ),
+        )),
+    };
+    let blocks = match &geo.blocks {
+        None => None,
+        Some(b) => Some(
+            b.get_ref()
+                .iter()
+                .enumerate()
+                .map(|(i, s)| {
+                    Ok(Block {
+                        min_m: corner(i, "min_m", &s.min_m)?,
+                        max_m: corner(i, "max_m", &s.max_m)?,
+                    })
+                })
+                .collect::<Result<Vec<_>, ConfigError>>()?,
+        ),
+    };
+    let geometry_line = [
+        ("geometry.tank_width_m", span(&geo.tank_width_m)),
+        ("geometry.tank_height_m", span(&geo.tank_height_m)),
+        ("geometry.blocks", geo.blocks.as_ref().map(|b| b.span())),
+    ]
+    .into_iter()
+    .filter_map(|(key, s)| Some((key, s?)))
+    .max_by_key(|(key, s)| (*key == "geometry.blocks", s.start))
+    .map(|(key, s)| (key, line_of(s.start)));
+    let resolution_line = [
+        ("scenario.spacing_m", span(&sc.spacing_m)),
+        ("scenario.particles", ispan(&sc.particles)),
+    ]
+    .into_iter()
+    .find_map(|(key, s)| Some((key, line_of(s?.start))));
+    let o = &config.output;
+    let path = |key: &'static str, v: &Option<Spanned<PathBuf>>| {
+        v.as_ref().map(|s| Located {
+            value: s.get_ref().clone(),
+            key,
+            line: line_of(s.span().start),
+        })
+    };
     let settings = Settings {
-        resolution_at: resolution_span.map(|span| (file.to_string(), line_of(span.start))),
+        file: file.to_string(),
+        resolution_line,
+        geometry_line,
         scenario: sc.name,
         particles: int("scenario.particles", &sc.particles, 1..=i64::MAX)?,
-        spacing_m: float("scenario.spacing_m", &sc.spacing_m, 0.0..=10.0, true)?,
-        until_s: float("scenario.until_s", &sc.until_s, 0.0..=1e6, true)?,
+        spacing_m: single(limits::SPACING, &sc.spacing_m)?.map(f64::from),
+        until_s: float(limits::UNTIL, &sc.until_s)?,
         steps: int("scenario.steps", &sc.steps, 1..=i64::MAX)?,
-        dt_s: float("scenario.dt_s", &sc.dt_s, 0.0..=1.0, true)?,
+        dt_s: single(limits::DT, &sc.dt_s)?.map(f64::from),
         tank_m: (
-            float("geometry.tank_width_m", &geo.tank_width_m, 0.0..=1e3, true)?,
-            float(
-                "geometry.tank_height_m",
-                &geo.tank_height_m,
-                0.0..=1e3,
-                true,
-            )?,
+            single(limits::TANK_WIDTH, &geo.tank_width_m)?.map(f64::from),
+            single(limits::TANK_HEIGHT, &geo.tank_height_m)?.map(f64::from),
         ),
         blocks,
         physics,
@@ -325,23 +418,26 @@ pub fn parse(text: &str, file: &str) -> Result<Settings, ConfigError> {
         )?
         .map(|b| b as usize),
         snapshot: config.backend.snapshot,
-        output: config.output,
+        output: OutputPaths {
+            out: path("output.out", &o.out),
+            save_state: path("output.save_state", &o.save_state),
+            trace: path("output.trace", &o.trace),
+            frames: path("output.frames", &o.frames),
+            gif: path("output.gif", &o.gif),
+            vtk: path("output.vtk", &o.vtk),
+            csv_particles: path("output.csv_particles", &o.csv_particles),
+        },
+        every_s: float(limits::EVERY, &o.every_s)?,
+        checkpoint_every_s: float(limits::CHECKPOINT_EVERY, &o.checkpoint_every_s)?,
+        color: o.color,
     };
-    let _ = float("output.every_s", &settings.output.every_s, 0.0..=1e6, true)?;
-    let _ = float(
-        "output.checkpoint_every_s",
-        &settings.output.checkpoint_every_s,
-        0.0..=1e6,
-        true,
-    )?;
-    if let Some(b) = &geo.blocks {
+    // The blocks must fit the tank, the preset's blocks too when only the tank is resized.
+    if settings.geometry_line.is_some() {
         let preset = settings
             .scenario
             .unwrap_or(ScenarioKind::DamBreak)
             .geometry();
-        settings
-            .geometry(preset)
-            .map_err(|what| err(b.span(), format!("geometry.blocks: {what}")))?;
+        settings.geometry(preset)?;
     }
     Ok(settings)
 }
@@ -381,14 +477,14 @@ blocks = [                 # water at rest, each inside the tank
 
 [physics]
 rest_density_kg_m3 = {rho}   # rho0, in [1, 1e5]
-gravity_m_s2 = {g}           # in [0, 1000]
+gravity_m_s2 = {g}           # in (0, 1000]; the sound speed scales with its square root
 sound_speed_factor = {c}      # c0 / expected flow speed, in [1, 1000]; >= 10 keeps density within 1%
 viscosity_alpha = {a}        # nu = alpha h c0 / 8, in [0, 10]
 support_factor = {h}         # kernel support / spacing, in [1.5, 6]
 cfl_factor = {cfl}           # CFL number, in (0, 1]
 
 [backend]
-kind = "actix"             # seq | rayon | actix | channels
+kind = "actix"             # seq | rayon | actix | actix-sync | channels
 workers = 2                # in [1, 1024]
 # batches = 2              # batches per phase, in [1, 65536]; default: one per worker
 snapshot = "arc"           # arc | copy

@@ -1,6 +1,6 @@
 //! Checkpoints: everything needed to continue a run bit for bit.
 //!
-//! Format version 1, little-endian: magic `SPH2DCK\0`; version (u32); header length (u32); the
+//! Format version 2, little-endian: magic `SPH2DCK\0`; version (u32); header length (u32); the
 //! header, JSON (the run's specification and its output schedule); steps (u64); simulated time in
 //! s (f64); the last dt in s (f32); particle count (u64); the particles **in the snapshot's
 //! order** (the order fixes the order of every neighbour sum, so it is part of the state), as
@@ -9,11 +9,13 @@
 
 use super::state::{RECORD_BYTES, decode, encode};
 use crate::particle::Particle;
-use std::io::Write;
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 pub const MAGIC: [u8; 8] = *b"SPH2DCK\0";
-pub const VERSION: u32 = 1;
+/// Version 2: the header names its run (`run_id`) and the scenario's flow speed scales with
+/// its gravity.
+pub const VERSION: u32 = 2;
 /// Checkpoints kept in `OUT/checkpoints/`; older ones are removed.
 pub const KEEP: usize = 3;
 
@@ -31,7 +33,7 @@ pub struct Checkpoint<H> {
 #[derive(Debug, thiserror::Error)]
 pub enum CheckpointError {
     #[error("cannot read {0}: {1}")]
-    Io(String, std::io::Error),
+    Io(String, #[source] std::io::Error),
     #[error("{0} is not an sph2d checkpoint")]
     NotACheckpoint(String),
     #[error("{0} has checkpoint format version {1}; this sph2d reads version {VERSION}")]
@@ -60,44 +62,127 @@ pub fn write<H: serde::Serialize>(path: &Path, c: &Checkpoint<H>) -> std::io::Re
     super::write_atomically(path, |out| out.write_all(&bytes))
 }
 
-/// Reads a checkpoint, refusing anything that is not exactly a whole version-1 checkpoint.
-pub fn read<H: serde::de::DeserializeOwned>(path: &Path) -> Result<Checkpoint<H>, CheckpointError> {
+/// Bytes after the header: steps, time, last dt, particle count.
+const STATE_BYTES: usize = 8 + 8 + 4 + 8;
+
+/// An open checkpoint whose magic, version and header have been read, and nothing more: the
+/// sizes it declares are checked against the file's length before anything else is read, so a
+/// device or a huge file that is not a checkpoint is refused after 16 bytes.
+struct Opened {
+    name: String,
+    /// The rest of the file, read no further than the sizes declared allow.
+    reader: std::io::Take<std::io::BufReader<std::fs::File>>,
+    /// The file's length, where it has one (a regular file).
+    length: Option<u64>,
+    /// Everything read so far, for the CRC.
+    read: Vec<u8>,
+    header_len: usize,
+}
+
+fn open(path: &Path) -> Result<Opened, CheckpointError> {
     let name = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| CheckpointError::Io(name.clone(), e))?;
-    if bytes.len() < 16 || bytes[..8] != MAGIC {
+    let io = |e| CheckpointError::Io(name.clone(), e);
+    let file = std::fs::File::open(path).map_err(io)?;
+    let meta = file.metadata().map_err(io)?;
+    if meta.is_dir() {
+        return Err(CheckpointError::Io(
+            name.clone(),
+            std::io::Error::other("it is a folder"),
+        ));
+    }
+    let length = meta.is_file().then_some(meta.len());
+    let mut reader = std::io::BufReader::new(file).take(16);
+    let mut head = Vec::with_capacity(16);
+    reader.read_to_end(&mut head).map_err(io)?;
+    if head.len() < 16 || head[..8] != MAGIC {
         return Err(CheckpointError::NotACheckpoint(name));
     }
-    let u32_at = |at: usize| u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap());
-    let version = u32_at(8);
+    let version = u32::from_le_bytes(head[8..12].try_into().unwrap());
     if version != VERSION {
         return Err(CheckpointError::Version(name, version));
     }
-    let corrupt = |what| CheckpointError::Corrupt(name.clone(), what);
-    let (body, crc) = bytes.split_at(bytes.len() - 4);
-    if crc32fast::hash(body) != u32::from_le_bytes(crc.try_into().unwrap()) {
-        return Err(corrupt("checksum mismatch"));
+    let header_len = u32::from_le_bytes(head[12..16].try_into().unwrap()) as usize;
+    if length.is_some_and(|l| l < (16 + header_len + STATE_BYTES + 4) as u64) {
+        return Err(CheckpointError::Corrupt(name, "too short"));
     }
-    let header_len = u32_at(12) as usize;
+    let mut reader = reader.into_inner().take(header_len as u64);
+    head.reserve(header_len);
+    reader.read_to_end(&mut head).map_err(io)?;
+    if head.len() != 16 + header_len {
+        return Err(CheckpointError::Corrupt(name, "too short"));
+    }
+    Ok(Opened {
+        name,
+        reader,
+        length,
+        read: head,
+        header_len,
+    })
+}
+
+impl Opened {
+    fn header<H: serde::de::DeserializeOwned>(&self) -> Result<H, CheckpointError> {
+        serde_json::from_slice(&self.read[16..16 + self.header_len])
+            .map_err(|_| CheckpointError::Corrupt(self.name.clone(), "bad header"))
+    }
+}
+
+/// Reads only a checkpoint's header (its CRC is not checked): what [`prune`] needs to tell
+/// whose checkpoint a file is.
+pub fn read_header<H: serde::de::DeserializeOwned>(path: &Path) -> Result<H, CheckpointError> {
+    open(path)?.header()
+}
+
+/// Reads a checkpoint, refusing anything that is not exactly a whole version-2 checkpoint.
+pub fn read<H: serde::de::DeserializeOwned>(path: &Path) -> Result<Checkpoint<H>, CheckpointError> {
+    let Opened {
+        name,
+        reader,
+        length,
+        read: mut bytes,
+        header_len,
+    } = open(path)?;
+    let io = |e| CheckpointError::Io(name.clone(), e);
+    let corrupt = |what| CheckpointError::Corrupt(name.clone(), what);
     let fixed = 16 + header_len;
-    if body.len() < fixed + 28 {
+    let mut reader = reader.into_inner().take(STATE_BYTES as u64);
+    reader.read_to_end(&mut bytes).map_err(io)?;
+    if bytes.len() != fixed + STATE_BYTES {
         return Err(corrupt("too short"));
     }
-    let header: H = serde_json::from_slice(&body[16..fixed]).map_err(|_| corrupt("bad header"))?;
-    let at = |o: usize, n: usize| &body[fixed + o..fixed + o + n];
+    let at = |o: usize, n: usize| bytes[fixed + o..fixed + o + n].to_vec();
     let steps = u64::from_le_bytes(at(0, 8).try_into().unwrap());
     let time_s = f64::from_le_bytes(at(8, 8).try_into().unwrap());
     let last_dt_s = f32::from_le_bytes(at(16, 4).try_into().unwrap());
     let count = u64::from_le_bytes(at(20, 8).try_into().unwrap());
-    let records = &body[fixed + 28..];
-    if records.len() as u64 != count.saturating_mul(RECORD_BYTES as u64) {
+    let rest = count
+        .checked_mul(RECORD_BYTES as u64)
+        .and_then(|r| r.checked_add(4))
+        .ok_or_else(|| corrupt("particle count does not match the data"))?;
+    let total = (fixed + STATE_BYTES) as u64 + rest;
+    if length.is_some_and(|l| l != total) {
         return Err(corrupt("particle count does not match the data"));
     }
+    // One byte more than declared, to tell a padded stream from an exact one.
+    let mut reader = reader.into_inner().take(rest + 1);
+    reader.read_to_end(&mut bytes).map_err(io)?;
+    if bytes.len() as u64 != total {
+        return Err(corrupt("particle count does not match the data"));
+    }
+    let (body, crc) = bytes.split_at(bytes.len() - 4);
+    if crc32fast::hash(body) != u32::from_le_bytes(crc.try_into().unwrap()) {
+        return Err(corrupt("checksum mismatch"));
+    }
+    let header: H = serde_json::from_slice(&body[16..fixed]).map_err(|_| corrupt("bad header"))?;
     Ok(Checkpoint {
         header,
         steps,
         time_s,
         last_dt_s,
-        particles: records.chunks_exact(RECORD_BYTES).map(decode).collect(),
+        particles: body[fixed + STATE_BYTES..]
+            .chunks_exact(RECORD_BYTES)
+            .map(decode)
+            .collect(),
     })
 }
 
@@ -106,19 +191,31 @@ pub fn path_for(dir: &Path, steps: u64) -> PathBuf {
     dir.join(format!("checkpoint_{steps:010}.ckpt"))
 }
 
-/// Removes all but the newest [`KEEP`] checkpoints in `dir`.
-pub fn prune(dir: &Path) -> std::io::Result<()> {
-    let mut found: Vec<PathBuf> = std::fs::read_dir(dir)?
+/// The checkpoints in `dir`, oldest first, with their steps.
+pub fn list(dir: &Path) -> std::io::Result<Vec<(u64, PathBuf)>> {
+    let mut found: Vec<(u64, PathBuf)> = std::fs::read_dir(dir)?
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with("checkpoint_") && n.ends_with(".ckpt"))
+        .filter_map(|p| {
+            let name = p.file_name()?.to_str()?;
+            let steps = name.strip_prefix("checkpoint_")?.strip_suffix(".ckpt")?;
+            Some((steps.parse().ok()?, p))
         })
         .collect();
     found.sort();
-    let excess = found.len().saturating_sub(KEEP);
-    for old in &found[..excess] {
+    Ok(found)
+}
+
+/// Removes all but the newest [`KEEP`] of the checkpoints in `dir` up to step `steps` that
+/// `mine` says belong to this run. Checkpoints of later steps (left by an earlier stretch of the
+/// same run, which a resume will reach and replace) and anything not this run's stay.
+pub fn prune(dir: &Path, steps: u64, mine: impl Fn(&Path) -> bool) -> std::io::Result<()> {
+    let ours: Vec<PathBuf> = list(dir)?
+        .into_iter()
+        .filter(|(s, p)| *s <= steps && mine(p))
+        .map(|(_, p)| p)
+        .collect();
+    let excess = ours.len().saturating_sub(KEEP);
+    for old in &ours[..excess] {
         std::fs::remove_file(old)?;
     }
     Ok(())

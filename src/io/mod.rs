@@ -4,6 +4,7 @@
 
 pub mod checkpoint;
 pub mod particles;
+pub mod paths;
 pub mod run_info;
 pub mod series;
 pub mod state;
@@ -54,10 +55,32 @@ pub fn write_atomically(
 }
 
 /// Fails unless a file could be created at `path` (the folder exists and is writable, and the
-/// path is not a folder), without leaving anything behind.
+/// path is not a folder), without leaving anything behind. The error is the file system's own,
+/// without the name of the probe it made.
 pub fn check_writable(path: &Path) -> std::io::Result<()> {
     if path.is_dir() {
         return Err(std::io::Error::other("it is a folder"));
     }
-    temporary_beside(path).map(drop)
+    if path.exists() {
+        return std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .map(drop)
+            .map_err(|e| without_path(&e));
+    }
+    temporary_beside(path)
+        .map(drop)
+        .map_err(|e| without_path(&e))
+}
+
+/// `e` as the operating system said it: tempfile's errors add the temporary file's name.
+fn without_path(e: &std::io::Error) -> std::io::Error {
+    let os = e
+        .raw_os_error()
+        .or_else(|| {
+            let inner = std::error::Error::source(e.get_ref()?)?;
+            inner.downcast_ref::<std::io::Error>()?.raw_os_error()
+        })
+        .map(std::io::Error::from_raw_os_error);
+    os.unwrap_or_else(|| std::io::Error::from(e.kind()))
 }

@@ -83,27 +83,40 @@ impl Collection {
     }
 }
 
-/// The per-particle CSV's columns.
-pub const CSV_HEADER: &str = "id,x_m,y_m,vx_m_s,vy_m_s,density_kg_m3,pressure_pa";
+/// One row of a per-particle CSV file; the field names are the columns.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ParticleRow {
+    pub id: u32,
+    pub x_m: f32,
+    pub y_m: f32,
+    pub vx_m_s: f32,
+    pub vy_m_s: f32,
+    pub density_kg_m3: f32,
+    pub pressure_pa: f32,
+}
+
+impl From<&Particle> for ParticleRow {
+    fn from(p: &Particle) -> Self {
+        Self {
+            id: p.id,
+            x_m: p.position_m.x,
+            y_m: p.position_m.y,
+            vx_m_s: p.velocity_m_s.x,
+            vy_m_s: p.velocity_m_s.y,
+            density_kg_m3: p.density_kg_m3,
+            pressure_pa: p.pressure_pa,
+        }
+    }
+}
 
 /// Writes `particles` (in id order) as CSV.
 pub fn write_csv(path: &Path, particles: &[Particle]) -> std::io::Result<()> {
     super::write_atomically(path, |out| {
-        writeln!(out, "{CSV_HEADER}")?;
-        for p in particles {
-            writeln!(
-                out,
-                "{},{},{},{},{},{},{}",
-                p.id,
-                p.position_m.x,
-                p.position_m.y,
-                p.velocity_m_s.x,
-                p.velocity_m_s.y,
-                p.density_kg_m3,
-                p.pressure_pa
-            )?;
-        }
-        Ok(())
+        let mut w = csv::Writer::from_writer(out);
+        particles
+            .iter()
+            .try_for_each(|p| w.serialize(ParticleRow::from(p)))?;
+        w.flush()
     })
 }
 

@@ -1,13 +1,20 @@
-//! `run.json`: what was run, every physical parameter with its unit in its key.
+//! `run.json`: what was run, every physical parameter with its unit in its key, and how the run
+//! ended. Rewritten atomically when the run starts and when it ends.
 
-use crate::backend::BackendConfig;
+use crate::backend::{BackendConfig, SnapshotMode};
 use crate::scenario::Setup;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-#[derive(Clone, Debug, Serialize)]
+/// The largest density error a run may reach before its summary warns that the result is not
+/// weakly compressible any more (the Tait model is meant for about 1%).
+pub const DENSITY_ERROR_BOUND: f32 = 0.1;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunInfo {
-    pub scenario: &'static str,
+    /// Names this run; its checkpoints carry it, so a folder's files are known to be one run's.
+    pub run_id: String,
+    pub scenario: String,
     /// The dam break's column width L (the scenario's base length for the others).
     pub column_width_m: f32,
     pub tank_width_m: f32,
@@ -23,16 +30,33 @@ pub struct RunInfo {
     pub viscosity_alpha: f32,
     pub fluid_particles: usize,
     pub boundary_particles: usize,
-    pub backend: &'static str,
+    pub backend: String,
     pub workers: usize,
     pub batches: usize,
-    pub snapshot: crate::backend::SnapshotMode,
+    pub snapshot: SnapshotMode,
     pub fixed_dt_s: Option<f32>,
+    /// `running` until the run ends.
+    pub status: RunStatus,
+    /// Why it failed, or the signal that interrupted it.
+    pub error: Option<String>,
     /// Filled in when the run ends.
     pub summary: Option<RunSummary>,
 }
 
-#[derive(Clone, Debug, Serialize)]
+/// How a run ended (or that it has not).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RunStatus {
+    /// Started and not ended: still running, or killed without a chance to say so.
+    Running,
+    Finished,
+    /// Stopped by a signal (SIGINT, SIGTERM, SIGHUP); what it wrote is kept.
+    Interrupted,
+    /// Stopped by an error, named in `error`.
+    Failed,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunSummary {
     pub steps: u64,
     pub simulated_time_s: f64,
@@ -40,15 +64,31 @@ pub struct RunSummary {
     pub steps_per_s: f64,
     pub particle_steps_per_s: f64,
     pub max_density_error: f32,
+    /// [`DENSITY_ERROR_BOUND`], and whether `max_density_error` passed it.
+    pub density_error_bound: f32,
+    pub density_error_exceeded: bool,
     pub outside_particles: usize,
-    pub interrupted: bool,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RunInfoError {
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+    #[error("it is not an sph2d run.json of this version: {0}")]
+    Format(#[from] serde_json::Error),
 }
 
 impl RunInfo {
-    pub fn new(setup: &Setup, backend: &BackendConfig, fixed_dt_s: Option<f32>) -> Self {
+    pub fn new(
+        run_id: String,
+        setup: &Setup,
+        backend: &BackendConfig,
+        fixed_dt_s: Option<f32>,
+    ) -> Self {
         let w = &setup.world;
         Self {
-            scenario: setup.kind.name(),
+            run_id,
+            scenario: setup.kind.name().into(),
             column_width_m: setup.geometry.base_length_m,
             tank_width_m: setup.geometry.tank_m.x,
             tank_height_m: setup.geometry.tank_m.y,
@@ -63,13 +103,19 @@ impl RunInfo {
             viscosity_alpha: setup.physics.viscosity_alpha,
             fluid_particles: setup.particles.len(),
             boundary_particles: w.boundary.positions_m.len(),
-            backend: backend.kind.name(),
+            backend: backend.kind.name().into(),
             workers: backend.workers(),
             batches: backend.batches(),
             snapshot: backend.snapshot,
             fixed_dt_s,
+            status: RunStatus::Running,
+            error: None,
             summary: None,
         }
+    }
+
+    pub fn read(path: &Path) -> Result<Self, RunInfoError> {
+        Ok(serde_json::from_slice(&std::fs::read(path)?)?)
     }
 
     pub fn write(&self, path: &Path) -> std::io::Result<()> {
@@ -78,4 +124,17 @@ impl RunInfo {
             std::io::Write::write_all(out, b"\n")
         })
     }
+}
+
+/// A new run's id: the time it started and its process, unique on one machine.
+pub fn new_run_id() -> String {
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap_or_default();
+    format!(
+        "{}.{:09}-{}",
+        now.as_secs(),
+        now.subsec_nanos(),
+        std::process::id()
+    )
 }

@@ -2,68 +2,112 @@
 //! keeps the rows up to the last finished step.
 
 use crate::diagnostics::Diagnostics;
+use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::Path;
 
-/// The columns, in order. The first seven are the documented interface; the rest are extras.
-pub const HEADER: &str = "step,time_s,dt_s,front_x_m,kinetic_energy_j,max_density_error,mean_density_error,max_speed_m_s,momentum_x_kg_m_s,momentum_y_kg_m_s,outside_particles,wall_contacts";
+/// One row; the field names are the columns, in order. The first seven are the documented
+/// interface; the rest are extras.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SeriesRow {
+    pub step: u64,
+    pub time_s: f64,
+    pub dt_s: f32,
+    pub front_x_m: f32,
+    pub kinetic_energy_j: f64,
+    pub max_density_error: f32,
+    pub mean_density_error: f32,
+    pub max_speed_m_s: f32,
+    pub momentum_x_kg_m_s: f64,
+    pub momentum_y_kg_m_s: f64,
+    pub outside_particles: usize,
+    pub wall_contacts: u64,
+}
+
+impl SeriesRow {
+    pub fn new(step: u64, time_s: f64, dt_s: f32, d: &Diagnostics) -> Self {
+        Self {
+            step,
+            time_s,
+            dt_s,
+            front_x_m: d.front_x_m,
+            kinetic_energy_j: d.kinetic_energy_j,
+            max_density_error: d.max_density_error,
+            mean_density_error: d.mean_density_error,
+            max_speed_m_s: d.max_speed_m_s,
+            momentum_x_kg_m_s: d.momentum_kg_m_s.x,
+            momentum_y_kg_m_s: d.momentum_kg_m_s.y,
+            outside_particles: d.outside,
+            wall_contacts: d.wall_contacts,
+        }
+    }
+}
+
+/// The header line [`SeriesWriter`] writes.
+pub fn header() -> String {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let _ = w.serialize(SeriesRow::new(0, 0.0, 0.0, &Diagnostics::default()));
+    let bytes = w.into_inner().unwrap_or_default();
+    let text = String::from_utf8_lossy(&bytes);
+    text.lines().next().unwrap_or_default().to_string()
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SeriesError {
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+    #[error("it is not an sph2d series.csv of this version: {0}")]
+    Format(#[from] csv::Error),
+}
+
+/// Reads every row of a series.
+pub fn read(path: &Path) -> Result<Vec<SeriesRow>, SeriesError> {
+    let mut reader = csv::Reader::from_path(path)?;
+    if reader.headers()?.iter().collect::<Vec<_>>().join(",") != header() {
+        return Err(SeriesError::Io(std::io::Error::other(
+            "it is not an sph2d series.csv of this version (its columns differ)",
+        )));
+    }
+    Ok(reader.deserialize().collect::<Result<_, _>>()?)
+}
 
 pub struct SeriesWriter {
-    out: std::io::BufWriter<std::fs::File>,
+    out: csv::Writer<std::fs::File>,
 }
 
 impl SeriesWriter {
     pub fn create(path: &Path) -> std::io::Result<Self> {
         let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
-        writeln!(out, "{HEADER}")?;
+        writeln!(out, "{}", header())?;
         out.flush()?;
-        Ok(Self { out })
+        Self::append(path)
     }
 
-    /// Opens an existing series to continue it after step `steps`: rows of later steps (written
-    /// after the checkpoint by a run that then stopped) are dropped first.
-    pub fn resume(path: &Path, steps: u64) -> std::io::Result<Self> {
-        let text = std::fs::read_to_string(path)?;
-        let mut lines = text.lines();
-        if lines.next() != Some(HEADER) {
-            return Err(std::io::Error::other(format!(
-                "{} is not an sph2d series.csv of this version",
-                path.display()
-            )));
-        }
-        let kept: Vec<&str> = lines
-            .take_while(|l| l.split(',').next().and_then(|s| s.parse::<u64>().ok()) <= Some(steps))
-            .collect();
-        super::write_atomically(path, |out| {
-            writeln!(out, "{HEADER}")?;
-            kept.iter().try_for_each(|l| writeln!(out, "{l}"))
-        })?;
+    fn append(path: &Path) -> std::io::Result<Self> {
         let file = std::fs::OpenOptions::new().append(true).open(path)?;
         Ok(Self {
-            out: std::io::BufWriter::new(file),
+            out: csv::WriterBuilder::new()
+                .has_headers(false)
+                .from_writer(file),
         })
     }
 
-    pub fn row(
-        &mut self,
-        step: u64,
-        time_s: f64,
-        dt_s: f32,
-        d: &Diagnostics,
-    ) -> std::io::Result<()> {
-        writeln!(
-            self.out,
-            "{step},{time_s},{dt_s},{},{},{},{},{},{},{},{},{}",
-            d.front_x_m,
-            d.kinetic_energy_j,
-            d.max_density_error,
-            d.mean_density_error,
-            d.max_speed_m_s,
-            d.momentum_kg_m_s.x,
-            d.momentum_kg_m_s.y,
-            d.outside,
-            d.wall_contacts
-        )?;
+    /// Replaces the series with `rows` (those up to a checkpoint's step, when a run resumes)
+    /// and continues it.
+    pub fn rewrite(path: &Path, rows: &[SeriesRow]) -> std::io::Result<Self> {
+        super::write_atomically(path, |out| {
+            let mut w = csv::Writer::from_writer(out);
+            if rows.is_empty() {
+                w.write_record(header().split(','))?;
+            }
+            rows.iter().try_for_each(|r| w.serialize(r))?;
+            w.flush()
+        })?;
+        Self::append(path)
+    }
+
+    pub fn row(&mut self, row: &SeriesRow) -> std::io::Result<()> {
+        self.out.serialize(row)?;
         self.out.flush()
     }
 }

@@ -62,6 +62,7 @@ pub enum StateError {
     #[error("cannot read {path}: {source}")]
     Io {
         path: String,
+        #[source]
         source: std::io::Error,
     },
     #[error("{path} is not an sph2d state file (bad magic)")]
@@ -73,8 +74,8 @@ pub enum StateError {
     )]
     Length {
         path: String,
-        found: usize,
-        expected: usize,
+        found: u64,
+        expected: u64,
         count: u64,
     },
 }
@@ -94,46 +95,64 @@ pub fn write(path: &Path, steps: u64, time_s: f64, particles: &[Particle]) -> st
     })
 }
 
-/// Reads a state file, refusing anything that is not exactly a version-1 state.
+/// Reads a state file, refusing anything that is not exactly a version-1 state. The header is
+/// read first and the size it declares checked against the file's length (and reading stops
+/// past it), so a device or a huge file that is not a state is refused after its first bytes.
 pub fn read(path: &Path) -> Result<SavedState, StateError> {
     let name = path.display().to_string();
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)
-        .and_then(|mut f| f.read_to_end(&mut bytes))
-        .map_err(|source| StateError::Io {
-            path: name.clone(),
-            source,
-        })?;
+    let io = |source| StateError::Io {
+        path: name.clone(),
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let meta = file.metadata().map_err(io)?;
+    if meta.is_dir() {
+        return Err(io(std::io::Error::other("it is a folder")));
+    }
+    let length = meta.is_file().then_some(meta.len());
+    let mut reader = std::io::BufReader::new(file).take(HEADER_BYTES as u64);
+    let mut bytes = Vec::with_capacity(HEADER_BYTES);
+    reader.read_to_end(&mut bytes).map_err(io)?;
     if bytes.len() < HEADER_BYTES || bytes[..8] != MAGIC {
         return Err(StateError::NotAState { path: name });
     }
-    let u32_at = |at: usize| u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap());
-    let u64_at = |at: usize| u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap());
-    let version = u32_at(8);
+    let u32_at = |b: &[u8], at: usize| u32::from_le_bytes(b[at..at + 4].try_into().unwrap());
+    let u64_at = |b: &[u8], at: usize| u64::from_le_bytes(b[at..at + 8].try_into().unwrap());
+    let version = u32_at(&bytes, 8);
     if version != VERSION {
         return Err(StateError::Version {
             path: name,
             found: version,
         });
     }
-    let count = u64_at(12);
-    let expected = (count as usize)
-        .checked_mul(RECORD_BYTES)
-        .and_then(|b| b.checked_add(HEADER_BYTES));
-    if expected != Some(bytes.len()) {
-        return Err(StateError::Length {
-            path: name,
-            found: bytes.len(),
-            expected: expected.unwrap_or(usize::MAX),
-            count,
-        });
+    let count = u64_at(&bytes, 12);
+    let expected = count
+        .checked_mul(RECORD_BYTES as u64)
+        .and_then(|b| b.checked_add(HEADER_BYTES as u64));
+    let length_error = |found: u64| StateError::Length {
+        path: name.clone(),
+        found,
+        expected: expected.unwrap_or(u64::MAX),
+        count,
+    };
+    let Some(expected) = expected else {
+        return Err(length_error(length.unwrap_or(0)));
+    };
+    if let Some(found) = length.filter(|&l| l != expected) {
+        return Err(length_error(found));
+    }
+    // One byte more than declared, to tell a padded stream from an exact one.
+    let mut reader = reader.into_inner().take(expected - HEADER_BYTES as u64 + 1);
+    reader.read_to_end(&mut bytes).map_err(io)?;
+    if bytes.len() as u64 != expected {
+        return Err(length_error(bytes.len() as u64));
     }
     let particles = bytes[HEADER_BYTES..]
         .chunks_exact(RECORD_BYTES)
         .map(decode)
         .collect();
     Ok(SavedState {
-        steps: u64_at(20),
+        steps: u64_at(&bytes, 20),
         time_s: f64::from_le_bytes(bytes[28..36].try_into().unwrap()),
         particles,
     })

@@ -12,15 +12,19 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use tracing_subscriber::prelude::*;
 
+/// A trace being recorded: into a temporary file beside its path, which [`Trace::finish`]
+/// turns into the final file atomically, so `path` only ever holds a whole, valid trace.
 pub struct Trace {
     guard: tracing_chrome::FlushGuard,
+    recording: tempfile::NamedTempFile,
     path: PathBuf,
 }
 
 impl Trace {
-    /// Starts recording into `path` for the rest of the process.
+    /// Starts recording for the rest of the process.
     pub fn start(path: &Path) -> std::io::Result<Self> {
-        let file = std::fs::File::create(path)?;
+        let recording = super::temporary_beside(path)?;
+        let file = recording.reopen()?;
         let (layer, guard) = tracing_chrome::ChromeLayerBuilder::new()
             .writer(std::io::BufWriter::new(file))
             .include_args(true)
@@ -32,6 +36,7 @@ impl Trace {
             .map_err(std::io::Error::other)?;
         Ok(Self {
             guard,
+            recording,
             path: path.to_owned(),
         })
     }
@@ -39,7 +44,7 @@ impl Trace {
     /// Flushes the trace and adds a flow event for every message.
     pub fn finish(self) -> std::io::Result<()> {
         drop(self.guard);
-        let text = std::fs::read_to_string(&self.path)?;
+        let text = std::fs::read_to_string(self.recording.path())?;
         let mut events: Vec<serde_json::Value> =
             serde_json::from_str(&text).map_err(std::io::Error::other)?;
         // Name each message event by its kind (`send`, `receive`, …) rather than its source line.

@@ -5,18 +5,20 @@
 
 mod outputs;
 
+pub use outputs::{CHECKPOINTS, Opening, RUN_JSON, SERIES_CSV};
+
 use crate::backend::BackendConfig;
+use crate::config::limits::{self, OutOfRange};
 use crate::diagnostics::Diagnostics;
-use crate::io::checkpoint::{self, Checkpoint};
+use crate::io::checkpoint::{self, Checkpoint, CheckpointError};
 use crate::io::particles::Collection;
-use crate::io::run_info::RunSummary;
+use crate::io::run_info::{DENSITY_ERROR_BOUND, RunStatus, RunSummary};
 use crate::render::ColorBy;
-use crate::scenario::{self, Geometry, Physics, Resolution, ScenarioKind, Setup};
+use crate::scenario::{self, Geometry, Physics, Resolution, ScenarioKind, Setup, SetupError};
 use crate::sim::Simulation;
 use outputs::Outputs;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// Rows a run writes to series.csv, at least.
@@ -58,6 +60,8 @@ pub struct OutputSpec {
     pub color: ColorBy,
     /// An animated GIF of the frames (of this invocation; not continued by a resume).
     pub gif: Option<PathBuf>,
+    /// A Chrome trace of this invocation (written by the command line; not continued either).
+    pub trace: Option<PathBuf>,
     pub vtk: Option<PathBuf>,
     pub csv_particles: Option<PathBuf>,
     /// Simulated time between frames and particle files.
@@ -78,15 +82,84 @@ pub struct RunSpec {
     pub outputs: OutputSpec,
 }
 
+/// A run description that is out of range: from a config the parser already refused it, so
+/// this is what a damaged (or hand-made) checkpoint's header meets.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum SpecError {
+    #[error(transparent)]
+    OutOfRange(#[from] OutOfRange),
+    #[error("geometry: {0}")]
+    Geometry(String),
+    #[error("{0} must be at least 1")]
+    Zero(&'static str),
+    #[error(
+        "a fixed time step of {dt_s} s takes {steps:.3e} steps to reach {until_s} s, more than {max:e}",
+        max = limits::MAX_STEPS
+    )]
+    TooManySteps { dt_s: f32, until_s: f64, steps: f64 },
+}
+
 impl RunSpec {
+    /// Checks every number against [`limits`], as a config file is checked.
+    pub fn validate(&self) -> Result<(), SpecError> {
+        let f32s = |limit: limits::Limit, x: f32| limit.check_f32(x as f64).map(drop);
+        let p = &self.physics;
+        f32s(limits::REST_DENSITY, p.rest_density_kg_m3)?;
+        f32s(limits::GRAVITY, p.gravity_m_s2)?;
+        f32s(limits::SOUND_SPEED_FACTOR, p.sound_speed_factor)?;
+        f32s(limits::VISCOSITY_ALPHA, p.viscosity_alpha)?;
+        f32s(limits::SUPPORT_FACTOR, p.support_factor)?;
+        f32s(limits::CFL_FACTOR, p.cfl_factor)?;
+        let g = &self.geometry;
+        f32s(limits::TANK_WIDTH, g.tank_m.x)?;
+        f32s(limits::TANK_HEIGHT, g.tank_m.y)?;
+        crate::config::check_blocks(g).map_err(SpecError::Geometry)?;
+        let scale_ok = [g.base_length_m, g.speed_factor, g.speed_height_m]
+            .iter()
+            .all(|x| *x > 0.0 && x.is_finite());
+        if !(scale_ok && g.default_until_s > 0.0 && g.default_until_s.is_finite()) {
+            return Err(SpecError::Geometry(
+                "its length, speed and time scales must be positive".into(),
+            ));
+        }
+        match self.resolution {
+            Resolution::Particles(0) => return Err(SpecError::Zero("scenario.particles")),
+            Resolution::Particles(_) => {}
+            Resolution::Spacing(s) => f32s(limits::SPACING, s)?,
+        }
+        match self.target {
+            Target::Steps(0) => return Err(SpecError::Zero("scenario.steps")),
+            Target::Steps(_) => {}
+            Target::Until(t) => drop(limits::UNTIL.check(t)?),
+        }
+        if let Some(dt) = self.fixed_dt_s {
+            f32s(limits::DT, dt)?;
+            if let Target::Until(until_s) = self.target {
+                let steps = until_s / dt as f64;
+                if steps > limits::MAX_STEPS {
+                    return Err(SpecError::TooManySteps {
+                        dt_s: dt,
+                        until_s,
+                        steps,
+                    });
+                }
+            }
+        }
+        limits::EVERY.check(self.outputs.every_s)?;
+        if let Some(c) = self.outputs.checkpoint_every_s {
+            limits::CHECKPOINT_EVERY.check(c)?;
+        }
+        Ok(())
+    }
+
     pub fn build(&self) -> Result<Setup, RunError> {
-        scenario::build_with(
+        self.validate()?;
+        Ok(scenario::build_with(
             self.scenario,
             self.geometry.clone(),
             self.resolution,
             self.physics,
-        )
-        .map_err(|e| RunError::Usage(e.to_string()))
+        )?)
     }
 }
 
@@ -106,6 +179,8 @@ pub struct Schedule {
 /// with, checked on resume so a checkpoint is never loaded into a different scenario.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CheckpointHeader {
+    /// The run's id (its run.json's), so its checkpoints are told from another run's.
+    pub run_id: String,
     pub spec: RunSpec,
     pub schedule: Schedule,
     pub fluid_particles: usize,
@@ -113,21 +188,112 @@ pub struct CheckpointHeader {
     pub particle_mass_kg: f32,
 }
 
+/// Why a run was refused (before any file changed) or failed.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
-    /// Bad input; nothing was written.
-    #[error("{0}")]
-    Usage(String),
-    /// The run failed; what it wrote so far is kept.
-    #[error("{0}")]
-    Failed(String),
+    #[error(transparent)]
+    Setup(#[from] SetupError),
+    #[error(transparent)]
+    Spec(#[from] SpecError),
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+    #[error("the run described in {path} is invalid: {source}")]
+    InvalidCheckpoint {
+        path: PathBuf,
+        #[source]
+        source: SpecError,
+    },
+    #[error(
+        "{path} was made for another scenario or resolution than this sph2d builds from it ({particles} particles, spacing {spacing_m} m); refusing to load it"
+    )]
+    Mismatch {
+        path: PathBuf,
+        particles: usize,
+        spacing_m: f32,
+    },
+    #[error(transparent)]
+    Collision(#[from] crate::io::paths::Collision),
+    #[error("--checkpoint-every needs --out DIR: checkpoints go into DIR/checkpoints")]
+    CheckpointsNeedOut,
+    /// An output that cannot be written, found before the run starts.
+    #[error("cannot write {path}: {source}")]
+    Unwritable {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error(
+        "{dir} holds another run's files ({found}); choose a new folder, or pass --overwrite to delete them first"
+    )]
+    ForeignRun { dir: PathBuf, found: String },
+    #[error("{path} is not a run.json of this sph2d, so {} is not a run's folder to write into: {source}", .path.parent().unwrap_or(Path::new(".")).display())]
+    UnknownRunInfo {
+        path: PathBuf,
+        #[source]
+        source: crate::io::run_info::RunInfoError,
+    },
+    #[error(
+        "{dir} is in use by a running sph2d (its lock is held); wait for it to end or choose another folder"
+    )]
+    InUse { dir: PathBuf },
+    #[error(
+        "the run in {dir} finished at step {steps} (t = {time_s} s), and resuming {checkpoint} to that target or an earlier one would cut it short; give a later --until or --steps, or pass --overwrite to rewrite it from the checkpoint"
+    )]
+    WouldShorten {
+        dir: PathBuf,
+        checkpoint: PathBuf,
+        steps: u64,
+        time_s: f64,
+    },
+    #[error("cannot continue {path}: {source}")]
+    BadSeries {
+        path: PathBuf,
+        #[source]
+        source: crate::io::series::SeriesError,
+    },
+    /// The run failed: its threads could not start.
+    #[error("cannot start the {backend} backend: {source}")]
+    Start {
+        backend: &'static str,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The run failed: an output could not be written while it ran.
+    #[error("cannot write {path}: {source}")]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+impl RunError {
+    /// Bad input (exit status 2, nothing changed), rather than a run that failed (1).
+    pub fn is_refusal(&self) -> bool {
+        !matches!(self, RunError::Start { .. } | RunError::Write { .. })
+    }
+
+    /// The file or folder the error is about, if one.
+    pub fn path(&self) -> Option<&Path> {
+        match self {
+            RunError::Unwritable { path, .. }
+            | RunError::Write { path, .. }
+            | RunError::BadSeries { path, .. }
+            | RunError::UnknownRunInfo { path, .. } => Some(path),
+            RunError::ForeignRun { dir, .. }
+            | RunError::InUse { dir }
+            | RunError::WouldShorten { dir, .. } => Some(dir),
+            _ => None,
+        }
+    }
 }
 
 /// How a run ended.
 #[derive(Debug)]
 pub enum Ending {
     Finished,
-    Interrupted,
+    /// Asked to stop (by the signal named).
+    Interrupted(String),
     /// A phase failed: the error names the step, phase, worker and particle.
     Failed(crate::sim::StepError),
 }
@@ -138,6 +304,8 @@ pub struct ResumeChanges {
     pub target: Option<Target>,
     pub out: Option<PathBuf>,
     pub save_state: Option<PathBuf>,
+    /// Rewrite a finished run from the checkpoint (or clear another run's files in `out`).
+    pub overwrite: bool,
 }
 
 pub struct Runner {
@@ -147,6 +315,7 @@ pub struct Runner {
     pub sim: Simulation,
     outputs: Outputs,
     schedule: Schedule,
+    run_id: String,
 }
 
 /// A started simulation, or why its backend's threads could not start.
@@ -154,20 +323,31 @@ fn started(
     sim: std::io::Result<Simulation>,
     backend: &BackendConfig,
 ) -> Result<Simulation, RunError> {
-    sim.map_err(|e| {
-        RunError::Failed(format!(
-            "cannot start the {} backend: {e}",
-            backend.kind.name()
-        ))
+    sim.map_err(|source| RunError::Start {
+        backend: backend.kind.name(),
+        source,
     })
 }
 
 impl Runner {
-    /// Checks `spec`, opens its outputs and starts the backend.
-    pub fn new(spec: RunSpec, backend: BackendConfig) -> Result<Self, RunError> {
+    /// Checks `spec`, starts the backend and opens the outputs. `inputs` are the files this
+    /// invocation reads (a config), which no output may name; `overwrite` lets the run clear
+    /// another run's files out of its `--out` folder.
+    pub fn new(
+        spec: RunSpec,
+        backend: BackendConfig,
+        inputs: &[(&'static str, PathBuf)],
+        overwrite: bool,
+    ) -> Result<Self, RunError> {
         let setup = spec.build()?;
-        let outputs = Outputs::open(&spec, &setup, &backend, None)?;
         let sim = started(Simulation::new(&setup, &backend, spec.fixed_dt_s), &backend)?;
+        let opening = Opening {
+            run_id: crate::io::run_info::new_run_id(),
+            resumed: None,
+            overwrite,
+            inputs,
+        };
+        let outputs = Outputs::open(&spec, &setup, &backend, &opening)?;
         Ok(Self {
             spec,
             setup,
@@ -175,32 +355,50 @@ impl Runner {
             sim,
             outputs,
             schedule: Schedule::default(),
+            run_id: opening.run_id,
         })
     }
 
-    /// Continues the run saved in `path`, on `backend`, with `changes`.
+    /// Continues the run saved in `path`, on `backend`, with `changes`. The checkpoint's output
+    /// paths are absolute, so the run writes where it wrote before, wherever this is started.
     pub fn resume(
         path: &Path,
         backend: BackendConfig,
         changes: ResumeChanges,
     ) -> Result<Self, RunError> {
-        let saved: Checkpoint<CheckpointHeader> =
-            checkpoint::read(path).map_err(|e| RunError::Usage(e.to_string()))?;
+        let saved: Checkpoint<CheckpointHeader> = checkpoint::read(path)?;
         let header = saved.header;
+        let invalid = |source| RunError::InvalidCheckpoint {
+            path: path.to_owned(),
+            source,
+        };
+        header.spec.validate().map_err(invalid)?;
+        let state_ok = saved.time_s.is_finite()
+            && saved.time_s >= 0.0
+            && saved.last_dt_s.is_finite()
+            && saved.last_dt_s >= 0.0;
+        if !state_ok {
+            return Err(RunError::Checkpoint(CheckpointError::Corrupt(
+                path.display().to_string(),
+                "its time is not a finite, non-negative number",
+            )));
+        }
         let mut spec = header.spec;
         let setup = spec.build()?;
         let w = &setup.world;
+        let mut ids: Vec<u32> = saved.particles.iter().map(|p| p.id).collect();
+        ids.sort_unstable();
         if setup.particles.len() != header.fluid_particles
             || saved.particles.len() != header.fluid_particles
+            || ids.iter().enumerate().any(|(i, &id)| id as usize != i)
             || w.spacing_m.to_bits() != header.spacing_m.to_bits()
             || w.particle_mass_kg.to_bits() != header.particle_mass_kg.to_bits()
         {
-            return Err(RunError::Usage(format!(
-                "{} was made for another scenario or resolution than this sph2d builds from it ({} particles, spacing {} m); refusing to load it",
-                path.display(),
-                header.fluid_particles,
-                header.spacing_m
-            )));
+            return Err(RunError::Mismatch {
+                path: path.to_owned(),
+                particles: header.fluid_particles,
+                spacing_m: header.spacing_m,
+            });
         }
         if let Some(target) = changes.target {
             spec.target = target;
@@ -212,7 +410,8 @@ impl Runner {
             spec.outputs.save_state = changes.save_state;
         }
         spec.outputs.gif = None;
-        let outputs = Outputs::open(&spec, &setup, &backend, Some(saved.steps))?;
+        spec.outputs.trace = None;
+        spec.validate()?;
         let restored = Simulation::restore(
             &setup,
             &backend,
@@ -221,6 +420,14 @@ impl Runner {
             (saved.steps, saved.time_s, saved.last_dt_s),
         );
         let sim = started(restored, &backend)?;
+        let inputs = [("the checkpoint", path.to_owned())];
+        let opening = Opening {
+            run_id: header.run_id,
+            resumed: Some((path, saved.steps, saved.time_s)),
+            overwrite: changes.overwrite,
+            inputs: &inputs,
+        };
+        let outputs = Outputs::open(&spec, &setup, &backend, &opening)?;
         Ok(Self {
             spec,
             setup,
@@ -228,13 +435,30 @@ impl Runner {
             sim,
             outputs,
             schedule: header.schedule,
+            run_id: opening.run_id,
         })
     }
 
-    /// Steps until the target, `stop` or a failure; `progress` is called after every step.
+    /// Steps until the target, `stop` or a failure, and records in run.json how the run ended.
+    /// `stop` is asked before every step: `Some(reason)` ends the run as interrupted.
     pub fn run(
         &mut self,
-        stop: &AtomicBool,
+        stop: &dyn Fn() -> Option<String>,
+        progress: &mut dyn FnMut(&Simulation, f64),
+    ) -> Result<(Ending, RunSummary), RunError> {
+        let result = self.run_inner(stop, progress);
+        if let Err(e) = &result {
+            // Best effort: the run already failed on an output, this may fail too.
+            let _ = self
+                .outputs
+                .finish(RunStatus::Failed, Some(e.to_string()), None, None);
+        }
+        result
+    }
+
+    fn run_inner(
+        &mut self,
+        stop: &dyn Fn() -> Option<String>,
         progress: &mut dyn FnMut(&Simulation, f64),
     ) -> Result<(Ending, RunSummary), RunError> {
         let start = Instant::now();
@@ -252,8 +476,8 @@ impl Runner {
             if target.reached(&self.sim) {
                 break Ending::Finished;
             }
-            if stop.load(Ordering::SeqCst) {
-                break Ending::Interrupted;
+            if let Some(reason) = stop() {
+                break Ending::Interrupted(reason);
             }
             if let Err(e) = self.sim.step() {
                 break Ending::Failed(e);
@@ -278,10 +502,10 @@ impl Runner {
             steps_per_s,
             particle_steps_per_s: steps_per_s * self.sim.particles().len() as f64,
             max_density_error: self.schedule.max_density_error,
+            density_error_bound: DENSITY_ERROR_BOUND,
+            density_error_exceeded: self.schedule.max_density_error > DENSITY_ERROR_BOUND,
             outside_particles: last.outside,
-            interrupted: matches!(ending, Ending::Interrupted),
         };
-        self.outputs.finish(&summary)?;
         if let (Ending::Finished, Some(path)) = (&ending, &self.spec.outputs.save_state) {
             crate::io::state::write(
                 path,
@@ -289,8 +513,22 @@ impl Runner {
                 self.sim.time_s(),
                 &self.sim.particles_by_id(),
             )
-            .map_err(|e| RunError::Failed(format!("cannot write {}: {e}", path.display())))?;
+            .map_err(|source| RunError::Write {
+                path: path.clone(),
+                source,
+            })?;
         }
+        let (status, error) = match &ending {
+            Ending::Finished => (RunStatus::Finished, None),
+            Ending::Interrupted(reason) => (RunStatus::Interrupted, Some(reason.clone())),
+            Ending::Failed(e) => (RunStatus::Failed, Some(format!("the run stopped at {e}"))),
+        };
+        self.outputs.finish(
+            status,
+            error,
+            Some(summary.clone()),
+            self.spec.outputs.gif.as_deref(),
+        )?;
         Ok((ending, summary))
     }
 
@@ -308,6 +546,7 @@ impl Runner {
         {
             self.schedule.next_checkpoint_s = ((t / interval).floor() + 1.0) * interval;
             let header = CheckpointHeader {
+                run_id: self.run_id.clone(),
                 spec: self.spec.clone(),
                 schedule: self.schedule.clone(),
                 fluid_particles: self.setup.particles.len(),

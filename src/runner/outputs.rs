@@ -1,16 +1,41 @@
-//! The files of a run, opened (and checked) before it starts.
+//! The files of a run: planned, checked, and only then opened.
+//!
+//! [`Outputs::open`] runs every check that can refuse a run before it touches a file: no two
+//! inputs or outputs name the same file; every folder is a folder; `--out` is not in use by a
+//! live run (a lock on the folder, released by the kernel however the holder ends) and holds no
+//! other run's files; a resume does not cut a finished run short; every file can be written.
+//! Only then does it delete what `--overwrite` says to, create `series.csv` and write `run.json`.
+//! Folders it created are removed again if a check fails, so refused input leaves nothing behind.
 
-use super::{CheckpointHeader, OutputSpec, RunError, RunSpec};
+use super::{CheckpointHeader, OutputSpec, RunError, RunSpec, Target};
 use crate::backend::BackendConfig;
 use crate::diagnostics::Diagnostics;
 use crate::io::checkpoint::{self, Checkpoint};
 use crate::io::particles::{self, Collection};
-use crate::io::run_info::{RunInfo, RunSummary};
-use crate::io::series::SeriesWriter;
+use crate::io::paths::{self, Claim};
+use crate::io::run_info::{RunInfo, RunStatus, RunSummary};
+use crate::io::series::{SeriesRow, SeriesWriter};
 use crate::render::{self, GifWriter};
 use crate::scenario::Setup;
 use crate::sim::Simulation;
 use std::path::{Path, PathBuf};
+
+/// The names a run writes in its `--out` folder.
+pub const RUN_JSON: &str = "run.json";
+pub const SERIES_CSV: &str = "series.csv";
+pub const CHECKPOINTS: &str = "checkpoints";
+
+/// How outputs are opened: for a new run or a resumed one, and what may be replaced.
+pub struct Opening<'a> {
+    pub run_id: String,
+    /// A resume: the checkpoint, and the step and time it continues from.
+    pub resumed: Option<(&'a Path, u64, f64)>,
+    /// `--overwrite`: delete another run's files in `--out` first (a new run), or rewrite a
+    /// finished run from an earlier checkpoint (a resume).
+    pub overwrite: bool,
+    /// Files this invocation reads (the config, the checkpoint), which no output may replace.
+    pub inputs: &'a [(&'static str, PathBuf)],
+}
 
 pub(super) struct Outputs {
     dir: Option<PathBuf>,
@@ -18,6 +43,8 @@ pub(super) struct Outputs {
     info: RunInfo,
     gif: Option<GifTarget>,
     checkpoints: Option<PathBuf>,
+    /// Holds the `--out` folder's lock while the run lives.
+    _lock: Option<std::fs::File>,
 }
 
 /// The GIF is created with its first frame, which fixes its size.
@@ -35,33 +62,215 @@ impl Created {
         if path.is_dir() {
             return Ok(());
         }
-        std::fs::create_dir_all(path)
-            .map_err(|e| RunError::Usage(format!("cannot create {}: {e}", path.display())))?;
+        // Create (and remember) each missing level, so that all of them can be undone.
+        if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+            self.dir(parent)?;
+        }
+        std::fs::create_dir(path).map_err(|source| RunError::Unwritable {
+            path: path.to_owned(),
+            source,
+        })?;
         self.0.push(path.to_owned());
         Ok(())
     }
 
     fn undo(&self) {
         for dir in self.0.iter().rev() {
-            let _ = std::fs::remove_dir_all(dir);
+            let _ = std::fs::remove_dir(dir);
         }
     }
 }
 
-fn usage(path: &Path, e: impl std::fmt::Display) -> RunError {
-    RunError::Usage(format!("cannot write {}: {e}", path.display()))
+fn unwritable(path: &Path, message: &str) -> RunError {
+    RunError::Unwritable {
+        path: path.to_owned(),
+        source: std::io::Error::other(message.to_string()),
+    }
+}
+
+fn check_writable(path: &Path) -> Result<(), RunError> {
+    crate::io::check_writable(path).map_err(|source| RunError::Unwritable {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// Every input's and output's claim on a file, for [`paths::check`].
+fn claims(o: &OutputSpec, inputs: &[(&'static str, PathBuf)]) -> Vec<Claim> {
+    let mut claims: Vec<Claim> = inputs
+        .iter()
+        .map(|(role, path)| Claim::input(*role, path))
+        .collect();
+    if let Some(dir) = &o.out {
+        claims.push(Claim::folder("--out", dir));
+        claims.push(Claim::file("--out's run.json", &dir.join(RUN_JSON)));
+        claims.push(Claim::file("--out's series.csv", &dir.join(SERIES_CSV)));
+        claims.push(Claim::folder("--out's checkpoints", &dir.join(CHECKPOINTS)));
+        claims.push(Claim::pattern(
+            "--out's checkpoints",
+            &dir.join(CHECKPOINTS),
+            "checkpoint_",
+            ".ckpt",
+        ));
+    }
+    for (role, path) in [
+        ("--save-state", &o.save_state),
+        ("--trace", &o.trace),
+        ("--gif", &o.gif),
+    ] {
+        if let Some(path) = path {
+            claims.push(Claim::file(role, path));
+        }
+    }
+    if let Some(dir) = &o.frames {
+        claims.push(Claim::folder("--frames", dir));
+        claims.push(Claim::pattern("--frames", dir, "frame_", ".png"));
+    }
+    if let Some(dir) = &o.vtk {
+        claims.push(Claim::folder("--vtk", dir));
+        claims.push(Claim::pattern("--vtk", dir, "particles_", ".vtp"));
+        claims.push(Claim::file(
+            "--vtk's collection",
+            &dir.join("particles.pvd"),
+        ));
+    }
+    if let Some(dir) = &o.csv_particles {
+        claims.push(Claim::folder("--csv-particles", dir));
+        claims.push(Claim::pattern("--csv-particles", dir, "particles_", ".csv"));
+    }
+    claims
+}
+
+/// What a run's `--out` folder already holds of sph2d's files.
+struct Existing {
+    info: Option<RunInfo>,
+    series: bool,
+    checkpoints: Vec<PathBuf>,
+}
+
+impl Existing {
+    fn read(dir: &Path) -> Result<Self, RunError> {
+        let info_path = dir.join(RUN_JSON);
+        let info = if info_path.exists() {
+            Some(
+                RunInfo::read(&info_path).map_err(|source| RunError::UnknownRunInfo {
+                    path: info_path,
+                    source,
+                })?,
+            )
+        } else {
+            None
+        };
+        let ckpt = dir.join(CHECKPOINTS);
+        let checkpoints = if ckpt.is_dir() {
+            checkpoint::list(&ckpt)
+                .map_err(|source| RunError::Unwritable {
+                    path: ckpt.clone(),
+                    source,
+                })?
+                .into_iter()
+                .map(|(_, p)| p)
+                .collect()
+        } else {
+            Vec::new()
+        };
+        Ok(Self {
+            info,
+            series: dir.join(SERIES_CSV).exists(),
+            checkpoints,
+        })
+    }
+
+    fn describe(&self) -> String {
+        let mut found = Vec::new();
+        if let Some(info) = &self.info {
+            found.push(format!(
+                "run.json of a {} run {}",
+                info.scenario, info.run_id
+            ));
+        }
+        if self.series {
+            found.push("series.csv".to_string());
+        }
+        if !self.checkpoints.is_empty() {
+            found.push(format!("{} checkpoints", self.checkpoints.len()));
+        }
+        found.join(", ")
+    }
+
+    fn is_empty(&self) -> bool {
+        self.info.is_none() && !self.series && self.checkpoints.is_empty()
+    }
+
+    /// Whether every file here is run `run_id`'s.
+    fn all_of(&self, run_id: &str) -> bool {
+        let checkpoints_ours = self.checkpoints.iter().all(|p| is_checkpoint_of(p, run_id));
+        match &self.info {
+            Some(info) => info.run_id == run_id && checkpoints_ours,
+            None => !self.series && checkpoints_ours,
+        }
+    }
+
+    fn delete(&self, dir: &Path) -> Result<(), RunError> {
+        let mut files = self.checkpoints.clone();
+        if self.info.is_some() {
+            files.push(dir.join(RUN_JSON));
+        }
+        if self.series {
+            files.push(dir.join(SERIES_CSV));
+        }
+        for file in files {
+            std::fs::remove_file(&file).map_err(|source| RunError::Unwritable {
+                path: file.clone(),
+                source,
+            })?;
+        }
+        Ok(())
+    }
+}
+
+/// Whether the checkpoint at `path` was written by run `run_id`.
+fn is_checkpoint_of(path: &Path, run_id: &str) -> bool {
+    checkpoint::read_header::<CheckpointHeader>(path).is_ok_and(|h| h.run_id == run_id)
+}
+
+/// Whether `target` is reached by a run that ended at `steps` and `time_s`.
+fn reached_by(target: Target, steps: u64, time_s: f64) -> bool {
+    match target {
+        Target::Until(t) => time_s >= t,
+        Target::Steps(n) => steps >= n,
+    }
+}
+
+/// Takes the `--out` folder's lock: an advisory lock on the folder itself, which the kernel
+/// releases when the process ends however it ends, so a killed run leaves nothing stuck.
+fn lock(dir: &Path) -> Result<std::fs::File, RunError> {
+    let folder = std::fs::File::open(dir).map_err(|source| RunError::Unwritable {
+        path: dir.to_owned(),
+        source,
+    })?;
+    match folder.try_lock() {
+        Ok(()) => Ok(folder),
+        Err(std::fs::TryLockError::WouldBlock) => Err(RunError::InUse {
+            dir: dir.to_owned(),
+        }),
+        Err(std::fs::TryLockError::Error(source)) => Err(RunError::Unwritable {
+            path: dir.to_owned(),
+            source,
+        }),
+    }
 }
 
 impl Outputs {
-    /// Opens every output of `spec`; `resumed_at` continues an existing series.csv.
+    /// Checks and opens every output of `spec`.
     pub(super) fn open(
         spec: &RunSpec,
         setup: &Setup,
         backend: &BackendConfig,
-        resumed_at: Option<u64>,
+        opening: &Opening,
     ) -> Result<Self, RunError> {
         let mut created = Created(Vec::new());
-        let result = Self::open_inner(spec, setup, backend, resumed_at, &mut created);
+        let result = Self::open_inner(spec, setup, backend, opening, &mut created);
         if result.is_err() {
             created.undo();
         }
@@ -72,61 +281,150 @@ impl Outputs {
         spec: &RunSpec,
         setup: &Setup,
         backend: &BackendConfig,
-        resumed_at: Option<u64>,
+        opening: &Opening,
         created: &mut Created,
     ) -> Result<Self, RunError> {
         let o = &spec.outputs;
-        for path in o.save_state.iter().chain(&o.gif) {
-            crate::io::check_writable(path).map_err(|e| usage(path, e))?;
-        }
+        paths::check(&claims(o, opening.inputs))?;
         if o.checkpoint_every_s.is_some() && o.out.is_none() {
-            return Err(RunError::Usage(
-                "--checkpoint-every needs --out DIR: checkpoints go into DIR/checkpoints".into(),
-            ));
+            return Err(RunError::CheckpointsNeedOut);
         }
-        for dir in [&o.frames, &o.vtk, &o.csv_particles].into_iter().flatten() {
-            created.dir(dir)?;
-            crate::io::check_writable(&dir.join("probe")).map_err(|e| usage(dir, e))?;
-        }
-        let info = RunInfo::new(setup, backend, spec.fixed_dt_s);
-        let mut outputs = Self {
-            dir: o.out.clone(),
-            series: None,
-            info,
-            gif: o.gif.clone().map(GifTarget::Pending),
-            checkpoints: None,
-        };
-        if let Some(dir) = &o.out {
-            created.dir(dir)?;
-            let series_path = dir.join("series.csv");
-            outputs.series = Some(
-                match resumed_at {
-                    Some(steps) if series_path.exists() => {
-                        SeriesWriter::resume(&series_path, steps)
-                    }
-                    _ => SeriesWriter::create(&series_path),
-                }
-                .map_err(|e| usage(&series_path, e))?,
-            );
-            outputs
-                .info
-                .write(&dir.join("run.json"))
-                .map_err(|e| usage(dir, e))?;
-            if o.checkpoint_every_s.is_some() {
-                let ckpt = dir.join("checkpoints");
-                created.dir(&ckpt)?;
-                outputs.checkpoints = Some(ckpt);
+        let checkpoints = o
+            .out
+            .as_ref()
+            .filter(|_| o.checkpoint_every_s.is_some())
+            .map(|dir| dir.join(CHECKPOINTS));
+        let folders: Vec<&PathBuf> = [&o.out, &checkpoints, &o.frames, &o.vtk, &o.csv_particles]
+            .into_iter()
+            .flatten()
+            .collect();
+        for dir in &folders {
+            if dir.exists() && !dir.is_dir() {
+                return Err(unwritable(dir, "it is not a folder"));
             }
         }
+        for dir in &folders {
+            created.dir(dir)?;
+        }
+        let lock = o.out.as_deref().map(lock).transpose()?;
+        let mut clear = None;
+        if let Some(dir) = &o.out {
+            let existing = Existing::read(dir)?;
+            let ours = match opening.resumed {
+                None => existing.is_empty(),
+                Some(_) => existing.all_of(&opening.run_id),
+            };
+            if !ours {
+                if !opening.overwrite {
+                    return Err(RunError::ForeignRun {
+                        dir: dir.clone(),
+                        found: existing.describe(),
+                    });
+                }
+                clear = Some(existing);
+            } else if let (Some((checkpoint, ..)), Some(info)) = (opening.resumed, &existing.info)
+                && let (RunStatus::Finished, Some(end)) = (info.status, &info.summary)
+                && reached_by(spec.target, end.steps, end.simulated_time_s)
+                && !opening.overwrite
+            {
+                return Err(RunError::WouldShorten {
+                    dir: dir.clone(),
+                    checkpoint: checkpoint.to_owned(),
+                    steps: end.steps,
+                    time_s: end.simulated_time_s,
+                });
+            }
+        }
+        let mut files: Vec<PathBuf> = [&o.save_state, &o.trace, &o.gif]
+            .into_iter()
+            .flatten()
+            .cloned()
+            .collect();
+        if let Some(dir) = &o.out {
+            files.push(dir.join(RUN_JSON));
+            files.push(dir.join(SERIES_CSV));
+        }
+        for dir in [&checkpoints, &o.frames, &o.vtk, &o.csv_particles]
+            .into_iter()
+            .flatten()
+        {
+            // Any name the run will write there: a new file in the folder.
+            check_writable(&dir.join(".sph2d-probe"))
+                .map_err(|_| unwritable(dir, "cannot create files in it"))?;
+        }
+        for file in &files {
+            check_writable(file)?;
+        }
+        // A resumed series is read (and checked) before anything is written.
+        let series_path = o.out.as_ref().map(|d| d.join(SERIES_CSV));
+        let resumed_rows = match (&series_path, opening.resumed, &clear) {
+            (Some(path), Some((_, steps, _)), None) if path.exists() => Some(
+                crate::io::series::read(path)
+                    .map_err(|source| RunError::BadSeries {
+                        path: path.clone(),
+                        source,
+                    })?
+                    .into_iter()
+                    .filter(|r| r.step <= steps)
+                    .collect::<Vec<_>>(),
+            ),
+            _ => None,
+        };
+
+        // Every check has passed: from here on, files change.
+        if let (Some(existing), Some(dir)) = (&clear, &o.out) {
+            existing.delete(dir)?;
+        }
+        let info = RunInfo::new(opening.run_id.clone(), setup, backend, spec.fixed_dt_s);
+        let series = match &series_path {
+            None => None,
+            Some(path) => Some(
+                match resumed_rows {
+                    Some(rows) => SeriesWriter::rewrite(path, &rows),
+                    None => SeriesWriter::create(path),
+                }
+                .map_err(|source| RunError::Write {
+                    path: path.clone(),
+                    source,
+                })?,
+            ),
+        };
+        let outputs = Self {
+            dir: o.out.clone(),
+            series,
+            info,
+            gif: o.gif.clone().map(GifTarget::Pending),
+            checkpoints,
+            _lock: lock,
+        };
+        outputs.write_info()?;
         Ok(outputs)
+    }
+
+    fn write_info(&self) -> Result<(), RunError> {
+        if let Some(dir) = &self.dir {
+            let path = dir.join(RUN_JSON);
+            self.info
+                .write(&path)
+                .map_err(|source| RunError::Write { path, source })?;
+        }
+        Ok(())
     }
 
     pub(super) fn row(&mut self, sim: &Simulation) -> Result<Diagnostics, RunError> {
         let d = Diagnostics::measure(sim.particles(), sim.world());
-        if let Some(series) = &mut self.series {
+        if let (Some(series), Some(dir)) = (&mut self.series, &self.dir) {
             series
-                .row(sim.steps(), sim.time_s(), sim.last_dt_s(), &d)
-                .map_err(|e| RunError::Failed(format!("cannot write series.csv: {e}")))?;
+                .row(&SeriesRow::new(
+                    sim.steps(),
+                    sim.time_s(),
+                    sim.last_dt_s(),
+                    &d,
+                ))
+                .map_err(|source| RunError::Write {
+                    path: dir.join(SERIES_CSV),
+                    source,
+                })?;
         }
         Ok(d)
     }
@@ -138,8 +436,9 @@ impl Outputs {
         o: &OutputSpec,
         vtk: &mut Collection,
     ) -> Result<(), RunError> {
-        let failed = |path: &Path, e: std::io::Error| {
-            RunError::Failed(format!("cannot write {}: {e}", path.display()))
+        let failed = |path: &Path, source: std::io::Error| RunError::Write {
+            path: path.to_owned(),
+            source,
         };
         let step = sim.steps();
         if o.frames.is_some() || self.gif.is_some() {
@@ -155,9 +454,8 @@ impl Outputs {
                 )),
                 other => other,
             };
-            if let Some(GifTarget::Open(gif)) = &mut self.gif {
-                gif.add(&picture, 4)
-                    .map_err(|e| RunError::Failed(format!("cannot write the GIF: {e}")))?;
+            if let (Some(GifTarget::Open(gif)), Some(path)) = (&mut self.gif, &o.gif) {
+                gif.add(&picture, 4).map_err(|e| failed(path, e))?;
             }
         }
         // Both particle files list the particles in id order: sort once.
@@ -191,6 +489,7 @@ impl Outputs {
             return Ok(());
         };
         let path = checkpoint::path_for(dir, sim.steps());
+        let run_id = header.run_id.clone();
         let c = Checkpoint {
             header,
             steps: sim.steps(),
@@ -199,21 +498,27 @@ impl Outputs {
             particles: sim.particles().to_vec(),
         };
         checkpoint::write(&path, &c)
-            .and_then(|()| checkpoint::prune(dir))
-            .map_err(|e| RunError::Failed(format!("cannot write {}: {e}", path.display())))
+            .and_then(|()| checkpoint::prune(dir, sim.steps(), |p| is_checkpoint_of(p, &run_id)))
+            .map_err(|source| RunError::Write { path, source })
     }
 
-    pub(super) fn finish(&mut self, summary: &RunSummary) -> Result<(), RunError> {
-        if let Some(GifTarget::Open(gif)) = self.gif.take() {
-            gif.finish()
-                .map_err(|e| RunError::Failed(format!("cannot write the GIF: {e}")))?;
+    /// Records how the run ended in run.json, with its summary.
+    pub(super) fn finish(
+        &mut self,
+        status: RunStatus,
+        error: Option<String>,
+        summary: Option<RunSummary>,
+        gif: Option<&Path>,
+    ) -> Result<(), RunError> {
+        if let (Some(GifTarget::Open(g)), Some(path)) = (self.gif.take(), gif) {
+            g.finish().map_err(|source| RunError::Write {
+                path: path.to_owned(),
+                source,
+            })?;
         }
-        self.info.summary = Some(summary.clone());
-        if let Some(dir) = &self.dir {
-            self.info
-                .write(&dir.join("run.json"))
-                .map_err(|e| RunError::Failed(format!("cannot write run.json: {e}")))?;
-        }
-        Ok(())
+        self.info.status = status;
+        self.info.error = error;
+        self.info.summary = summary;
+        self.write_info()
     }
 }

@@ -16,7 +16,8 @@ pub(super) fn geometry() -> Geometry {
             max_m: Vec2::new(l, height),
         }],
         // The shallow-water (Ritter 1892) front speed 2√(gH) bounds the flow.
-        expected_speed_m_s: 2.0 * (9.81 * height).sqrt(),
+        speed_factor: 2.0,
+        speed_height_m: height,
         default_until_s: 1.0,
     }
 }

@@ -20,8 +20,9 @@ pub(super) fn geometry() -> Geometry {
                 max_m: Vec2::new(2.5 * s, 3.0 * s),
             },
         ],
-        // Free fall from the block's top to the pool floor.
-        expected_speed_m_s: (2.0 * 9.81 * 3.0 * s).sqrt(),
+        // Free fall from the block's top to the pool floor: √(2g · 3S).
+        speed_factor: std::f32::consts::SQRT_2,
+        speed_height_m: 3.0 * s,
         default_until_s: 1.0,
     }
 }

@@ -14,7 +14,8 @@ pub(super) fn geometry() -> Geometry {
             max_m: Vec2::new(2.0 * DEPTH_M, DEPTH_M),
         }],
         // Nothing should flow; the long-wave speed √(gH) bounds the sloshing of settling.
-        expected_speed_m_s: (9.81 * DEPTH_M).sqrt(),
+        speed_factor: 1.0,
+        speed_height_m: DEPTH_M,
         default_until_s: 1.0,
     }
 }

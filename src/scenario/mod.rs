@@ -82,10 +82,20 @@ pub struct Geometry {
     /// The tank's inner width and height; its inner bottom-left corner is the origin.
     pub tank_m: Vec2,
     pub blocks: Vec<Block>,
-    /// The fastest flow expected, which sets the sound speed (see [`Physics::sound_speed_factor`]).
-    pub expected_speed_m_s: f32,
+    /// The fastest flow expected is `speed_factor √(g speed_height_m)`: a gravity wave or a
+    /// free fall, so it scales with the configured gravity. It sets the sound speed (see
+    /// [`Physics::sound_speed_factor`]).
+    pub speed_factor: f32,
+    pub speed_height_m: f32,
     /// Simulated time a run covers unless `--until` or `--steps` says otherwise.
     pub default_until_s: f64,
+}
+
+impl Geometry {
+    /// The fastest flow expected under gravity `gravity_m_s2`.
+    pub fn expected_speed_m_s(&self, gravity_m_s2: f32) -> f32 {
+        self.speed_factor * (gravity_m_s2 * self.speed_height_m).sqrt()
+    }
 }
 
 /// The physical model's parameters (SI units).
@@ -142,18 +152,17 @@ pub enum SetupError {
     #[error("{0}")]
     Resolution(String),
     #[error(
-        "{particles} particles need about {needed_mib} MiB, but only {available_mib} MiB of memory is available; use fewer --particles or a larger --spacing"
+        "{particles} particles and {cells} grid cells need about {needed_mib} MiB, but {limit} allows {available_mib} MiB; use fewer --particles, a larger --spacing or a smaller tank"
     )]
     TooLarge {
         particles: u64,
+        cells: u64,
         needed_mib: u64,
         available_mib: u64,
+        /// Which limit: the memory available, the cgroup's limit, or the address-space limit.
+        limit: &'static str,
     },
 }
-
-/// Memory a particle costs in a run: the snapshot, the scratch buffer, the batches, grid scratch,
-/// with headroom for copy mode and outputs.
-const BYTES_PER_PARTICLE: u64 = 512;
 
 /// Builds `kind` at `resolution`.
 pub fn build(
@@ -219,7 +228,8 @@ pub fn build_with(
             spacing_m,
             particle_mass_kg / physics.rest_density_kg_m3,
         );
-    let sound_speed_m_s = physics.sound_speed_factor * geometry.expected_speed_m_s;
+    let sound_speed_m_s =
+        physics.sound_speed_factor * geometry.expected_speed_m_s(physics.gravity_m_s2);
     let smoothing_length_m = 0.5 * support_m;
     let kinematic_viscosity_m2_s =
         physics.viscosity_alpha * smoothing_length_m * sound_speed_m_s / 8.0;
@@ -307,34 +317,109 @@ fn lattice_gradient_sum(kernel: &Spiky, support_m: f32, spacing_m: f32, volume_m
     -sum as f32
 }
 
-/// Memory a grid cell costs: its start index in the fluid and the wall grids, and the sort's
-/// cursor.
-const BYTES_PER_CELL: f64 = 16.0;
+/// Memory a grid cell costs: its start index in the fluid grid and in the wall grid, and the
+/// sort's cursor (u32 each), with the copies of the wall grid that the setup and the running
+/// simulation each hold.
+pub const BYTES_PER_CELL: u64 = 24;
+
+/// Memory one particle of the run costs at its peak (the snapshot and its columns, the
+/// scratch buffer, the batches, the setup's copy, an output's sorted copy).
+pub const BYTES_PER_PARTICLE: u64 = 320;
+
+/// What a run of `particles` (fluid and wall) and `cells` grid cells allocates, in bytes.
+pub fn memory_estimate_bytes(particles: u64, cells: f64) -> f64 {
+    particles as f64 * BYTES_PER_PARTICLE as f64 + cells * BYTES_PER_CELL as f64
+}
 
 /// Refuses a setup of `particles` and `cells` grid cells that would not fit in memory.
 fn check_memory(particles: u64, cells: f64) -> Result<(), SetupError> {
-    let needed_f = particles as f64 * BYTES_PER_PARTICLE as f64 + cells * BYTES_PER_CELL;
-    let available = available_memory_bytes();
-    if particles > u32::MAX as u64 || needed_f > available as f64 {
+    let needed = memory_estimate_bytes(particles, cells);
+    let (available, limit) = memory_limit();
+    if particles > u32::MAX as u64 || needed > available as f64 {
         return Err(SetupError::TooLarge {
             particles,
-            needed_mib: (needed_f / 1048576.0) as u64,
+            cells: cells.min(u64::MAX as f64) as u64,
+            needed_mib: (needed / 1048576.0) as u64,
             available_mib: available >> 20,
+            limit,
         });
     }
     Ok(())
 }
 
-/// `MemAvailable` from `/proc/meminfo`; where that cannot be read, 4 GiB.
-fn available_memory_bytes() -> u64 {
-    std::fs::read_to_string("/proc/meminfo")
-        .ok()
-        .and_then(|info| {
-            let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
-            let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-            Some(kib * 1024)
-        })
-        .unwrap_or(4 << 30)
+/// The memory this process may still allocate, and which limit says so: the least of the
+/// machine's available memory, what its cgroup still allows, and what its address-space limit
+/// (`ulimit -v`) leaves beside what it has already mapped.
+pub fn memory_limit() -> (u64, &'static str) {
+    let mut limits = vec![(
+        proc_value("/proc/meminfo", "MemAvailable:").unwrap_or(4 << 30),
+        "the memory available",
+    )];
+    if let Some(free) = cgroup_free() {
+        limits.push((free, "the cgroup's memory limit"));
+    }
+    if let Some(limit) = address_space_limit() {
+        let mapped = proc_value("/proc/self/status", "VmSize:").unwrap_or(0);
+        limits.push((
+            limit.saturating_sub(mapped),
+            "the address-space limit (ulimit -v)",
+        ));
+    }
+    limits
+        .into_iter()
+        .min_by_key(|l| l.0)
+        .unwrap_or((4 << 30, ""))
+}
+
+/// A `NAME: value kB` line of a /proc file, in bytes.
+fn proc_value(file: &str, name: &str) -> Option<u64> {
+    let text = std::fs::read_to_string(file).ok()?;
+    let line = text.lines().find(|l| l.starts_with(name))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// What the cgroup (v2, or v1) of this process still allows, if it sets a limit.
+fn cgroup_free() -> Option<u64> {
+    let read = |p: &str| -> Option<u64> { std::fs::read_to_string(p).ok()?.trim().parse().ok() };
+    let own = std::fs::read_to_string("/proc/self/cgroup").ok()?;
+    for line in own.lines() {
+        let mut parts = line.splitn(3, ':');
+        let (_, controllers, path) = (parts.next()?, parts.next()?, parts.next()?);
+        let (limit, usage) = if controllers.is_empty() {
+            let dir = format!("/sys/fs/cgroup{path}");
+            (
+                read(&format!("{dir}/memory.max")),
+                read(&format!("{dir}/memory.current")),
+            )
+        } else if controllers.split(',').any(|c| c == "memory") {
+            let dir = format!("/sys/fs/cgroup/memory{path}");
+            (
+                read(&format!("{dir}/memory.limit_in_bytes")),
+                read(&format!("{dir}/memory.usage_in_bytes")),
+            )
+        } else {
+            continue;
+        };
+        // "max" (no limit) does not parse; a v1 "no limit" is a huge number.
+        if let Some(limit) = limit.filter(|&l| l < 1 << 60) {
+            return Some(limit.saturating_sub(usage.unwrap_or(0)));
+        }
+    }
+    None
+}
+
+/// `RLIMIT_AS`, where one is set.
+fn address_space_limit() -> Option<u64> {
+    let mut limit = libc::rlimit {
+        rlim_cur: 0,
+        rlim_max: 0,
+    };
+    // SAFETY: getrlimit writes one rlimit into the struct it is given, which lives on the stack.
+    let ok = unsafe { libc::getrlimit(libc::RLIMIT_AS, &mut limit) } == 0;
+    // rlim_t is u64 on 64-bit Linux, not everywhere.
+    #[allow(clippy::unnecessary_cast)]
+    (ok && limit.rlim_cur != libc::RLIM_INFINITY).then_some(limit.rlim_cur as u64)
 }
 
 #[cfg(test)]

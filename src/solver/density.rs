@@ -1,5 +1,5 @@
-use super::lanes::{for_each_chunk, sum_lanes};
 use super::{ParticleFault, Phase, Snapshot, StepContext, World, check_finite};
+use crate::lanes::{for_each_chunk, sum_lanes};
 use crate::particle::Particle;
 use wide::f32x8;
 
@@ -7,7 +7,7 @@ use wide::f32x8;
 /// `ρ_i = Σ_j m_j W_poly6(r_i − r_j)` over fluid and boundary neighbours (the boundary
 /// particles are a lattice of the same mass, so a particle at a wall sees a full kernel),
 /// then pressure from the Tait equation of state. Candidates are taken eight at a time
-/// ([`super::lanes`]).
+/// ([`crate::lanes`]).
 pub(super) fn density_pressure(
     out: &mut [Particle],
     mine: &[Particle],

@@ -1,5 +1,5 @@
-use super::lanes::{for_each_chunk, sum_lanes};
 use super::{ParticleFault, Phase, Snapshot, StepContext, World, check_finite};
+use crate::lanes::{for_each_chunk, sum_lanes};
 use crate::particle::Particle;
 use glam::Vec2;
 use wide::f32x8;
@@ -21,7 +21,7 @@ use wide::f32x8;
 /// - Gravity.
 /// - After the step, the wall contact guard ([`Boundary::contact`]).
 ///
-/// Candidates are taken eight at a time ([`super::lanes`]).
+/// Candidates are taken eight at a time ([`crate::lanes`]).
 pub(super) fn forces_integration(
     out: &mut [Particle],
     mine: &[Particle],

@@ -10,7 +10,7 @@
 mod density;
 pub mod eos;
 mod forces;
-pub mod lanes;
+
 pub mod timestep;
 
 #[cfg(test)]
@@ -19,9 +19,9 @@ mod test;
 use crate::boundary::Boundary;
 use crate::grid::Grid;
 use crate::kernel::{Poly6, Spiky, Viscosity};
+use crate::lanes::Column;
 use crate::particle::Particle;
 use glam::Vec2;
-use lanes::Column;
 
 pub use eos::Tait;
 

@@ -164,14 +164,21 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Handler<Scatter<T,
         }
         drop(msg.shared);
         Box::pin(async move {
-            let mut answers = Vec::with_capacity(requests.len());
-            for (worker, request) in requests {
-                answers.push(request.await.map_err(|e| Failure::Lost {
-                    worker,
-                    detail: e.to_string(),
-                })?);
-            }
-            gather(answers)
+            // Awaited together, so each answer is stamped as it arrives, not when the answers
+            // before it in batch order are in.
+            let answers = futures::future::join_all(requests.into_iter().map(
+                |(worker, request)| async move {
+                    request
+                        .await
+                        .map(Done::received)
+                        .map_err(|e| Failure::Lost {
+                            worker,
+                            detail: e.to_string(),
+                        })
+                },
+            ))
+            .await;
+            gather(answers.into_iter().collect::<Result<Vec<_>, _>>()?)
         })
     }
 }

@@ -105,7 +105,7 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> ForkJoin<T, S, E>
             match self.replies.recv_timeout(LIVENESS_CHECK) {
                 Ok(done) => {
                     outstanding[done.report.worker] -= 1;
-                    answers.push(done);
+                    answers.push(done.received());
                 }
                 Err(RecvTimeoutError::Timeout) => {
                     // A worker thread that ended with work outstanding will never answer.

@@ -1,71 +1,79 @@
-//! `sph2d plot-front`: the dam-break front against the experiments, in their dimensionless units.
+//! Figures as SVG: a dam-break run's front against the experiments, in their dimensionless
+//! units, and a bench sweep's throughput and speed-up.
 
-use super::{CliError, PlotFrontArgs};
+use crate::bench::Row;
+use crate::io::run_info::RunInfo;
 use plotters::prelude::*;
+use std::path::{Path, PathBuf};
 
-const EXPERIMENTS: &str = include_str!("../../data/dam_break_front.csv");
+const EXPERIMENTS: &str = include_str!("../data/dam_break_front.csv");
+
+/// One point of `data/dam_break_front.csv`.
+#[derive(serde::Deserialize)]
+struct ExperimentPoint {
+    source: String,
+    #[serde(rename = "T")]
+    t: f64,
+    #[serde(rename = "Z")]
+    z: f64,
+}
 
 /// `(T, Z)` points of one experiment's series in `data/dam_break_front.csv`.
 fn experiment(source: &str) -> Vec<(f64, f64)> {
-    EXPERIMENTS
-        .lines()
-        .filter_map(|line| {
-            let mut f = line.split(',');
-            (f.next()? == source).then_some(())?;
-            Some((f.next()?.parse().ok()?, f.next()?.parse().ok()?))
-        })
+    csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .from_reader(EXPERIMENTS.as_bytes())
+        .deserialize::<ExperimentPoint>()
+        .filter_map(Result::ok)
+        .filter(|p| p.source == source)
+        .map(|p| (p.t, p.z))
         .collect()
+}
+
+/// Why a figure could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    #[error("cannot read {path}: {source}")]
+    RunInfo {
+        path: PathBuf,
+        #[source]
+        source: crate::io::run_info::RunInfoError,
+    },
+    #[error("cannot read {path}: {source}")]
+    Series {
+        path: PathBuf,
+        #[source]
+        source: crate::io::series::SeriesError,
+    },
+    #[error("cannot draw {path}: {source}")]
+    Draw {
+        path: PathBuf,
+        #[source]
+        source: Box<dyn std::error::Error>,
+    },
 }
 
 /// `(T, Z)` of a run: `t √(2g/L)` against `x_front / L`.
-fn simulated(args: &PlotFrontArgs) -> Result<Vec<(f64, f64)>, CliError> {
-    let read = |name: &str| {
-        std::fs::read_to_string(args.run_dir.join(name)).map_err(|e| {
-            CliError::Usage(format!(
-                "cannot read {}: {e}",
-                args.run_dir.join(name).display()
-            ))
-        })
-    };
-    let info: serde_json::Value = serde_json::from_str(&read("run.json")?)
-        .map_err(|e| CliError::Usage(format!("run.json is not valid JSON: {e}")))?;
-    let number = |key: &str| {
-        info[key]
-            .as_f64()
-            .ok_or_else(|| CliError::Usage(format!("run.json has no number {key}")))
-    };
-    let (l, g) = (number("column_width_m")?, number("gravity_m_s2")?);
-    let series = read("series.csv")?;
-    let mut lines = series.lines();
-    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
-    let column = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .ok_or_else(|| CliError::Usage(format!("series.csv has no column {name}")))
-    };
-    let (t, x) = (column("time_s")?, column("front_x_m")?);
-    lines
-        .map(|line| {
-            let f: Vec<&str> = line.split(',').collect();
-            let value = |i: usize| {
-                f.get(i)
-                    .and_then(|v| v.parse::<f64>().ok())
-                    .ok_or_else(|| CliError::Usage(format!("series.csv: bad row {line:?}")))
-            };
-            Ok((value(t)? * (2.0 * g / l).sqrt(), value(x)? / l))
-        })
-        .collect()
+fn simulated(run_dir: &Path) -> Result<Vec<(f64, f64)>, PlotError> {
+    let path = run_dir.join("run.json");
+    let info = RunInfo::read(&path).map_err(|source| PlotError::RunInfo { path, source })?;
+    let (l, g) = (info.column_width_m as f64, info.gravity_m_s2 as f64);
+    let path = run_dir.join("series.csv");
+    let rows =
+        crate::io::series::read(&path).map_err(|source| PlotError::Series { path, source })?;
+    Ok(rows
+        .iter()
+        .map(|r| (r.time_s * (2.0 * g / l).sqrt(), r.front_x_m as f64 / l))
+        .collect())
 }
 
-pub fn plot_front(args: &PlotFrontArgs) -> Result<(), CliError> {
-    let ours = simulated(args)?;
+/// Draws the front of the run in `run_dir` beside the experiments into `output`.
+pub fn plot_front(run_dir: &Path, output: &Path) -> Result<(), PlotError> {
+    let ours = simulated(run_dir)?;
     let ko = experiment("ko");
     let mm = experiment("mm");
-    crate::io::check_writable(&args.output)
-        .map_err(|e| CliError::Usage(format!("cannot write {}: {e}", args.output.display())))?;
     let draw = || -> Result<(), Box<dyn std::error::Error>> {
-        let root = SVGBackend::new(&args.output, (800, 560)).into_drawing_area();
+        let root = SVGBackend::new(output, (800, 560)).into_drawing_area();
         root.fill(&WHITE)?;
         let mut chart = ChartBuilder::on(&root)
             .caption("Dam break: surge front", ("sans-serif", 22))
@@ -101,12 +109,15 @@ pub fn plot_front(args: &PlotFrontArgs) -> Result<(), CliError> {
         root.present()?;
         Ok(())
     };
-    draw().map_err(|e| CliError::Failed(format!("cannot draw {}: {e}", args.output.display())))
+    draw().map_err(|source| PlotError::Draw {
+        path: output.to_owned(),
+        source,
+    })
 }
 
 /// Two figures side by side: steps/s against particle count (log axes, one line per backend at
 /// its largest worker count), and speed-up over `seq` against workers at the largest count.
-pub fn plot_bench(rows: &[super::bench::Row], path: &std::path::Path) -> Result<(), CliError> {
+pub fn plot_bench(rows: &[Row], path: &Path) -> Result<(), PlotError> {
     use crate::backend::{BackendKind, SnapshotMode};
     let colour = |kind: BackendKind, snapshot: SnapshotMode| match (kind, snapshot) {
         (BackendKind::Seq, _) => BLACK,
@@ -133,7 +144,7 @@ pub fn plot_bench(rows: &[super::bench::Row], path: &std::path::Path) -> Result<
     }
     let max_workers = rows.iter().map(|r| r.config.workers()).max().unwrap_or(1);
     let max_particles = rows.iter().map(|r| r.particles).max().unwrap_or(1);
-    let default_batches = |r: &&super::bench::Row| r.config.batches.is_none();
+    let default_batches = |r: &&Row| r.config.batches.is_none();
     let draw = || -> Result<(), Box<dyn std::error::Error>> {
         let root = SVGBackend::new(path, (1200, 520)).into_drawing_area();
         root.fill(&WHITE)?;
@@ -222,7 +233,10 @@ pub fn plot_bench(rows: &[super::bench::Row], path: &std::path::Path) -> Result<
         root.present()?;
         Ok(())
     };
-    draw().map_err(|e| CliError::Failed(format!("cannot draw {}: {e}", path.display())))
+    draw().map_err(|source| PlotError::Draw {
+        path: path.to_owned(),
+        source,
+    })
 }
 
 /// One labelled series: a line through `points` (sorted by x) with a dot at each.
@@ -231,7 +245,7 @@ fn line_with_markers<'a, DB, CT>(
     mut points: Vec<(f64, f64)>,
     colour: RGBColor,
     label: String,
-) -> Result<(), Box<dyn std::error::Error + 'a>>
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
 where
     DB: DrawingBackend + 'a,
     CT: plotters::coord::CoordTranslate<From = (f64, f64)>,
@@ -253,7 +267,7 @@ where
 fn legend<'a, DB, CT>(
     chart: &mut ChartContext<'a, DB, CT>,
     position: SeriesLabelPosition,
-) -> Result<(), Box<dyn std::error::Error + 'a>>
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
 where
     DB: DrawingBackend + 'a,
     CT: plotters::coord::CoordTranslate,
