@@ -1,7 +1,6 @@
 //! Per-stage timing counters, kept apart from the physics: the driver adds to them, the CLI and
 //! the bench read them.
 
-use crate::backend::PhaseTiming;
 use std::time::Duration;
 
 /// One worker's share of one phase, or of a phase over a run.
@@ -15,6 +14,15 @@ pub struct WorkerCounters {
     pub bytes: u64,
     /// Its messages' time in transit (part of `idle`).
     pub in_transit: Duration,
+}
+
+/// Time one phase took, as the coordinator saw it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PhaseTiming {
+    /// Per worker; `idle` is left for [`PhaseCounters::add`] to fill in.
+    pub workers: Vec<WorkerCounters>,
+    /// Copying the gathered batches into the next snapshot.
+    pub gather: Duration,
 }
 
 /// Time spent in one phase over a run.

@@ -205,3 +205,22 @@ fn a_signal_keeps_the_series_records_the_ending_and_exits_128_plus_its_number() 
         assert!(!events.is_empty());
     }
 }
+
+/// README's bench synopsis shows the defaults `sph2d bench --help` states.
+#[test]
+fn readme_states_the_bench_defaults() {
+    let readme = std::fs::read_to_string("README.md").unwrap();
+    let synopsis = readme
+        .lines()
+        .find(|l| l.starts_with("sph2d bench [--backends "))
+        .expect("README has the bench synopsis");
+    let stated = synopsis["sph2d bench [--backends ".len()..]
+        .split(']')
+        .next()
+        .unwrap();
+    let help = String::from_utf8(sph2d(&["bench", "--help"]).stdout).unwrap();
+    assert!(
+        help.contains(&format!("[default: {stated}]")),
+        "README says {stated}; --help says:\n{help}"
+    );
+}

@@ -10,11 +10,10 @@ pub use rayon_pool::RayonBackend;
 pub use sequential::SequentialBackend;
 
 use crate::particle::Particle;
-use crate::solver::{ParticleFault, Phase, Snapshot, StepContext, World};
-use crate::stats::WorkerCounters;
+use crate::solver::{Columns, ParticleFault, Phase, Snapshot, StepContext, World};
+pub use crate::stats::PhaseTiming;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
-use std::time::Duration;
 
 /// The backends `--backend` names.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
@@ -94,6 +93,23 @@ impl BackendConfig {
         }
     }
 
+    /// What this backend adds to a run's memory (`scenario::memory`): the actor backends keep
+    /// the batches between phases (a particle each), and in copy mode every worker holds a deep
+    /// copy of the particles and their columns.
+    pub fn memory_cost(&self) -> crate::scenario::memory::BackendCost {
+        let particle = std::mem::size_of::<Particle>() as f64;
+        let copied = particle + Columns::BYTES_PER_PARTICLE as f64;
+        let bytes_per_particle = match (self.kind, self.snapshot) {
+            (BackendKind::Seq | BackendKind::Rayon, _) => 0.0,
+            (_, SnapshotMode::Arc) => particle,
+            (_, SnapshotMode::Copy) => particle + self.workers() as f64 * copied,
+        };
+        crate::scenario::memory::BackendCost {
+            bytes_per_particle,
+            threads: self.workers(),
+        }
+    }
+
     /// Starts the backend's threads.
     pub fn start(&self) -> std::io::Result<Box<dyn Backend>> {
         Ok(match self.kind {
@@ -133,15 +149,6 @@ impl PhaseJob {
             self.ctx,
         )
     }
-}
-
-/// Time one phase took, as the coordinator saw it.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct PhaseTiming {
-    /// Per worker; `idle` is left for [`crate::stats::PhaseCounters::add`] to fill in.
-    pub workers: Vec<WorkerCounters>,
-    /// Copying the gathered batches into the next snapshot.
-    pub gather: Duration,
 }
 
 /// Why a phase failed, naming the worker (and the batch): the actor runtime's own failure,

@@ -89,6 +89,10 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
                     config.workers(),
                     setup.particles.len()
                 ));
+                setup
+                    .memory
+                    .check(config.memory_cost())
+                    .map_err(crate::runner::RunError::from)?;
                 let m = bench::measure(setup, config, args.warmup, budget)?;
                 results[s * configs.len() + c].push(m);
                 bar.inc(1);

@@ -9,7 +9,7 @@ use crate::io::paths::{self, Claim};
 use crate::io::run_info::RunSummary;
 use crate::render::ColorBy;
 use crate::runner::{Ending, OutputSpec, ResumeChanges, RunError, RunSpec, Runner, Target};
-use crate::scenario::{Resolution, ScenarioKind};
+use crate::scenario::{Resolution, ScenarioKind, SetupError, memory};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -169,9 +169,20 @@ fn located(
         .into()
     };
     let resolution_from_file = args.particles.is_none() && args.spacing.is_none();
-    match (&e, file.resolution_line) {
-        (RunError::Setup(_), Some((key, line))) if resolution_from_file => return at(key, line, e),
-        _ => {}
+    // A setup too large for memory: blame the tank when its grid cells cost more than the
+    // particles, else the resolution.
+    if let RunError::Setup(setup) = &e {
+        let cells_dominate = matches!(setup, SetupError::TooLarge { particles, cells, .. }
+            if *cells as f64 * memory::BYTES_PER_CELL
+                > *particles as f64 * memory::BYTES_PER_FLUID_PARTICLE);
+        let line = match (cells_dominate, file.geometry_line, file.resolution_line) {
+            (true, Some(geometry), _) => Some(geometry),
+            (_, _, Some(resolution)) if resolution_from_file => Some(resolution),
+            _ => None,
+        };
+        if let Some((key, line)) = line {
+            return at(key, line, e);
+        }
     }
     // The output whose path is the longest prefix of the failing path.
     let failing = e.path().map(paths::canonical);

@@ -271,7 +271,11 @@ pub fn parse(text: &str, file: &str) -> Result<Settings, ConfigError> {
     let document = toml::Deserializer::parse(text).map_err(|e| toml_error(&e, String::new()))?;
     // The path to the value a type error is about: `physics.gravity_m_s2: invalid type: …`.
     let config: Config = serde_path_to_error::deserialize(document).map_err(|e| {
-        let key = e.path().to_string();
+        // `Spanned` values add a private segment to the path: not part of the key.
+        let key = e
+            .path()
+            .to_string()
+            .replace(".$__serde_spanned_private_value", "");
         toml_error(e.inner(), key)
     })?;
     let float = |limit: Limit, v: &Option<Spanned<f64>>| match v {

@@ -76,3 +76,98 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_wrong_type_names_its_key() {
+    let e = parse("[physics]\ngravity_m_s2 = \"9.81\"\n", "g.toml").unwrap_err();
+    assert_eq!(e.line, 2, "{e}");
+    assert!(
+        e.what.starts_with("physics.gravity_m_s2: invalid type"),
+        "{e}"
+    );
+    let e = parse("\n[backend]\nworkers = 1.5\n", "w.toml").unwrap_err();
+    assert!(e.what.starts_with("backend.workers: "), "{e}");
+}
+
+#[test]
+fn two_ways_of_saying_one_thing_are_refused_as_on_the_command_line() {
+    let e = parse("[scenario]\nparticles = 100\nspacing_m = 0.01\n", "r.toml").unwrap_err();
+    assert_eq!(e.line, 3, "{e}");
+    assert!(
+        e.what.contains("scenario.particles and scenario.spacing_m"),
+        "{e}"
+    );
+    let e = parse("[scenario]\nsteps = 10\n\nuntil_s = 1.0\n", "t.toml").unwrap_err();
+    assert_eq!(e.line, 4, "{e}");
+    assert!(
+        e.what.contains("scenario.until_s and scenario.steps"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_block_corner_is_two_numbers() {
+    for (corner, needle) in [
+        ("[0.0, 0.0, 0.1]", "got 3"),
+        ("[0.0]", "got 1"),
+        ("\"0, 0\"", "invalid type: string"),
+    ] {
+        let text =
+            format!("[geometry]\nblocks = [\n  {{ min_m = {corner}, max_m = [0.1, 0.1] }},\n]\n");
+        let e = parse(&text, "b.toml").unwrap_err();
+        assert_eq!(e.line, 3, "{corner}: {e}");
+        assert!(
+            e.what.contains("min_m") && e.what.contains(needle),
+            "{corner}: {e}"
+        );
+    }
+}
+
+#[test]
+fn a_preset_block_that_no_longer_fits_a_resized_tank_is_refused_with_its_line() {
+    // The dam break's column is 0.292 m high: a tank 0.2 m high cannot hold it.
+    let e = parse("[geometry]\n\ntank_height_m = 0.2\n", "tank.toml").unwrap_err();
+    assert_eq!((e.file.as_str(), e.line), ("tank.toml", 3), "{e}");
+    assert!(
+        e.what.contains("geometry.tank_height_m") && e.what.contains("inside the tank"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_value_is_checked_as_the_f32_the_solver_holds() {
+    let e = parse("[scenario]\ndt_s = 1e-300\n", "dt.toml").unwrap_err();
+    assert_eq!(e.line, 2, "{e}");
+    assert!(
+        e.what.contains("scenario.dt_s") && e.what.contains("32-bit"),
+        "{e}"
+    );
+    let e = parse("[geometry]\ntank_width_m = 1e-50\n", "w.toml").unwrap_err();
+    assert!(e.what.contains("geometry.tank_width_m"), "{e}");
+}
+
+#[test]
+fn output_paths_keep_their_lines() {
+    let s = parse(
+        "[output]\nout = \"o\"\n\nsave_state = \"f.state\"\n",
+        "o.toml",
+    )
+    .unwrap();
+    let state = s.output.save_state.unwrap();
+    assert_eq!((state.key, state.line), ("output.save_state", 4));
+    assert_eq!(s.output.out.unwrap().line, 2);
+}
+
+#[test]
+fn the_template_lists_every_backend() {
+    use clap::ValueEnum;
+    let text = template(ScenarioKind::DamBreak);
+    let line = text.lines().find(|l| l.starts_with("kind = ")).unwrap();
+    for kind in BackendKind::value_variants() {
+        assert!(
+            line.contains(kind.name()),
+            "{} missing from {line:?}",
+            kind.name()
+        );
+    }
+}

@@ -220,3 +220,55 @@ pub fn prune(dir: &Path, steps: u64, mine: impl Fn(&Path) -> bool) -> std::io::R
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod test {
+    use super::*;
+
+    fn write_one(dir: &Path, steps: u64, run: &str) -> PathBuf {
+        let path = path_for(dir, steps);
+        let c = Checkpoint {
+            header: run.to_string(),
+            steps,
+            time_s: steps as f64,
+            last_dt_s: 1.0,
+            particles: vec![Particle::default(); 3],
+        };
+        write(&path, &c).unwrap();
+        path
+    }
+
+    #[test]
+    fn pruning_deletes_only_this_runs_older_checkpoints() {
+        let dir = tempfile::tempdir().unwrap();
+        let theirs = write_one(dir.path(), 900, "theirs");
+        let later = write_one(dir.path(), 700, "mine");
+        let mine: Vec<PathBuf> = (1..=5).map(|s| write_one(dir.path(), s, "mine")).collect();
+        prune(dir.path(), 5, |p| {
+            read_header::<String>(p).is_ok_and(|h| h == "mine")
+        })
+        .unwrap();
+        let left: Vec<PathBuf> = list(dir.path())
+            .unwrap()
+            .into_iter()
+            .map(|(_, p)| p)
+            .collect();
+        // The newest three of mine up to step 5; a later one of mine (a resume will reach it)
+        // and another run's stay.
+        assert_eq!(left, [&mine[2..], &[later, theirs]].concat());
+    }
+
+    #[test]
+    fn a_header_is_read_without_the_rest() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = write_one(dir.path(), 1, "mine");
+        let mut bytes = std::fs::read(&path).unwrap();
+        bytes.truncate(bytes.len() - 10);
+        std::fs::write(&path, &bytes).unwrap();
+        assert_eq!(read_header::<String>(&path).unwrap(), "mine");
+        assert!(matches!(
+            read::<String>(&path),
+            Err(CheckpointError::Corrupt(..))
+        ));
+    }
+}

@@ -56,7 +56,7 @@ pub fn write_atomically(
 
 /// Fails unless a file could be created at `path` (the folder exists and is writable, and the
 /// path is not a folder), without leaving anything behind. The error is the file system's own,
-/// without the name of the probe it made.
+/// about `path`'s folder, without the name of the probe it made there.
 pub fn check_writable(path: &Path) -> std::io::Result<()> {
     if path.is_dir() {
         return Err(std::io::Error::other("it is a folder"));
@@ -65,22 +65,14 @@ pub fn check_writable(path: &Path) -> std::io::Result<()> {
         return std::fs::OpenOptions::new()
             .append(true)
             .open(path)
-            .map(drop)
-            .map_err(|e| without_path(&e));
+            .map(drop);
     }
-    temporary_beside(path)
-        .map(drop)
-        .map_err(|e| without_path(&e))
-}
-
-/// `e` as the operating system said it: tempfile's errors add the temporary file's name.
-fn without_path(e: &std::io::Error) -> std::io::Error {
-    let os = e
-        .raw_os_error()
-        .or_else(|| {
-            let inner = std::error::Error::source(e.get_ref()?)?;
-            inner.downcast_ref::<std::io::Error>()?.raw_os_error()
-        })
-        .map(std::io::Error::from_raw_os_error);
-    os.unwrap_or_else(|| std::io::Error::from(e.kind()))
+    static PROBES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = PROBES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let probe = folder_of(path).join(format!(".sph2d-probe-{}-{n}", std::process::id()));
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)?;
+    std::fs::remove_file(&probe)
 }

@@ -30,7 +30,9 @@ pub struct Claim {
     pub role: String,
     /// The path as the user gave it.
     pub path: PathBuf,
-    /// Inputs never collide with each other, only with outputs.
+    /// Inputs never collide with each other, only with outputs' files and folders: a pattern
+    /// an output writes may take in an input (a resume continues from a checkpoint in the
+    /// folder whose checkpoints it goes on writing), since inputs are read whole first.
     pub input: bool,
 }
 
@@ -145,6 +147,11 @@ impl Claim {
         match (&self.name, &other.name) {
             (Folder(_), Folder(_)) => false,
             (File(a) | Folder(a), File(b) | Folder(b)) => a == b,
+            (File(_) | Folder(_), Pattern { .. }) | (Pattern { .. }, File(_) | Folder(_))
+                if self.input || other.input =>
+            {
+                false
+            }
             (File(a) | Folder(a), Pattern { prefix, suffix })
             | (Pattern { prefix, suffix }, File(a) | Folder(a)) => matches(a, prefix, suffix),
             (

@@ -35,6 +35,8 @@ pub struct RunInfo {
     pub batches: usize,
     pub snapshot: SnapshotMode,
     pub fixed_dt_s: Option<f32>,
+    /// What the run was estimated to allocate (`scenario::memory`), checked before it started.
+    pub memory_estimate_bytes: u64,
     /// `running` until the run ends.
     pub status: RunStatus,
     /// Why it failed, or the signal that interrupted it.
@@ -108,6 +110,7 @@ impl RunInfo {
             batches: backend.batches(),
             snapshot: backend.snapshot,
             fixed_dt_s,
+            memory_estimate_bytes: setup.memory.bytes(backend.memory_cost()) as u64,
             status: RunStatus::Running,
             error: None,
             summary: None,

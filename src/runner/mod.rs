@@ -340,6 +340,7 @@ impl Runner {
         overwrite: bool,
     ) -> Result<Self, RunError> {
         let setup = spec.build()?;
+        setup.memory.check(backend.memory_cost())?;
         let sim = started(Simulation::new(&setup, &backend, spec.fixed_dt_s), &backend)?;
         let opening = Opening {
             run_id: crate::io::run_info::new_run_id(),
@@ -412,6 +413,7 @@ impl Runner {
         spec.outputs.gif = None;
         spec.outputs.trace = None;
         spec.validate()?;
+        setup.memory.check(backend.memory_cost())?;
         let restored = Simulation::restore(
             &setup,
             &backend,
@@ -556,5 +558,22 @@ impl Runner {
             self.outputs.checkpoint(&self.sim, header)?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod test {
+    use super::*;
+
+    #[test]
+    fn an_unwritable_output_keeps_the_file_systems_error_as_its_source() {
+        let e = RunError::Unwritable {
+            path: PathBuf::from("/x/y"),
+            source: std::io::Error::from_raw_os_error(13),
+        };
+        let source = std::error::Error::source(&e).expect("the cause is kept");
+        let io = source.downcast_ref::<std::io::Error>().unwrap();
+        assert_eq!(io.kind(), std::io::ErrorKind::PermissionDenied);
+        assert!(e.is_refusal());
     }
 }

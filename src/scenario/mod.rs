@@ -7,6 +7,7 @@
 mod dam_break;
 mod drop;
 mod hydrostatic;
+pub mod memory;
 
 use crate::boundary::Boundary;
 use crate::grid::Grid;
@@ -145,6 +146,8 @@ pub struct Setup {
     pub physics: Physics,
     pub world: World,
     pub particles: Vec<Particle>,
+    /// What a run of it will allocate (see [`memory::Estimate::bytes`]).
+    pub memory: memory::Estimate,
 }
 
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -213,7 +216,13 @@ pub fn build_with(
     let cells = ((geometry.tank_m + 2.0 * margin) / support_m)
         .ceil()
         .as_dvec2();
-    check_memory(fluid_count + boundary_count, cells.x * cells.y)?;
+    let estimate = memory::Estimate {
+        fluid_particles: fluid_count,
+        boundary_particles: boundary_count,
+        cells: cells.x * cells.y,
+    };
+    // The grid is allocated next: refuse before, with what any backend needs at least.
+    estimate.check(memory::BackendCost::default())?;
     let grid = Grid::new(-margin, geometry.tank_m + margin, support_m);
     let boundary = Boundary::tank(geometry.tank_m, spacing_m, layers, grid.clone());
 
@@ -279,6 +288,7 @@ pub fn build_with(
         physics,
         world,
         particles,
+        memory: estimate,
     })
 }
 
@@ -315,111 +325,6 @@ fn lattice_gradient_sum(kernel: &Spiky, support_m: f32, spacing_m: f32, volume_m
         }
     }
     -sum as f32
-}
-
-/// Memory a grid cell costs: its start index in the fluid grid and in the wall grid, and the
-/// sort's cursor (u32 each), with the copies of the wall grid that the setup and the running
-/// simulation each hold.
-pub const BYTES_PER_CELL: u64 = 24;
-
-/// Memory one particle of the run costs at its peak (the snapshot and its columns, the
-/// scratch buffer, the batches, the setup's copy, an output's sorted copy).
-pub const BYTES_PER_PARTICLE: u64 = 320;
-
-/// What a run of `particles` (fluid and wall) and `cells` grid cells allocates, in bytes.
-pub fn memory_estimate_bytes(particles: u64, cells: f64) -> f64 {
-    particles as f64 * BYTES_PER_PARTICLE as f64 + cells * BYTES_PER_CELL as f64
-}
-
-/// Refuses a setup of `particles` and `cells` grid cells that would not fit in memory.
-fn check_memory(particles: u64, cells: f64) -> Result<(), SetupError> {
-    let needed = memory_estimate_bytes(particles, cells);
-    let (available, limit) = memory_limit();
-    if particles > u32::MAX as u64 || needed > available as f64 {
-        return Err(SetupError::TooLarge {
-            particles,
-            cells: cells.min(u64::MAX as f64) as u64,
-            needed_mib: (needed / 1048576.0) as u64,
-            available_mib: available >> 20,
-            limit,
-        });
-    }
-    Ok(())
-}
-
-/// The memory this process may still allocate, and which limit says so: the least of the
-/// machine's available memory, what its cgroup still allows, and what its address-space limit
-/// (`ulimit -v`) leaves beside what it has already mapped.
-pub fn memory_limit() -> (u64, &'static str) {
-    let mut limits = vec![(
-        proc_value("/proc/meminfo", "MemAvailable:").unwrap_or(4 << 30),
-        "the memory available",
-    )];
-    if let Some(free) = cgroup_free() {
-        limits.push((free, "the cgroup's memory limit"));
-    }
-    if let Some(limit) = address_space_limit() {
-        let mapped = proc_value("/proc/self/status", "VmSize:").unwrap_or(0);
-        limits.push((
-            limit.saturating_sub(mapped),
-            "the address-space limit (ulimit -v)",
-        ));
-    }
-    limits
-        .into_iter()
-        .min_by_key(|l| l.0)
-        .unwrap_or((4 << 30, ""))
-}
-
-/// A `NAME: value kB` line of a /proc file, in bytes.
-fn proc_value(file: &str, name: &str) -> Option<u64> {
-    let text = std::fs::read_to_string(file).ok()?;
-    let line = text.lines().find(|l| l.starts_with(name))?;
-    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib * 1024)
-}
-
-/// What the cgroup (v2, or v1) of this process still allows, if it sets a limit.
-fn cgroup_free() -> Option<u64> {
-    let read = |p: &str| -> Option<u64> { std::fs::read_to_string(p).ok()?.trim().parse().ok() };
-    let own = std::fs::read_to_string("/proc/self/cgroup").ok()?;
-    for line in own.lines() {
-        let mut parts = line.splitn(3, ':');
-        let (_, controllers, path) = (parts.next()?, parts.next()?, parts.next()?);
-        let (limit, usage) = if controllers.is_empty() {
-            let dir = format!("/sys/fs/cgroup{path}");
-            (
-                read(&format!("{dir}/memory.max")),
-                read(&format!("{dir}/memory.current")),
-            )
-        } else if controllers.split(',').any(|c| c == "memory") {
-            let dir = format!("/sys/fs/cgroup/memory{path}");
-            (
-                read(&format!("{dir}/memory.limit_in_bytes")),
-                read(&format!("{dir}/memory.usage_in_bytes")),
-            )
-        } else {
-            continue;
-        };
-        // "max" (no limit) does not parse; a v1 "no limit" is a huge number.
-        if let Some(limit) = limit.filter(|&l| l < 1 << 60) {
-            return Some(limit.saturating_sub(usage.unwrap_or(0)));
-        }
-    }
-    None
-}
-
-/// `RLIMIT_AS`, where one is set.
-fn address_space_limit() -> Option<u64> {
-    let mut limit = libc::rlimit {
-        rlim_cur: 0,
-        rlim_max: 0,
-    };
-    // SAFETY: getrlimit writes one rlimit into the struct it is given, which lives on the stack.
-    let ok = unsafe { libc::getrlimit(libc::RLIMIT_AS, &mut limit) } == 0;
-    // rlim_t is u64 on 64-bit Linux, not everywhere.
-    #[allow(clippy::unnecessary_cast)]
-    (ok && limit.rlim_cur != libc::RLIM_INFINITY).then_some(limit.rlim_cur as u64)
 }
 
 #[cfg(test)]

@@ -111,3 +111,26 @@ fn a_tank_too_large_for_its_grid_is_refused() {
     .unwrap_err();
     assert!(matches!(err, SetupError::TooLarge { .. }), "{err}");
 }
+
+#[test]
+fn the_sound_speed_scales_with_the_square_root_of_gravity() {
+    for kind in [
+        ScenarioKind::DamBreak,
+        ScenarioKind::Hydrostatic,
+        ScenarioKind::Drop,
+    ] {
+        let c0 = |g: f32| {
+            let physics = Physics {
+                gravity_m_s2: g,
+                ..kind.physics()
+            };
+            build(kind, Resolution::Particles(300), physics)
+                .unwrap()
+                .world
+                .eos
+                .sound_speed_m_s
+        };
+        let ratio = c0(4.0 * 9.81) / c0(9.81);
+        assert!((ratio - 2.0).abs() < 1e-5, "{kind:?}: c0 ×{ratio} for 4 g");
+    }
+}

@@ -1,0 +1,177 @@
+//! Inputs that used to hang, exhaust memory or run to a meaningless end are refused, or said.
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+fn sph2d(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sph2d"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// Exit status 2 within a few seconds, with `needle` in its one-line message.
+fn refused(args: &[&str], needle: &str) {
+    let start = Instant::now();
+    let o = sph2d(args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert!(err.contains(needle), "{args:?}: {err}");
+    assert!(
+        start.elapsed() < Duration::from_secs(10),
+        "{args:?} took {:?}",
+        start.elapsed()
+    );
+}
+
+#[test]
+fn a_time_step_that_rounds_to_zero_or_never_arrives_is_refused() {
+    refused(
+        &["run", "--dt", "1e-300", "-q"],
+        "32-bit float makes it 0.0",
+    );
+    refused(
+        &["run", "--dt", "1e-40", "--until", "1", "-q"],
+        "steps to reach 1 s",
+    );
+    let d = tempfile::tempdir().unwrap();
+    let config = d.path().join("dt.toml");
+    std::fs::write(&config, "[scenario]\n\ndt_s = 1e-300\n").unwrap();
+    refused(
+        &["run", "--config", config.to_str().unwrap(), "-q"],
+        "dt.toml:3: scenario.dt_s",
+    );
+}
+
+#[test]
+fn a_device_or_a_huge_file_is_refused_after_its_first_bytes() {
+    let d = tempfile::tempdir().unwrap();
+    let png = d.path().join("x.png");
+    refused(
+        &["render", "/dev/zero", "-o", png.to_str().unwrap()],
+        "not an sph2d state file",
+    );
+    refused(&["resume", "/dev/zero", "-q"], "not an sph2d checkpoint");
+    // A state header that declares more particles than the file holds.
+    let state = d.path().join("big.state");
+    let mut bytes = b"SPH2DST\0".to_vec();
+    bytes.extend_from_slice(&1u32.to_le_bytes());
+    bytes.extend_from_slice(&(u64::MAX / 64).to_le_bytes());
+    bytes.extend_from_slice(&[0; 16]);
+    std::fs::write(&state, bytes).unwrap();
+    refused(
+        &[
+            "render",
+            state.to_str().unwrap(),
+            "-o",
+            png.to_str().unwrap(),
+        ],
+        "truncated or padded",
+    );
+}
+
+#[test]
+fn a_checkpoint_whose_run_is_out_of_range_is_refused_like_a_config() {
+    use sph2d::io::checkpoint::{self, Checkpoint};
+    use sph2d::runner::CheckpointHeader;
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("o");
+    let o = sph2d(&[
+        "run",
+        "--particles",
+        "300",
+        "--steps",
+        "20",
+        "-q",
+        "--backend",
+        "seq",
+        "--out",
+        out.to_str().unwrap(),
+        "--checkpoint-every",
+        "0.001",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let good = std::fs::read_dir(out.join("checkpoints"))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let saved: Checkpoint<CheckpointHeader> = checkpoint::read(&good).unwrap();
+    let bad = d.path().join("bad.ckpt");
+    type Edit = fn(&mut Checkpoint<CheckpointHeader>);
+    let cases: [(Edit, &str); 6] = [
+        (
+            |c| c.header.spec.physics.cfl_factor = 0.0,
+            "physics.cfl_factor",
+        ),
+        (|c| c.header.spec.fixed_dt_s = Some(0.0), "scenario.dt_s"),
+        (|c| c.time_s = f64::NAN, "its time"),
+        (
+            |c| c.header.spec.geometry.tank_m.x = 0.0,
+            "geometry.tank_width_m",
+        ),
+        (
+            |c| c.header.spec.physics.viscosity_alpha = -1.0,
+            "physics.viscosity_alpha",
+        ),
+        (|c| c.header.spec.outputs.every_s = 0.0, "output.every_s"),
+    ];
+    for (edit, needle) in cases {
+        let mut c = saved.clone();
+        edit(&mut c);
+        checkpoint::write(&bad, &c).unwrap();
+        refused(&["resume", bad.to_str().unwrap(), "-q"], needle);
+    }
+}
+
+#[test]
+fn a_run_past_the_density_error_bound_says_so() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("o");
+    let o = sph2d(&[
+        "run",
+        "--particles",
+        "300",
+        "--dt",
+        "1",
+        "--steps",
+        "30",
+        "-q",
+        "--backend",
+        "seq",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("passed the bound of 10%"), "{err}");
+    let info: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(info["summary"]["density_error_exceeded"], true);
+    assert_eq!(info["summary"]["density_error_bound"], 0.1);
+    // And a sane run does not.
+    let o = sph2d(&[
+        "run",
+        "--particles",
+        "300",
+        "--steps",
+        "30",
+        "--backend",
+        "seq",
+    ]);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("bound"));
+}
+
+#[test]
+fn an_output_path_from_a_config_is_named_by_its_line() {
+    let d = tempfile::tempdir().unwrap();
+    let config = d.path().join("o.toml");
+    std::fs::write(
+        &config,
+        "[scenario]\nparticles = 300\nsteps = 3\n\n[output]\nsave_state = \"/nonexistent/x.state\"\n",
+    )
+    .unwrap();
+    refused(
+        &["run", "--config", config.to_str().unwrap(), "-q"],
+        "o.toml:6: output.save_state: cannot write /nonexistent/x.state",
+    );
+}

@@ -1,0 +1,126 @@
+//! The memory estimate a run is checked against is what it allocates, and a run that would not
+//! fit (in the machine, or under `ulimit -v`) is refused with the estimate and the limit.
+use std::path::Path;
+use std::process::Command;
+
+/// Runs sph2d to completion and returns its peak resident memory in bytes and its run.json.
+fn peak_rss(dir: &Path, args: &[&str]) -> (f64, serde_json::Value) {
+    let out = dir.join("o");
+    let _ = std::fs::remove_dir_all(&out);
+    // Reaped by wait4 below, which std's Child cannot do, and which reports its peak memory.
+    #[allow(clippy::zombie_processes)]
+    let child = Command::new(env!("CARGO_BIN_EXE_sph2d"))
+        .current_dir(dir)
+        .args([
+            "run",
+            "--steps",
+            "2",
+            "-q",
+            "--save-state",
+            "s.state",
+            "--out",
+            "o",
+        ])
+        .args(args)
+        .spawn()
+        .unwrap();
+    let mut status = 0;
+    // SAFETY: an all-zero rusage is a valid value for wait4 to overwrite.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: waits for our own child, writing into the two locals.
+    let pid = unsafe { libc::wait4(child.id() as i32, &mut status, 0, &mut usage) };
+    assert_eq!(pid, child.id() as i32);
+    assert_eq!(status, 0, "{args:?} failed");
+    let info =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    (usage.ru_maxrss as f64 * 1024.0, info)
+}
+
+#[test]
+fn the_estimate_matches_the_measured_peak() {
+    let d = tempfile::tempdir().unwrap();
+    std::fs::write(
+        d.path().join("big.toml"),
+        "[geometry]\ntank_width_m = 100.0\ntank_height_m = 100.0\n[scenario]\nparticles = 300\n",
+    )
+    .unwrap();
+    // What the process takes whatever it runs: the binary, its libraries, its threads.
+    let (baseline, _) = peak_rss(d.path(), &["--particles", "300", "--backend", "seq"]);
+    let cases: [&[&str]; 4] = [
+        // Dominated by the grid's cells, then by the particles, on each kind of backend.
+        &["--config", "big.toml", "--backend", "seq"],
+        &["--particles", "200000", "--backend", "seq"],
+        &[
+            "--particles",
+            "200000",
+            "--backend",
+            "actix",
+            "--workers",
+            "2",
+        ],
+        &[
+            "--particles",
+            "200000",
+            "--backend",
+            "channels",
+            "--workers",
+            "2",
+            "--snapshot",
+            "copy",
+        ],
+    ];
+    for args in cases {
+        let (peak, info) = peak_rss(d.path(), args);
+        let estimate = info["memory_estimate_bytes"].as_f64().unwrap();
+        let used = peak - baseline;
+        assert!(estimate > 20e6, "{args:?}: a case large enough to measure");
+        assert!(
+            used <= 1.1 * estimate && estimate <= 1.5 * used,
+            "{args:?}: estimated {:.1} MiB, allocated {:.1} MiB",
+            estimate / 1048576.0,
+            used / 1048576.0
+        );
+    }
+}
+
+#[test]
+fn a_run_that_would_not_fit_is_refused_with_the_estimate_and_the_limit() {
+    let d = tempfile::tempdir().unwrap();
+    // A 1000 m tank of 30 cm deep water: few particles, but 4×10⁹ grid cells, some 90 GB.
+    std::fs::write(
+        d.path().join("huge.toml"),
+        "[geometry]\ntank_width_m = 1000.0\ntank_height_m = 1000.0\n[scenario]\nspacing_m = 0.006\n",
+    )
+    .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_sph2d"))
+        .current_dir(d.path())
+        .args(["run", "--config", "huge.toml", "--steps", "1", "-q"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("MiB") && err.contains("allows"), "{err}");
+    assert!(
+        err.starts_with("sph2d: error: huge.toml:3: geometry.tank_height_m"),
+        "{err}"
+    );
+    // Under an address-space limit of 1 GiB, a 250 m tank (about 1.5 GB) is refused by name,
+    // where the allocator used to abort with a backtrace.
+    std::fs::write(
+        d.path().join("big.toml"),
+        "[geometry]\ntank_width_m = 250.0\ntank_height_m = 250.0\n[scenario]\nparticles = 300\n",
+    )
+    .unwrap();
+    let o = Command::new("sh")
+        .current_dir(d.path())
+        .arg("-c")
+        .arg(format!(
+            "ulimit -v 1048576 && exec {} run --config big.toml --steps 1 -q --backend seq",
+            env!("CARGO_BIN_EXE_sph2d")
+        ))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("ulimit -v") && err.contains("MiB"), "{err}");
+}
