@@ -75,7 +75,13 @@ fn phases(c: &mut Criterion) {
         let world = sim.world();
         let mut grid = world.boundary.grid.clone();
         let mut sorted = Vec::new();
-        grid.sort(sim.particles(), |p| p.position_m, |_, _| {}, &mut sorted);
+        grid.sort(
+            sim.particles(),
+            |p| p.position_m,
+            |p| p.id,
+            |_, _| {},
+            &mut sorted,
+        );
         let snapshot = Snapshot::new(sorted, grid);
         let ctx = StepContext {
             step: 400,

@@ -34,7 +34,7 @@ pub enum BenchError {
     Start {
         backend: &'static str,
         #[source]
-        source: std::io::Error,
+        source: crate::sim::StartError,
     },
     #[error("{backend}: the run stopped at {source}")]
     Step {

@@ -65,7 +65,7 @@ impl Boundary {
         }
         let mut grid = grid;
         let mut positions_m = Vec::with_capacity(points.len());
-        grid.sort(&points, |p| *p, |_, _| {}, &mut positions_m);
+        grid.sort(&points, |p| *p, |_| 0, |_, _| {}, &mut positions_m);
         Self {
             columns: Coordinates::of(&positions_m),
             positions_m,
@@ -78,7 +78,7 @@ impl Boundary {
     /// No walls at all: for tests in open space (the grid still bounds the search cells).
     pub fn open(grid: Grid) -> Self {
         let mut grid = grid;
-        grid.sort(&[], |p: &Vec2| *p, |_, _| {}, &mut Vec::new());
+        grid.sort(&[], |p: &Vec2| *p, |_| 0, |_, _| {}, &mut Vec::new());
         Self {
             positions_m: Vec::new(),
             columns: Coordinates::of(&[]),

@@ -12,6 +12,7 @@ pub mod boundary;
 pub mod cli;
 pub mod config;
 pub mod diagnostics;
+pub mod domains;
 pub mod grid;
 pub mod io;
 pub mod kernel;

@@ -128,6 +128,8 @@ pub fn plot_bench(rows: &[Row], path: &Path) -> Result<(), PlotError> {
         (BackendKind::ActixSync, SnapshotMode::Copy) => RGBColor(240, 228, 66),
         (BackendKind::Channels, SnapshotMode::Arc) => RGBColor(0, 158, 115),
         (BackendKind::Channels, SnapshotMode::Copy) => RGBColor(86, 180, 233),
+        (BackendKind::ChannelsDomains, _) => RGBColor(0, 90, 60),
+        (BackendKind::ActixDomains, _) => RGBColor(140, 50, 0),
     };
     let label = |kind: BackendKind, snapshot: SnapshotMode| match (kind, snapshot) {
         (BackendKind::Seq | BackendKind::Rayon, _) | (_, SnapshotMode::Arc) => {

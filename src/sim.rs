@@ -1,7 +1,9 @@
 //! The driver: one step is a grid rebuild, then phase (a), then phase (b), each handed to the
-//! backend against an immutable snapshot, which the driver then rebuilds in place.
+//! backend against an immutable snapshot, which the driver then rebuilds in place; or, on the
+//! domain backends, one step of the domains, which keep the particles themselves.
 
 use crate::backend::{Backend, BackendConfig, BackendError, PhaseJob};
+use crate::domains::Domains;
 use crate::particle::Particle;
 use crate::scenario::Setup;
 use crate::solver::{FaultInjection, Phase, Snapshot, StepContext, World};
@@ -20,15 +22,40 @@ pub struct StepError {
 
 pub struct Simulation {
     world: Arc<World>,
+    /// Before the first step of the domains: the particles as given (the order they were saved
+    /// in); on the other backends always the snapshot.
     snapshot: Arc<Snapshot>,
     /// The buffer the next snapshot is written into; swapped with the snapshot's after a phase.
     scratch: Vec<Particle>,
-    backend: Box<dyn Backend>,
+    engine: Engine,
     fixed_dt_s: Option<f32>,
     time_s: f64,
     steps: u64,
+    /// The step this simulation started (or was restored) at.
+    first_step: u64,
     last_dt_s: f32,
     counters: StageCounters,
+}
+
+/// Who computes the steps.
+enum Engine {
+    /// A backend that computes batches of one shared snapshot.
+    Shared(Box<dyn Backend>),
+    /// Domains that keep their particles; `view` is the particles gathered for the outputs since
+    /// the last step, if one asked.
+    Domains {
+        domains: Domains,
+        view: std::cell::OnceCell<Vec<Particle>>,
+    },
+}
+
+/// Why a simulation could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum StartError {
+    #[error("cannot start the backend's threads: {0}")]
+    Threads(#[from] std::io::Error),
+    #[error(transparent)]
+    Domains(#[from] crate::domains::partition::TooManyDomains),
 }
 
 impl Simulation {
@@ -37,17 +64,40 @@ impl Simulation {
         setup: &Setup,
         config: &BackendConfig,
         fixed_dt_s: Option<f32>,
-    ) -> std::io::Result<Self> {
-        let world = setup.world.clone();
+    ) -> Result<Self, StartError> {
+        Self::start(setup, config, fixed_dt_s, setup.particles.clone())
+    }
+
+    fn start(
+        setup: &Setup,
+        config: &BackendConfig,
+        fixed_dt_s: Option<f32>,
+        particles: Vec<Particle>,
+    ) -> Result<Self, StartError> {
+        let world = Arc::new(setup.world.clone());
         let grid = world.boundary.grid.clone();
+        let engine = if config.kind.is_domains() {
+            let domains =
+                Domains::start(&particles, world.clone(), &grid, config).map_err(|e| match e {
+                    crate::domains::DomainsError::Partition(p) => StartError::Domains(p),
+                    crate::domains::DomainsError::Start(io) => StartError::Threads(io),
+                })?;
+            Engine::Domains {
+                domains,
+                view: std::cell::OnceCell::new(),
+            }
+        } else {
+            Engine::Shared(config.start()?)
+        };
         Ok(Self {
-            world: Arc::new(world),
-            snapshot: Arc::new(Snapshot::new(setup.particles.clone(), grid)),
-            scratch: Vec::with_capacity(setup.particles.len()),
-            backend: config.start()?,
+            world,
+            snapshot: Arc::new(Snapshot::new(particles, grid)),
+            scratch: Vec::new(),
+            engine,
             fixed_dt_s,
             time_s: 0.0,
             steps: 0,
+            first_step: 0,
             last_dt_s: 0.0,
             counters: StageCounters::default(),
         })
@@ -60,10 +110,10 @@ impl Simulation {
         fixed_dt_s: Option<f32>,
         particles: Vec<Particle>,
         (steps, time_s, last_dt_s): (u64, f64, f32),
-    ) -> std::io::Result<Self> {
-        let mut sim = Self::new(setup, config, fixed_dt_s)?;
-        Arc::make_mut(&mut sim.snapshot).particles = particles;
+    ) -> Result<Self, StartError> {
+        let mut sim = Self::start(setup, config, fixed_dt_s, particles)?;
         sim.steps = steps;
+        sim.first_step = steps;
         sim.time_s = time_s;
         sim.last_dt_s = last_dt_s;
         Ok(sim)
@@ -71,6 +121,30 @@ impl Simulation {
 
     /// Advances one time step.
     pub fn step(&mut self) -> Result<(), StepError> {
+        if let Engine::Domains { domains, view } = &mut self.engine {
+            let start = Instant::now();
+            let (v, a) = domains.maxima();
+            let dt_s = self
+                .fixed_dt_s
+                .unwrap_or_else(|| self.world.time_step.dt_for(v, a));
+            let _step = tracing::info_span!("step", step = self.steps).entered();
+            let done = domains
+                .step(self.steps, dt_s)
+                .map_err(|(phase, source)| StepError {
+                    step: self.steps,
+                    phase,
+                    source,
+                })?;
+            *view = std::cell::OnceCell::new();
+            // One phase covers the whole step here: sort, both phases, the exchanges.
+            let timing = crate::stats::PhaseTiming {
+                workers: done.workers,
+                gather: std::time::Duration::ZERO,
+            };
+            self.counters.density.add(start.elapsed(), &timing);
+            self.advanced(dt_s);
+            return Ok(());
+        }
         let _step = tracing::info_span!("step", step = self.steps).entered();
         let grid_span = tracing::info_span!("grid+dt").entered();
         let start = Instant::now();
@@ -102,8 +176,10 @@ impl Simulation {
                 snapshot: Arc::clone(&self.snapshot),
                 world: Arc::clone(&self.world),
             };
-            let timing = self
-                .backend
+            let Engine::Shared(backend) = &mut self.engine else {
+                unreachable!("the domains returned above");
+            };
+            let timing = backend
                 .run_phase(job, &mut self.scratch)
                 .map_err(|source| StepError {
                     step: self.steps,
@@ -123,11 +199,16 @@ impl Simulation {
             };
             counters.add(start.elapsed(), &timing);
         }
+        self.advanced(dt_s);
+        Ok(())
+    }
+
+    /// The clock after a step of `dt_s`.
+    fn advanced(&mut self, dt_s: f32) {
         self.time_s += dt_s as f64;
         self.last_dt_s = dt_s;
         self.steps += 1;
         self.counters.steps += 1;
-        Ok(())
     }
 
     /// The snapshot, for writing: every share handed out in the last phase has been dropped, so
@@ -139,14 +220,25 @@ impl Simulation {
         Arc::make_mut(&mut self.snapshot)
     }
 
-    /// The fluid particles, in the grid's order.
+    /// The fluid particles, in the grid's order (by cell, then id; as given, before the first
+    /// step). The domains are asked for them only when this is called, once per step at most.
     pub fn particles(&self) -> &[Particle] {
-        &self.snapshot.particles
+        match &self.engine {
+            Engine::Domains { domains, view } if self.steps > self.first_step => {
+                view.get_or_init(|| {
+                    domains.gather().unwrap_or_else(|e| {
+                        tracing::error!("cannot gather the domains' particles: {e}");
+                        Vec::new()
+                    })
+                })
+            }
+            _ => &self.snapshot.particles,
+        }
     }
 
     /// The fluid particles ordered by id: the same order whatever the grid did.
     pub fn particles_by_id(&self) -> Vec<Particle> {
-        let mut by_id = self.snapshot.particles.clone();
+        let mut by_id = self.particles().to_vec();
         by_id.sort_unstable_by_key(|p| p.id);
         by_id
     }
@@ -181,5 +273,8 @@ impl Simulation {
     #[doc(hidden)]
     pub fn inject_fault(&mut self, fault: FaultInjection) {
         Arc::make_mut(&mut self.world).fault = Some(fault);
+        if let Engine::Domains { domains, .. } = &mut self.engine {
+            domains.inject_fault(fault);
+        }
     }
 }

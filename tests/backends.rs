@@ -68,6 +68,12 @@ fn every_backend_worker_and_batch_count_gives_the_same_bits() {
             }
         }
     }
+    // The domain backends have no batches: one slab per worker.
+    for kind in [BackendKind::ChannelsDomains, BackendKind::ActixDomains] {
+        for workers in [1, 2, 3, 5, 7] {
+            configs.push(config(kind, workers, None, SnapshotMode::Arc));
+        }
+    }
     assert_ne!(n % 13, 0);
     assert_ne!(n % 7, 0);
     for c in configs {
@@ -123,6 +129,8 @@ fn a_panicking_worker_stops_the_run_with_its_name() {
         BackendKind::Actix,
         BackendKind::ActixSync,
         BackendKind::Channels,
+        BackendKind::ChannelsDomains,
+        BackendKind::ActixDomains,
     ] {
         if kind == BackendKind::Seq {
             continue; // the sequential backend has no worker to catch a panic for
@@ -139,6 +147,8 @@ fn a_non_finite_value_stops_the_run_with_its_particle() {
         BackendKind::Actix,
         BackendKind::ActixSync,
         BackendKind::Channels,
+        BackendKind::ChannelsDomains,
+        BackendKind::ActixDomains,
     ] {
         fault_stops_the_run(kind, FaultKind::NotANumber, Phase::DensityPressure);
         fault_stops_the_run(kind, FaultKind::NotANumber, Phase::ForcesIntegration);

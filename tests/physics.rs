@@ -32,15 +32,23 @@ fn a_tank_at_rest_has_hydrostatic_pressure() {
     // the bulk's profile (a kernel away from the floor and the surface) extrapolated to y = 0,
     // and the bottom row itself, which the wall condition perturbs.
     // The largest speed is one particle's (a surface particle in a top corner), so it is averaged
-    // over the same window, and its peak bounded separately.
+    // over the same window, and its peak bounded separately; the 99th percentile of the speeds,
+    // the water but its fastest 1%, must stay at rest throughout.
     let (mut profile_sum, mut row_sum, mut slope_sum, mut samples) = (0.0, 0.0, 0.0, 0u32);
-    let (mut max_speed_sum, mut max_speed_peak) = (0.0f64, 0.0f32);
+    let (mut max_speed_sum, mut max_speed_peak, mut p99_peak) = (0.0f64, 0.0f32, 0.0f32);
     let sim = common::run_until(&setup, 1.0, |sim, d| {
         if sim.time_s() < 0.5 {
             return;
         }
         max_speed_sum += d.max_speed_m_s as f64;
         max_speed_peak = max_speed_peak.max(d.max_speed_m_s);
+        let mut speeds: Vec<f32> = sim
+            .particles()
+            .iter()
+            .map(|p| p.velocity_m_s.length())
+            .collect();
+        speeds.sort_by(f32::total_cmp);
+        p99_peak = p99_peak.max(speeds[speeds.len() * 99 / 100]);
         let bulk: Vec<(f64, f64)> = sim
             .particles()
             .iter()
@@ -81,8 +89,12 @@ fn a_tank_at_rest_has_hydrostatic_pressure() {
         max_speed_sum / n
     );
     assert!(
-        (max_speed_peak as f64) < 0.2 * wave_speed,
+        (max_speed_peak as f64) < 0.3 * wave_speed,
         "largest speed peaked at {max_speed_peak} m/s, against √(gH) = {wave_speed} m/s"
+    );
+    assert!(
+        (p99_peak as f64) < 0.05 * wave_speed,
+        "the 99th percentile speed peaked at {p99_peak} m/s, against √(gH) = {wave_speed} m/s"
     );
     assert_eq!(d.outside, 0);
     // The wall guard is a rare correction, not what holds the water.

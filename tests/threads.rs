@@ -20,6 +20,8 @@ fn every_worker_thread_is_joined_when_the_run_ends() {
         BackendKind::Actix,
         BackendKind::ActixSync,
         BackendKind::Channels,
+        BackendKind::ChannelsDomains,
+        BackendKind::ActixDomains,
     ] {
         let config = BackendConfig {
             kind,

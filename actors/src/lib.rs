@@ -16,6 +16,7 @@
 
 mod actix_pool;
 mod channel_pool;
+pub mod mesh;
 mod unwind;
 
 pub use actix_pool::{ActixPool, Placement};

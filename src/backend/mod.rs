@@ -29,6 +29,11 @@ pub enum BackendKind {
     ActixSync,
     /// The same coordinator/worker protocol on OS threads with crossbeam-channel mailboxes.
     Channels,
+    /// Workers that own a slab of the tank each, exchanging halos and migrants with their
+    /// neighbours: on threads with crossbeam-channel mailboxes.
+    ChannelsDomains,
+    /// The same domains as actix actors, one per `Arbiter`, holding each other's addresses.
+    ActixDomains,
 }
 
 impl BackendKind {
@@ -39,7 +44,17 @@ impl BackendKind {
             BackendKind::Actix => "actix",
             BackendKind::ActixSync => "actix-sync",
             BackendKind::Channels => "channels",
+            BackendKind::ChannelsDomains => "channels-domains",
+            BackendKind::ActixDomains => "actix-domains",
         }
+    }
+
+    /// Whether the workers own their part of the tank (see [`crate::domains`]).
+    pub fn is_domains(self) -> bool {
+        matches!(
+            self,
+            BackendKind::ChannelsDomains | BackendKind::ActixDomains
+        )
     }
 }
 
@@ -110,14 +125,12 @@ impl BackendConfig {
         }
     }
 
-    /// Starts the backend's threads.
+    /// Starts the backend's threads (the domain backends start in [`crate::sim`]).
     pub fn start(&self) -> std::io::Result<Box<dyn Backend>> {
         Ok(match self.kind {
             BackendKind::Seq => Box::new(SequentialBackend),
             BackendKind::Rayon => Box::new(RayonBackend::new(self.workers(), self.batches())?),
-            BackendKind::Actix | BackendKind::ActixSync | BackendKind::Channels => {
-                Box::new(ActorBackend::new(self)?)
-            }
+            _ => Box::new(ActorBackend::new(self)?),
         })
     }
 }

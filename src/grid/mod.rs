@@ -1,9 +1,15 @@
 //! Neighbour search in O(n): a uniform grid of square cells, one support radius wide.
 //!
-//! Every step the particles are reordered by cell with a stable counting sort, so that a cell's
-//! particles are contiguous and neighbours sit close in memory. Cells are numbered row by row, so
-//! the three cells of one row of a 3×3 query are one contiguous index range: a query is three
-//! slices, visited in a fixed order, which keeps every neighbour sum deterministic.
+//! Every step the particles are reordered by cell with a counting sort, and within a cell by a key
+//! (the particle's id), so that a cell's particles are contiguous, neighbours sit close in memory,
+//! and the order depends on nothing but which particles are in which cell. Cells are numbered row
+//! by row, so the three cells of one row of a 3×3 query are one contiguous index range: a query is
+//! three slices, visited in a fixed order, which keeps every neighbour sum deterministic.
+//!
+//! A grid can be a *window* of another: a band of its columns, with the same cells (a point's cell
+//! is computed in the whole grid, then shifted), so a domain that holds the particles of its band
+//! and of the columns beside it sees every cell row of its own particles exactly as the whole grid
+//! does, and its neighbour sums come out bit for bit the same.
 //!
 //! Positions outside the grid's box are clamped into its edge cells. Clamping moves a point by at
 //! most whole cells towards the box and never separates two points by more cells than before, so
@@ -20,7 +26,10 @@ mod test;
 pub struct Grid {
     origin_m: Vec2,
     inv_cell_m: f32,
+    /// Columns of this grid, from column `first_column` of the whole grid of `all_columns`.
     columns: usize,
+    first_column: usize,
+    all_columns: usize,
     rows: usize,
     /// `cell_start[c]..cell_start[c + 1]` are the sorted indices of cell `c`'s particles.
     cell_start: Vec<u32>,
@@ -39,6 +48,8 @@ impl Grid {
             origin_m: min_m,
             inv_cell_m: 1.0 / cell_m,
             columns,
+            first_column: 0,
+            all_columns: columns,
             rows,
             cell_start: vec![0; columns * rows + 1],
             cell_of: Vec::new(),
@@ -50,24 +61,82 @@ impl Grid {
         self.columns * self.rows
     }
 
-    /// Column and row of the cell holding `p`, clamped into the grid.
+    /// The columns `first..first + columns` of this (whole) grid, with the same cells.
+    pub fn window(&self, first: usize, columns: usize) -> Self {
+        let columns = columns.clamp(1, self.all_columns - first.min(self.all_columns - 1));
+        Self {
+            columns,
+            first_column: first,
+            cell_start: vec![0; columns * self.rows + 1],
+            cell_of: Vec::new(),
+            cursor: Vec::new(),
+            ..self.clone_shape()
+        }
+    }
+
+    fn clone_shape(&self) -> Self {
+        Self {
+            origin_m: self.origin_m,
+            inv_cell_m: self.inv_cell_m,
+            columns: self.columns,
+            first_column: self.first_column,
+            all_columns: self.all_columns,
+            rows: self.rows,
+            cell_start: Vec::new(),
+            cell_of: Vec::new(),
+            cursor: Vec::new(),
+        }
+    }
+
+    /// Columns of the whole grid this one is a window of.
+    pub fn all_columns(&self) -> usize {
+        self.all_columns
+    }
+
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// The whole grid's column and row of the cell holding `p`, clamped into the whole grid.
     #[inline(always)]
-    fn coords(&self, p: Vec2) -> (usize, usize) {
+    pub fn global_coords(&self, p: Vec2) -> (usize, usize) {
         let c = (p - self.origin_m) * self.inv_cell_m;
         // `as usize` saturates: negative and NaN give 0, +∞ gives usize::MAX.
-        let x = (c.x.max(0.0) as usize).min(self.columns - 1);
+        let x = (c.x.max(0.0) as usize).min(self.all_columns - 1);
         let y = (c.y.max(0.0) as usize).min(self.rows - 1);
         (x, y)
     }
 
-    /// Writes `src` into `dst` ordered by cell, keeping the input order within a cell (stable),
-    /// and records where each cell starts. `position` is called once per item, in order, and
-    /// `placed(index, item)` once per item with its index in `dst`, so a caller can gather other
-    /// per-item facts, or fill other arrays in the new order, in the same passes over memory.
+    /// The whole grid's index of the cell holding `p`: the order of cells in every window.
+    pub fn global_cell(&self, p: Vec2) -> u32 {
+        let (x, y) = self.global_coords(p);
+        (y * self.all_columns + x) as u32
+    }
+
+    /// Column and row of the cell holding `p` in this grid, clamped into it.
+    #[inline(always)]
+    fn coords(&self, p: Vec2) -> (usize, usize) {
+        let (x, y) = self.global_coords(p);
+        let x = x.saturating_sub(self.first_column).min(self.columns - 1);
+        (x, y)
+    }
+
+    /// The index range of the particles in row `row`, whole-grid columns `columns` (inside this
+    /// window), after a sort.
+    pub fn band(&self, row: usize, columns: Range<usize>) -> Range<usize> {
+        let at = |c: usize| self.cell_start[row * self.columns + c - self.first_column] as usize;
+        at(columns.start)..at(columns.end)
+    }
+
+    /// Writes `src` into `dst` ordered by cell, and within a cell by `key`, and records where each
+    /// cell starts. `position` is called once per item, in order, and `placed(index, item)` once
+    /// per item with its index in `dst`, in `dst`'s order, so a caller can gather other per-item
+    /// facts, or fill other arrays in the new order.
     pub fn sort<T: Copy>(
         &mut self,
         src: &[T],
         mut position: impl FnMut(&T) -> Vec2,
+        key: impl Fn(&T) -> u32,
         mut placed: impl FnMut(usize, &T),
         dst: &mut Vec<T>,
     ) {
@@ -92,12 +161,26 @@ impl Grid {
         for (item, &cell) in src.iter().zip(&self.cell_of) {
             let slot = &mut cursor[cell as usize];
             spare[*slot as usize].write(*item);
-            placed(*slot as usize, item);
             *slot += 1;
         }
         // SAFETY: the cursors partition 0..src.len(), so every element up to len was written.
         unsafe { dst.set_len(src.len()) };
         self.cursor = cursor;
+        // A cell holds a handful of items, mostly in order already (the last step's): an
+        // insertion sort puts them in key order at about one comparison each.
+        for c in 0..self.cell_count() {
+            let cell = &mut dst[self.cell_start[c] as usize..self.cell_start[c + 1] as usize];
+            for i in 1..cell.len() {
+                let mut j = i;
+                while j > 0 && key(&cell[j - 1]) > key(&cell[j]) {
+                    cell.swap(j - 1, j);
+                    j -= 1;
+                }
+            }
+        }
+        for (i, item) in dst.iter().enumerate() {
+            placed(i, item);
+        }
     }
 
     /// Calls `visit` with the index ranges of the 3×3 cells around `p`, one range per row,

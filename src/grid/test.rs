@@ -14,7 +14,7 @@ fn brute_force(positions: &[Vec2], p: Vec2) -> Vec<usize> {
 fn check(points: &[Vec2], min: Vec2, max: Vec2) {
     let mut grid = Grid::new(min, max, H);
     let mut sorted = Vec::new();
-    grid.sort(points, |p| *p, |_, _| {}, &mut sorted);
+    grid.sort(points, |p| *p, |_| 0, |_, _| {}, &mut sorted);
     let mut a = sorted.clone();
     let mut b = points.to_vec();
     a.sort_by(|p, q| p.to_array().partial_cmp(&q.to_array()).unwrap());
@@ -86,17 +86,20 @@ fn a_single_particle_and_none() {
 }
 
 #[test]
-fn the_sort_is_stable_and_reports_where_it_put_each_item() {
-    // Items carry their input index; within a cell the order must be kept.
+fn the_sort_orders_cells_then_keys_and_reports_where_it_put_each_item() {
+    // Items carry their input index; within a cell the key decides the order.
     let pts = random_points(500, 3, Vec2::ZERO, Vec2::ONE);
     let items: Vec<(Vec2, usize)> = pts.into_iter().enumerate().map(|(i, p)| (p, i)).collect();
     let mut grid = Grid::new(Vec2::ZERO, Vec2::ONE, H);
     let mut sorted = Vec::new();
     // `placed` reports each item at the index the sort wrote it to.
     let mut placed = vec![None; items.len()];
+    // Keyed by the reverse of the input order, so the key, not the input, must decide.
+    let n = items.len();
     grid.sort(
         &items,
         |it| it.0,
+        |it| (n - it.1) as u32,
         |i, it| placed[i] = Some(it.1),
         &mut sorted,
     );
@@ -105,7 +108,7 @@ fn the_sort_is_stable_and_reports_where_it_put_each_item() {
     for w in sorted.windows(2) {
         let cell = |p: Vec2| ((p.y / H) as usize, (p.x / H) as usize);
         if cell(w[0].0) == cell(w[1].0) {
-            assert!(w[0].1 < w[1].1, "input order kept within a cell");
+            assert!(w[0].1 > w[1].1, "key order within a cell");
         } else {
             assert!(cell(w[0].0) < cell(w[1].0), "cells in row-major order");
         }

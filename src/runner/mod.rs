@@ -213,6 +213,8 @@ pub enum RunError {
     },
     #[error(transparent)]
     Collision(#[from] crate::io::paths::Collision),
+    #[error(transparent)]
+    Domains(crate::domains::partition::TooManyDomains),
     #[error("--checkpoint-every needs --out DIR: checkpoints go into DIR/checkpoints")]
     CheckpointsNeedOut,
     /// An output that cannot be written, found before the run starts.
@@ -320,12 +322,15 @@ pub struct Runner {
 
 /// A started simulation, or why its backend's threads could not start.
 fn started(
-    sim: std::io::Result<Simulation>,
+    sim: Result<Simulation, crate::sim::StartError>,
     backend: &BackendConfig,
 ) -> Result<Simulation, RunError> {
-    sim.map_err(|source| RunError::Start {
-        backend: backend.kind.name(),
-        source,
+    sim.map_err(|e| match e {
+        crate::sim::StartError::Domains(too_many) => RunError::Domains(too_many),
+        crate::sim::StartError::Threads(source) => RunError::Start {
+            backend: backend.kind.name(),
+            source,
+        },
     })
 }
 

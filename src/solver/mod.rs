@@ -88,9 +88,10 @@ impl Snapshot {
         snapshot
     }
 
-    /// Reorders the particles by the grid's cells (through `scratch`, which gets the old order's
-    /// buffer), filling the position and velocity columns in the same pass. `visit` sees every
-    /// particle once, for facts gathered on the way.
+    /// Reorders the particles by the grid's cells, and within a cell by id (through `scratch`,
+    /// which gets the old order's buffer), filling the position and velocity columns. `visit`
+    /// sees every particle once, for facts gathered on the way. The order depends only on which
+    /// particle is in which cell, never on the order before.
     pub fn sort(&mut self, scratch: &mut Vec<Particle>, mut visit: impl FnMut(&Particle)) {
         let columns = &mut self.columns;
         columns.resize_motion(self.particles.len());
@@ -100,6 +101,7 @@ impl Snapshot {
                 visit(p);
                 p.position_m
             },
+            |p| p.id,
             |i, p| columns.set_motion(i, p),
             scratch,
         );

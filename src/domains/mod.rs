@@ -1,0 +1,567 @@
+//! Workers that own their part of the tank: domain decomposition over a mesh of actors.
+//!
+//! The grid's columns are cut into one slab per domain ([`partition`]), balanced by fluid
+//! particles. A domain keeps its particles between steps, and each step:
+//!
+//! 1. builds its local set: the particles it kept, those its neighbours sent (their particles
+//!    now in its slab, and those in the columns just outside it, its *halo*), and any the
+//!    coordinator forwarded from farther away; sorts them into a [window](crate::grid::Grid::window)
+//!    of the grid (its slab and one column each side), by cell and within a cell by id;
+//! 2. runs the density phase on its own particles, row band by row band, and sends each neighbour
+//!    the new density and pressure of its particles in that neighbour's halo column;
+//! 3. once both neighbours' values are in, runs the forces phase on its own particles;
+//! 4. sends each neighbour the particles it now needs (by their new column), and reports to the
+//!    coordinator its largest speed and acceleration (for the next time step) and any particle
+//!    that moved farther than a neighbour.
+//!
+//! The coordinator combines those K reports into the next step's dt: it does no O(n) work, and
+//! gathers particles only when an output asks for them. Every domain sees each of its
+//! particles' cell rows exactly as the whole grid does (same particles, same order), so the
+//! neighbour sums, and with them the results, are bit for bit those of every other backend.
+//!
+//! The protocol is a state machine ([`Domain`], an [`actors::mesh::Peer`]): it never waits in a
+//! handler, so it runs on either mesh runtime, threads with crossbeam-channel mailboxes or actix
+//! actors holding each other's addresses.
+
+pub mod partition;
+
+use crate::backend::{BackendConfig, BackendError, BackendKind};
+use crate::grid::Grid;
+use crate::particle::Particle;
+use crate::solver::{FaultInjection, Phase, Snapshot, StepContext, World};
+use crate::stats::WorkerCounters;
+use actors::mesh::{ActixMesh, ChannelMesh, Mesh, Outbox, Peer, Silence};
+use partition::Partition;
+use std::ops::Range;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Which neighbour a message comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    Left = 0,
+    Right = 1,
+}
+
+/// The new density and pressure of one particle, for a neighbour's halo.
+pub type PressureValue = (u32, f32, f32);
+
+pub enum ToDomain {
+    /// Run step `step` with `dt_s`; `far` are particles forwarded from beyond the neighbours.
+    Step {
+        step: u64,
+        dt_s: f32,
+        far: Vec<Particle>,
+    },
+    /// From the neighbour on `Side`: its particles that this domain needs next step.
+    Exchange(Side, Vec<Particle>),
+    /// From the neighbour on `Side`: the new density and pressure of this domain's halo.
+    Pressure(Side, Vec<PressureValue>),
+    /// Send the coordinator this domain's particles.
+    Gather,
+    /// Test-only: make a phase fail.
+    Fault(FaultInjection),
+}
+
+pub enum Report {
+    Done {
+        domain: usize,
+        v2_max: f32,
+        a2_max: f32,
+        /// Particles for domains other than the neighbours, with their domain.
+        far: Vec<(usize, Particle)>,
+        counters: WorkerCounters,
+    },
+    /// The domain's particles, each with the whole grid's cell it was sorted into.
+    Gathered {
+        domain: usize,
+        particles: Vec<(u32, Particle)>,
+    },
+    Failed {
+        step: u64,
+        phase: Phase,
+        failure: BackendError,
+    },
+}
+
+enum Stage {
+    AwaitStep,
+    AwaitPressure(StepContext),
+}
+
+/// One domain: a slab of columns and the particles in it.
+pub struct Domain {
+    index: usize,
+    partition: Arc<Partition>,
+    world: Arc<World>,
+    columns: Range<usize>,
+    snapshot: Snapshot,
+    scratch: Vec<Particle>,
+    /// The particles this domain owns, after the last step, in the local order.
+    owned: Vec<Particle>,
+    /// The whole grid's cell of each owned particle at the last sort.
+    keys: Vec<u32>,
+    /// What this domain keeps for the next step's local set.
+    staying: Vec<Particle>,
+    exchange: [Option<Vec<Particle>>; 2],
+    pressure: [Option<Vec<PressureValue>>; 2],
+    step: Option<(u64, f32, Vec<Particle>)>,
+    stage: Stage,
+    counters: WorkerCounters,
+}
+
+impl Domain {
+    fn new(
+        index: usize,
+        partition: Arc<Partition>,
+        world: Arc<World>,
+        grid: &Grid,
+        local: Vec<Particle>,
+    ) -> Self {
+        let columns = partition.range(index);
+        let first = columns.start.saturating_sub(1);
+        let window = grid.window(first, columns.end + 1 - first);
+        Self {
+            index,
+            partition,
+            world,
+            columns,
+            snapshot: Snapshot::new(Vec::new(), window),
+            scratch: Vec::new(),
+            owned: Vec::new(),
+            keys: Vec::new(),
+            staying: local,
+            // The first local set is given whole: no exchange to wait for.
+            exchange: [Some(Vec::new()), Some(Vec::new())],
+            pressure: [None, None],
+            step: None,
+            stage: Stage::AwaitStep,
+            counters: WorkerCounters::default(),
+        }
+    }
+
+    fn has(&self, side: Side) -> bool {
+        match side {
+            Side::Left => self.index > 0,
+            Side::Right => self.index + 1 < self.partition.domains(),
+        }
+    }
+
+    fn neighbour(&self, side: Side) -> usize {
+        match side {
+            Side::Left => self.index - 1,
+            Side::Right => self.index + 1,
+        }
+    }
+
+    /// Whether a message is in from every neighbour there is.
+    fn complete<T>(&self, slots: &[Option<T>; 2]) -> bool {
+        [Side::Left, Side::Right]
+            .into_iter()
+            .all(|s| !self.has(s) || slots[s as usize].is_some())
+    }
+
+    /// The local index ranges of the particles in whole-grid columns `columns`, row by row.
+    fn bands(&self, columns: Range<usize>) -> Vec<Range<usize>> {
+        (0..self.snapshot.grid.rows())
+            .map(|row| self.snapshot.grid.band(row, columns.clone()))
+            .filter(|r| !r.is_empty())
+            .collect()
+    }
+
+    /// Runs `phase` on the owned particles, band by band, into `out` (in the local order).
+    fn run(&self, phase: Phase, ctx: StepContext, out: &mut Vec<Particle>) -> Result<(), Report> {
+        let bands = self.bands(self.columns.clone());
+        out.resize(bands.iter().map(|b| b.len()).sum(), Particle::default());
+        let mut at = 0;
+        for band in bands {
+            let slice = &mut out[at..at + band.len()];
+            crate::solver::run_phase(phase, slice, band.start, &self.snapshot, &self.world, ctx)
+                .map_err(|error| Report::Failed {
+                    step: ctx.step,
+                    phase,
+                    failure: BackendError::Failed {
+                        worker: self.index,
+                        batch: self.index,
+                        error,
+                    },
+                })?;
+            at += band.len();
+        }
+        Ok(())
+    }
+
+    /// The sort and the density phase; then the pressures for the neighbours.
+    fn density(
+        &mut self,
+        (step, dt_s, far): (u64, f32, Vec<Particle>),
+        out: &mut Outbox<ToDomain, Report>,
+    ) -> Result<StepContext, Report> {
+        let start = Instant::now();
+        let mut local = std::mem::take(&mut self.staying);
+        for slot in &mut self.exchange {
+            local.extend(slot.take().unwrap_or_default());
+        }
+        local.extend(far);
+        self.snapshot.particles = local;
+        self.snapshot.sort(&mut self.scratch, |_| {});
+        let ctx = StepContext { step, dt_s };
+        let mut values = std::mem::take(&mut self.scratch);
+        self.run(Phase::DensityPressure, ctx, &mut values)?;
+        let mut at = 0;
+        for band in self.bands(self.columns.clone()) {
+            let n = band.len();
+            self.snapshot.particles[band].copy_from_slice(&values[at..at + n]);
+            at += n;
+        }
+        self.scratch = values;
+        for side in [Side::Left, Side::Right] {
+            if self.has(side) {
+                let column = match side {
+                    Side::Left => self.columns.start,
+                    Side::Right => self.columns.end - 1,
+                };
+                let values: Vec<PressureValue> = self
+                    .bands(column..column + 1)
+                    .into_iter()
+                    .flatten()
+                    .map(|i| {
+                        let p = &self.snapshot.particles[i];
+                        (p.id, p.density_kg_m3, p.pressure_pa)
+                    })
+                    .collect();
+                self.counters.messages += 1;
+                self.counters.bytes += (values.len() * std::mem::size_of::<PressureValue>()) as u64;
+                out.send(
+                    self.neighbour(side),
+                    ToDomain::Pressure(opposite(side), values),
+                );
+            }
+        }
+        self.counters.busy += start.elapsed();
+        Ok(ctx)
+    }
+
+    /// The halo's pressures, the forces phase, and what goes where for the next step.
+    fn forces(
+        &mut self,
+        ctx: StepContext,
+        out: &mut Outbox<ToDomain, Report>,
+    ) -> Result<(), Report> {
+        let start = Instant::now();
+        for side in [Side::Left, Side::Right] {
+            let Some(values) = self.pressure[side as usize].take() else {
+                continue;
+            };
+            let column = match side {
+                Side::Left => self.columns.start - 1,
+                Side::Right => self.columns.end,
+            };
+            let halo: Vec<usize> = self
+                .bands(column..column + 1)
+                .into_iter()
+                .flatten()
+                .collect();
+            if halo.len() != values.len() {
+                return Err(self.lost(ctx, side, "its halo values do not match its halo"));
+            }
+            for (i, (id, density, pressure)) in halo.into_iter().zip(values) {
+                let p = &mut self.snapshot.particles[i];
+                if p.id != id {
+                    return Err(self.lost(ctx, side, "its halo values are for other particles"));
+                }
+                p.density_kg_m3 = density;
+                p.pressure_pa = pressure;
+            }
+        }
+        self.snapshot.refresh_pressure();
+        let mut owned = std::mem::take(&mut self.owned);
+        self.run(Phase::ForcesIntegration, ctx, &mut owned)?;
+        let grid = &self.snapshot.grid;
+        self.keys.clear();
+        for band in self.bands(self.columns.clone()) {
+            let particles = &self.snapshot.particles[band];
+            self.keys
+                .extend(particles.iter().map(|p| grid.global_cell(p.position_m)));
+        }
+        // Each particle goes to every domain that needs it, by its new column.
+        let (mut v2_max, mut a2_max) = (0.0f32, 0.0f32);
+        let mut sends: [Vec<Particle>; 2] = [Vec::new(), Vec::new()];
+        let mut far = Vec::new();
+        for p in &owned {
+            v2_max = v2_max.max(p.velocity_m_s.length_squared());
+            a2_max = a2_max.max(p.acceleration_m_s2.length_squared());
+            let column = grid.global_coords(p.position_m).0;
+            for d in self.partition.recipients(column) {
+                match d {
+                    d if d == self.index => self.staying.push(*p),
+                    d if d + 1 == self.index => sends[Side::Left as usize].push(*p),
+                    d if d == self.index + 1 => sends[Side::Right as usize].push(*p),
+                    d => far.push((d, *p)),
+                }
+            }
+        }
+        for side in [Side::Left, Side::Right] {
+            if self.has(side) {
+                let particles = std::mem::take(&mut sends[side as usize]);
+                self.counters.messages += 1;
+                self.counters.bytes += (particles.len() * std::mem::size_of::<Particle>()) as u64;
+                out.send(
+                    self.neighbour(side),
+                    ToDomain::Exchange(opposite(side), particles),
+                );
+            }
+        }
+        self.owned = owned;
+        self.counters.busy += start.elapsed();
+        self.counters.messages += 1;
+        out.report(Report::Done {
+            domain: self.index,
+            v2_max,
+            a2_max,
+            far,
+            counters: std::mem::take(&mut self.counters),
+        });
+        Ok(())
+    }
+
+    fn lost(&self, ctx: StepContext, side: Side, what: &str) -> Report {
+        Report::Failed {
+            step: ctx.step,
+            phase: Phase::DensityPressure,
+            failure: BackendError::Lost {
+                worker: self.neighbour(side),
+                detail: format!("domain {}: {what}", self.index),
+            },
+        }
+    }
+
+    /// Runs whatever the messages in so far allow.
+    fn advance(&mut self, out: &mut Outbox<ToDomain, Report>) -> Result<(), Report> {
+        loop {
+            match self.stage {
+                Stage::AwaitStep if self.step.is_some() && self.complete(&self.exchange) => {
+                    let step = self.step.take().unwrap_or_default();
+                    let ctx = self.density(step, out)?;
+                    self.stage = Stage::AwaitPressure(ctx);
+                }
+                Stage::AwaitPressure(ctx) if self.complete(&self.pressure) => {
+                    self.forces(ctx, out)?;
+                    self.stage = Stage::AwaitStep;
+                    return Ok(());
+                }
+                _ => return Ok(()),
+            }
+        }
+    }
+}
+
+fn opposite(side: Side) -> Side {
+    match side {
+        Side::Left => Side::Right,
+        Side::Right => Side::Left,
+    }
+}
+
+impl Peer for Domain {
+    type Message = ToDomain;
+    type Report = Report;
+
+    fn handle(&mut self, message: ToDomain, out: &mut Outbox<ToDomain, Report>) {
+        match message {
+            ToDomain::Step { step, dt_s, far } => self.step = Some((step, dt_s, far)),
+            ToDomain::Exchange(side, particles) => self.exchange[side as usize] = Some(particles),
+            ToDomain::Pressure(side, values) => self.pressure[side as usize] = Some(values),
+            ToDomain::Gather => {
+                let particles = self.keys.iter().copied().zip(self.owned.iter().copied());
+                out.report(Report::Gathered {
+                    domain: self.index,
+                    particles: particles.collect(),
+                });
+                return;
+            }
+            ToDomain::Fault(fault) => {
+                Arc::make_mut(&mut self.world).fault = Some(fault);
+                return;
+            }
+        }
+        if let Err(report) = self.advance(out) {
+            out.to_peers.clear();
+            out.report(report);
+        }
+    }
+
+    fn panicked(&self, message: String) -> Report {
+        let (step, phase) = match self.stage {
+            Stage::AwaitPressure(ctx) => (ctx.step, Phase::ForcesIntegration),
+            Stage::AwaitStep => (
+                self.step.as_ref().map_or(0, |s| s.0),
+                Phase::DensityPressure,
+            ),
+        };
+        Report::Failed {
+            step,
+            phase,
+            failure: BackendError::Panicked {
+                worker: self.index,
+                batch: self.index,
+                message,
+            },
+        }
+    }
+}
+
+/// How long the coordinator waits for a report before it checks that every domain lives.
+const LIVENESS_CHECK: Duration = Duration::from_millis(200);
+
+/// What one step of the domains did, as the coordinator saw it.
+pub struct DomainStep {
+    pub workers: Vec<WorkerCounters>,
+}
+
+/// The coordinator's side: the mesh of domains, and the K small values it combines each step.
+pub struct Domains {
+    mesh: Box<dyn Mesh<ToDomain, Report>>,
+    /// The largest speed² and acceleration² after the last step, for the next dt.
+    maxima: (f32, f32),
+    /// Particles to forward with the next step, per domain.
+    far: Vec<Vec<Particle>>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum DomainsError {
+    #[error(transparent)]
+    Partition(#[from] partition::TooManyDomains),
+    #[error("cannot start the domains: {0}")]
+    Start(#[source] std::io::Error),
+}
+
+impl Domains {
+    /// Cuts `particles` into `config.workers()` domains over `grid`'s columns and starts them.
+    pub fn start(
+        particles: &[Particle],
+        world: Arc<World>,
+        grid: &Grid,
+        config: &BackendConfig,
+    ) -> Result<Self, DomainsError> {
+        let mut per_column = vec![0; grid.all_columns()];
+        for p in particles {
+            per_column[grid.global_coords(p.position_m).0] += 1;
+        }
+        let partition = Arc::new(Partition::balanced(&per_column, config.workers())?);
+        let mut local: Vec<Vec<Particle>> = vec![Vec::new(); partition.domains()];
+        for p in particles {
+            for d in partition.recipients(grid.global_coords(p.position_m).0) {
+                local[d].push(*p);
+            }
+        }
+        let peers: Vec<Domain> = local
+            .into_iter()
+            .enumerate()
+            .map(|(d, set)| Domain::new(d, partition.clone(), world.clone(), grid, set))
+            .collect();
+        let mesh: Box<dyn Mesh<ToDomain, Report>> = match config.kind {
+            BackendKind::ActixDomains => {
+                Box::new(ActixMesh::new(peers).map_err(DomainsError::Start)?)
+            }
+            _ => Box::new(ChannelMesh::new(peers).map_err(DomainsError::Start)?),
+        };
+        let (v2_max, a2_max) = particles.iter().fold((0.0f32, 0.0f32), |(v, a), p| {
+            (
+                v.max(p.velocity_m_s.length_squared()),
+                a.max(p.acceleration_m_s2.length_squared()),
+            )
+        });
+        Ok(Self {
+            far: vec![Vec::new(); mesh.peers()],
+            mesh,
+            maxima: (v2_max, a2_max),
+        })
+    }
+
+    /// The largest speed and acceleration, for the time step.
+    pub fn maxima(&self) -> (f32, f32) {
+        (self.maxima.0.sqrt(), self.maxima.1.sqrt())
+    }
+
+    /// Runs one step with `dt_s` on every domain.
+    pub fn step(&mut self, step: u64, dt_s: f32) -> Result<DomainStep, (Phase, BackendError)> {
+        let k = self.mesh.peers();
+        for d in 0..k {
+            let far = std::mem::take(&mut self.far[d]);
+            self.mesh
+                .send(d, ToDomain::Step { step, dt_s, far })
+                .map_err(|s| (Phase::DensityPressure, lost(s)))?;
+        }
+        let mut workers = vec![WorkerCounters::default(); k];
+        let mut maxima = (0.0f32, 0.0f32);
+        let mut done = 0;
+        while done < k {
+            match self.mesh.recv(LIVENESS_CHECK) {
+                Ok(Report::Done {
+                    domain,
+                    v2_max,
+                    a2_max,
+                    far,
+                    counters,
+                }) => {
+                    maxima = (maxima.0.max(v2_max), maxima.1.max(a2_max));
+                    for (to, p) in far {
+                        self.far[to].push(p);
+                    }
+                    workers[domain] = counters;
+                    done += 1;
+                }
+                Ok(Report::Failed { phase, failure, .. }) => return Err((phase, failure)),
+                Ok(Report::Gathered { .. }) | Err(Silence::Timeout) => {}
+                Err(s) => return Err((Phase::DensityPressure, lost(s))),
+            }
+        }
+        self.maxima = maxima;
+        Ok(DomainStep { workers })
+    }
+
+    /// Every particle, in the order a whole-grid sort would leave them: by the cell each was
+    /// sorted into, then by id. What the outputs read, gathered only when they ask.
+    pub fn gather(&self) -> Result<Vec<Particle>, BackendError> {
+        let k = self.mesh.peers();
+        for d in 0..k {
+            self.mesh.send(d, ToDomain::Gather).map_err(lost)?;
+        }
+        let mut all: Vec<(u32, Particle)> = Vec::new();
+        let mut answered = 0;
+        while answered < k {
+            match self.mesh.recv(LIVENESS_CHECK) {
+                Ok(Report::Gathered { particles, .. }) => {
+                    all.extend(particles);
+                    answered += 1;
+                }
+                Ok(Report::Failed { failure, .. }) => return Err(failure),
+                Ok(Report::Done { .. }) | Err(Silence::Timeout) => {}
+                Err(s) => return Err(lost(s)),
+            }
+        }
+        all.sort_unstable_by_key(|(cell, p)| (*cell, p.id));
+        Ok(all.into_iter().map(|(_, p)| p).collect())
+    }
+
+    /// Test-only: makes a phase fail on every domain.
+    pub fn inject_fault(&mut self, fault: FaultInjection) {
+        for d in 0..self.mesh.peers() {
+            let _ = self.mesh.send(d, ToDomain::Fault(fault));
+        }
+    }
+}
+
+fn lost(silence: Silence) -> BackendError {
+    match silence {
+        Silence::Lost { peer, detail } => BackendError::Lost {
+            worker: peer,
+            detail,
+        },
+        Silence::Timeout => BackendError::Lost {
+            worker: 0,
+            detail: "no answer".into(),
+        },
+    }
+}

@@ -1,0 +1,141 @@
+//! The domain backends: the same bits as every other backend on every scenario, however many
+//! domains, across checkpoints; and the limits they refuse by name.
+mod common;
+
+use sph2d::backend::{BackendConfig, BackendKind, SnapshotMode};
+use sph2d::scenario::ScenarioKind;
+use sph2d::sim::Simulation;
+use std::process::Command;
+
+fn final_state(kind: ScenarioKind, config: &BackendConfig, steps: u64) -> Vec<sph2d::Particle> {
+    let setup = common::setup(kind, 1500);
+    let mut sim = Simulation::new(&setup, config, None).unwrap();
+    for _ in 0..steps {
+        sim.step().unwrap();
+    }
+    sim.particles_by_id()
+}
+
+fn domains(kind: BackendKind, workers: usize) -> BackendConfig {
+    BackendConfig {
+        kind,
+        workers,
+        batches: None,
+        snapshot: SnapshotMode::Arc,
+    }
+}
+
+#[test]
+fn every_scenario_gives_the_same_bits_on_any_number_of_domains() {
+    for scenario in [
+        ScenarioKind::DamBreak,
+        ScenarioKind::Hydrostatic,
+        ScenarioKind::Drop,
+    ] {
+        let reference = final_state(scenario, &common::seq(), 300);
+        for kind in [BackendKind::ChannelsDomains, BackendKind::ActixDomains] {
+            for workers in [2, 3, 5, 7] {
+                let got = final_state(scenario, &domains(kind, workers), 300);
+                assert!(
+                    got == reference,
+                    "{scenario:?} on {kind:?} with {workers} domains differs from seq"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_domain_per_column_and_empty_domains_still_agree() {
+    // The hydrostatic tank at 60 particles has few columns: as many domains as columns of cells
+    // beside the water (one column each), and domains over air only.
+    let setup = common::setup(ScenarioKind::Hydrostatic, 60);
+    let columns = setup.world.boundary.grid.all_columns();
+    let mut reference = Simulation::new(&setup, &common::seq(), None).unwrap();
+    let mut narrow = Simulation::new(
+        &setup,
+        &domains(BackendKind::ChannelsDomains, columns),
+        None,
+    )
+    .unwrap();
+    for _ in 0..200 {
+        reference.step().unwrap();
+        narrow.step().unwrap();
+    }
+    assert!(narrow.particles_by_id() == reference.particles_by_id());
+    // One more domain than columns is refused by name.
+    let too_many = Simulation::new(
+        &setup,
+        &domains(BackendKind::ChannelsDomains, columns + 1),
+        None,
+    );
+    let e = too_many.err().expect("refused").to_string();
+    assert!(e.contains(&format!("at most {columns} workers")), "{e}");
+}
+
+#[test]
+fn a_checkpoint_of_the_domains_resumes_on_any_backend_to_the_same_bits() {
+    let d = tempfile::tempdir().unwrap();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    let sph2d = |args: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_sph2d"))
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    };
+    let common = ["run", "--particles", "800", "--steps", "240", "-q"];
+    sph2d(
+        &[
+            &common[..],
+            &["--backend", "seq", "--save-state", &p("seq.state")],
+        ]
+        .concat(),
+    );
+    sph2d(
+        &[
+            &common[..],
+            &[
+                "--backend",
+                "channels-domains",
+                "--workers",
+                "3",
+                "--out",
+                &p("o"),
+                "--checkpoint-every",
+                "0.005",
+            ],
+        ]
+        .concat(),
+    );
+    let mut checkpoints: Vec<_> = std::fs::read_dir(d.path().join("o/checkpoints"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    checkpoints.sort();
+    for (backend, workers) in [("seq", "1"), ("actix-domains", "2"), ("rayon", "2")] {
+        let out = p(&format!("r-{backend}"));
+        let state = p(&format!("{backend}.state"));
+        sph2d(&[
+            "resume",
+            checkpoints[0].to_str().unwrap(),
+            "-q",
+            "--backend",
+            backend,
+            "--workers",
+            workers,
+            "--out",
+            &out,
+            "--save-state",
+            &state,
+        ]);
+        assert!(
+            std::fs::read(&state).unwrap() == std::fs::read(p("seq.state")).unwrap(),
+            "resumed on {backend}"
+        );
+    }
+}
