@@ -29,6 +29,7 @@ fn config(kind: BackendKind, workers: usize, snapshot: SnapshotMode) -> BackendC
         workers,
         batches: None,
         snapshot,
+        domains: None,
     }
 }
 

@@ -89,30 +89,44 @@ pub fn configurations(
     workers: &[usize],
     batches: &[Option<usize>],
     snapshots: &[SnapshotMode],
+    domains: &[Option<usize>],
 ) -> Vec<BackendConfig> {
     let mut out: Vec<BackendConfig> = Vec::new();
     for &kind in backends {
         for &w in workers {
             for &b in batches {
-                for &snapshot in snapshots {
+                for (&snapshot, &d) in snapshots
+                    .iter()
+                    .flat_map(|s| domains.iter().map(move |d| (s, d)))
+                {
                     let config = match kind {
+                        k if k.is_domains() => BackendConfig {
+                            kind,
+                            workers: w,
+                            batches: None,
+                            snapshot: SnapshotMode::Arc,
+                            domains: d,
+                        },
                         BackendKind::Seq => BackendConfig {
                             kind,
                             workers: 1,
                             batches: None,
                             snapshot: SnapshotMode::Arc,
+                            domains: None,
                         },
                         BackendKind::Rayon => BackendConfig {
                             kind,
                             workers: w,
                             batches: b,
                             snapshot: SnapshotMode::Arc,
+                            domains: None,
                         },
                         _ => BackendConfig {
                             kind,
                             workers: w,
                             batches: b,
                             snapshot,
+                            domains: None,
                         },
                     };
                     if !out.contains(&config) {
@@ -299,6 +313,7 @@ mod test {
             &[1, 2],
             &[None],
             &[SnapshotMode::Arc, SnapshotMode::Copy],
+            &[None],
         );
         // seq once, rayon per worker count, actix per worker count and snapshot mode.
         assert_eq!(all.len(), 1 + 2 + 4);

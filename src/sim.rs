@@ -136,12 +136,21 @@ impl Simulation {
                     source,
                 })?;
             *view = std::cell::OnceCell::new();
-            // One phase covers the whole step here: sort, both phases, the exchanges.
+            // The particles as given are only read before the first step.
+            if !self.snapshot.particles.is_empty() {
+                self.snapshot =
+                    Arc::new(Snapshot::new(Vec::new(), self.world.boundary.grid.clone()));
+            }
+            // The coordinator's serial work stands where the grid rebuild does on the other
+            // backends; one phase covers the rest of the step: sort, both phases, exchanges.
+            self.counters.grid += done.serial;
             let timing = crate::stats::PhaseTiming {
                 workers: done.workers,
                 gather: std::time::Duration::ZERO,
             };
-            self.counters.density.add(start.elapsed(), &timing);
+            self.counters
+                .density
+                .add(start.elapsed().saturating_sub(done.serial), &timing);
             self.advanced(dt_s);
             return Ok(());
         }
@@ -267,6 +276,14 @@ impl Simulation {
     /// Starts the counters afresh, after a warm-up.
     pub fn reset_counters(&mut self) {
         self.counters = StageCounters::default();
+    }
+
+    /// The domain backends' coordinator, for studies and tests (rebalancing on or off).
+    pub fn domains_mut(&mut self) -> Option<&mut Domains> {
+        match &mut self.engine {
+            Engine::Domains { domains, .. } => Some(domains),
+            Engine::Shared(_) => None,
+        }
     }
 
     /// Test-only: makes a phase fail on purpose. The command line never calls this.

@@ -42,6 +42,7 @@ fn config(
         workers,
         batches,
         snapshot,
+        domains: None,
     }
 }
 

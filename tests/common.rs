@@ -16,6 +16,7 @@ pub fn seq() -> BackendConfig {
         workers: 1,
         batches: None,
         snapshot: SnapshotMode::Arc,
+        domains: None,
     }
 }
 

@@ -22,6 +22,7 @@ fn domains(kind: BackendKind, workers: usize) -> BackendConfig {
         workers,
         batches: None,
         snapshot: SnapshotMode::Arc,
+        domains: None,
     }
 }
 
@@ -70,7 +71,7 @@ fn a_domain_per_column_and_empty_domains_still_agree() {
         None,
     );
     let e = too_many.err().expect("refused").to_string();
-    assert!(e.contains(&format!("at most {columns} workers")), "{e}");
+    assert!(e.contains(&format!("at most {columns} domains")), "{e}");
 }
 
 #[test]
@@ -138,4 +139,28 @@ fn a_checkpoint_of_the_domains_resumes_on_any_backend_to_the_same_bits() {
             "resumed on {backend}"
         );
     }
+}
+
+#[test]
+fn rebalancing_moves_the_slabs_and_changes_no_bit() {
+    let setup = common::setup(ScenarioKind::DamBreak, 1200);
+    let mut reference = Simulation::new(&setup, &common::seq(), None).unwrap();
+    let config = domains(BackendKind::ChannelsDomains, 3);
+    let mut on = Simulation::new(&setup, &config, None).unwrap();
+    let mut off = Simulation::new(&setup, &config, None).unwrap();
+    off.domains_mut().unwrap().rebalancing = false;
+    // The column spreads out along the floor: the slabs drawn for it at rest go out of balance.
+    for _ in 0..1500 {
+        reference.step().unwrap();
+        on.step().unwrap();
+        off.step().unwrap();
+    }
+    assert!(
+        on.domains_mut().unwrap().rebalances > 0,
+        "the slabs were redrawn"
+    );
+    assert_eq!(off.domains_mut().unwrap().rebalances, 0);
+    let expected = reference.particles_by_id();
+    assert!(on.particles_by_id() == expected, "rebalanced run differs");
+    assert!(off.particles_by_id() == expected, "unbalanced run differs");
 }

@@ -401,6 +401,7 @@ fn run_json_says_how_the_run_ended() {
         workers: 2,
         batches: None,
         snapshot: SnapshotMode::Arc,
+        domains: None,
     };
     let mut runner = Runner::new(spec, backend, &[], false).unwrap();
     let target = runner.setup.particles[7].id;

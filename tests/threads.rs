@@ -28,6 +28,7 @@ fn every_worker_thread_is_joined_when_the_run_ends() {
             workers: 4,
             batches: None,
             snapshot: SnapshotMode::Arc,
+            domains: None,
         };
         let mut sim = Simulation::new(&setup, &config, None).unwrap();
         sim.step().unwrap();

@@ -91,14 +91,24 @@ pub struct BackendConfig {
     /// Batches per phase; `None` is one per worker.
     pub batches: Option<usize>,
     pub snapshot: SnapshotMode,
+    /// Domain actors of the domain backends, spread over the workers' threads; `None` is one
+    /// per worker.
+    pub domains: Option<usize>,
 }
 
 impl BackendConfig {
+    /// Batches per phase, or for the domain backends the domains (the pieces of a step).
     pub fn batches(&self) -> usize {
         match self.kind {
             BackendKind::Seq => 1,
+            k if k.is_domains() => self.domains(),
             _ => self.batches.unwrap_or(self.workers).max(1),
         }
+    }
+
+    /// Domain actors (one per worker unless `--domains` says otherwise).
+    pub fn domains(&self) -> usize {
+        self.domains.unwrap_or(self.workers()).max(1)
     }
 
     pub fn workers(&self) -> usize {
@@ -116,6 +126,9 @@ impl BackendConfig {
         let copied = particle + Columns::BYTES_PER_PARTICLE as f64;
         let bytes_per_particle = match (self.kind, self.snapshot) {
             (BackendKind::Seq | BackendKind::Rayon, _) => 0.0,
+            // A domain holds its particles twice more: the ones it owns after a step, and the
+            // ones it keeps for the next.
+            (k, _) if k.is_domains() => 2.0 * particle,
             (_, SnapshotMode::Arc) => particle,
             (_, SnapshotMode::Copy) => particle + self.workers() as f64 * copied,
         };

@@ -127,7 +127,9 @@ pub struct RunArgs {
 /// Who computes, and how: shared by `run` and `resume`.
 #[derive(Debug, Args, Clone, Default)]
 pub struct BackendArgs {
-    /// Who computes the batches [default: actix].
+    /// Who computes [default: actix]: seq, rayon, actix, actix-sync and channels cut each phase
+    /// into batches of one shared snapshot; channels-domains and actix-domains keep a slab of
+    /// the tank per worker.
     #[arg(long, value_enum)]
     pub backend: Option<BackendKind>,
 
@@ -143,6 +145,12 @@ pub struct BackendArgs {
     /// (the seed report's Pony approach, for measuring its cost) [default: arc].
     #[arg(long, value_enum)]
     pub snapshot: Option<SnapshotMode>,
+
+    /// Domain actors for the domain backends, each a slab of grid columns, spread over the
+    /// --workers threads: from one per worker up to one per column of cells [default: one per
+    /// worker].
+    #[arg(long)]
+    pub domains: Option<usize>,
 }
 
 /// `sph2d resume`: continue a run from a checkpoint, with the same outputs.
@@ -252,6 +260,10 @@ pub struct BenchArgs {
     /// Snapshot modes for the actor backends (comma-separated).
     #[arg(long, value_enum, value_delimiter = ',', default_value = "arc")]
     pub snapshot: Vec<SnapshotMode>,
+
+    /// Domain counts for the domain backends (comma-separated) [default: one per worker].
+    #[arg(long, value_delimiter = ',')]
+    pub domains: Vec<usize>,
 
     /// Timed steps per measurement [default: as many as --seconds takes].
     #[arg(long)]

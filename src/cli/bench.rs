@@ -37,6 +37,11 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
     )?;
     check("--steps", args.steps != Some(0), "must be at least 1")?;
     check(
+        "--domains",
+        args.domains.iter().all(|&d| d > 0),
+        "must all be at least 1",
+    )?;
+    check(
         "--seconds",
         args.seconds > 0.0 && args.seconds.is_finite(),
         "must be a positive number of seconds",
@@ -66,7 +71,18 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
     } else {
         args.batches.iter().map(|&b| Some(b)).collect()
     };
-    let configs = bench::configurations(&args.backends, &args.workers, &batches, &args.snapshot);
+    let domains: Vec<Option<usize>> = if args.domains.is_empty() {
+        vec![None]
+    } else {
+        args.domains.iter().map(|&d| Some(d)).collect()
+    };
+    let configs = bench::configurations(
+        &args.backends,
+        &args.workers,
+        &batches,
+        &args.snapshot,
+        &domains,
+    );
     let total = (args.repeat * setups.len() * configs.len()) as u64;
     let bar = if args.quiet {
         ProgressBar::hidden()

@@ -54,11 +54,16 @@ fn backend(args: &BackendArgs, file: &Settings) -> Result<BackendConfig, CliErro
             crate::backend::MAX_BATCHES
         )));
     }
+    let domains = args.domains.or(file.domains);
+    if domains == Some(0) {
+        return Err(CliError::Invalid("--domains must be at least 1".into()));
+    }
     Ok(BackendConfig {
         kind: args.backend.or(file.backend).unwrap_or(BackendKind::Actix),
         workers,
         batches,
         snapshot: args.snapshot.or(file.snapshot).unwrap_or(SnapshotMode::Arc),
+        domains,
     })
 }
 
@@ -340,13 +345,16 @@ fn progress_bar(quiet: bool) -> ProgressBar {
 
 fn print_summary(runner: &Runner, s: &RunSummary) {
     let (b, sim) = (&runner.backend, &runner.sim);
+    let pieces = if b.kind.is_domains() {
+        format!("{} domains", b.domains())
+    } else {
+        format!("{} batches, {:?} snapshot", b.batches(), b.snapshot)
+    };
     println!(
-        "{} on {} ({} workers, {} batches, {:?} snapshot): {} fluid + {} boundary particles",
+        "{} on {} ({} workers, {pieces}): {} fluid + {} boundary particles",
         runner.spec.scenario.name(),
         b.kind.name(),
         b.workers(),
-        b.batches(),
-        b.snapshot,
         sim.particles().len(),
         sim.world().boundary.positions_m.len()
     );

@@ -79,6 +79,7 @@ pub struct BackendSection {
     pub workers: Option<Spanned<i64>>,
     pub batches: Option<Spanned<i64>>,
     pub snapshot: Option<SnapshotMode>,
+    pub domains: Option<Spanned<i64>>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -161,6 +162,7 @@ pub struct Settings {
     pub workers: Option<usize>,
     pub batches: Option<usize>,
     pub snapshot: Option<SnapshotMode>,
+    pub domains: Option<usize>,
     pub output: OutputPaths,
     pub every_s: Option<f64>,
     pub checkpoint_every_s: Option<f64>,
@@ -422,6 +424,8 @@ pub fn parse(text: &str, file: &str) -> Result<Settings, ConfigError> {
         )?
         .map(|b| b as usize),
         snapshot: config.backend.snapshot,
+        domains: int("backend.domains", &config.backend.domains, 1..=1_000_000)?
+            .map(|d| d as usize),
         output: OutputPaths {
             out: path("output.out", &o.out),
             save_state: path("output.save_state", &o.save_state),
@@ -492,6 +496,7 @@ kind = "actix"             # seq | rayon | actix | actix-sync | channels | chann
 workers = 2                # in [1, 1024]
 # batches = 2              # batches per phase, in [1, 65536]; default: one per worker
 snapshot = "arc"           # arc | copy
+# domains = 2              # domain actors of the domain backends; default: one per worker
 
 [output]
 # out = "out"                    # run.json and series.csv

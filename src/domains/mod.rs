@@ -66,6 +66,8 @@ pub enum ToDomain {
 pub enum Report {
     Done {
         domain: usize,
+        /// How many particles it owned this step.
+        owned: usize,
         v2_max: f32,
         a2_max: f32,
         /// Particles for domains other than the neighbours, with their domain.
@@ -312,11 +314,13 @@ impl Domain {
                 );
             }
         }
+        let owned_count = owned.len();
         self.owned = owned;
         self.counters.busy += start.elapsed();
         self.counters.messages += 1;
         out.report(Report::Done {
             domain: self.index,
+            owned: owned_count,
             v2_max,
             a2_max,
             far,
@@ -417,7 +421,14 @@ const LIVENESS_CHECK: Duration = Duration::from_millis(200);
 /// What one step of the domains did, as the coordinator saw it.
 pub struct DomainStep {
     pub workers: Vec<WorkerCounters>,
+    /// The coordinator's own work: sending, combining the reports, routing far particles.
+    pub serial: Duration,
 }
+
+/// How often the coordinator looks at the balance, in steps.
+pub const REBALANCE_CHECK_STEPS: u64 = 100;
+/// The busiest domain may own this share more than the mean before the slabs are redrawn.
+pub const REBALANCE_IMBALANCE: f64 = 0.2;
 
 /// The coordinator's side: the mesh of domains, and the K small values it combines each step.
 pub struct Domains {
@@ -426,6 +437,16 @@ pub struct Domains {
     maxima: (f32, f32),
     /// Particles to forward with the next step, per domain.
     far: Vec<Vec<Particle>>,
+    /// How many particles each domain owned in the last step.
+    owned: Vec<usize>,
+    /// What a restart on new slabs needs.
+    world: Arc<World>,
+    grid: Grid,
+    config: BackendConfig,
+    /// Whether the slabs are redrawn when the load drifts ([`REBALANCE_IMBALANCE`]).
+    pub rebalancing: bool,
+    /// Times they were.
+    pub rebalances: u64,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -437,7 +458,8 @@ pub enum DomainsError {
 }
 
 impl Domains {
-    /// Cuts `particles` into `config.workers()` domains over `grid`'s columns and starts them.
+    /// Cuts `particles` into `config.domains()` domains over `grid`'s columns and starts them on
+    /// `config.workers()` threads.
     pub fn start(
         particles: &[Particle],
         world: Arc<World>,
@@ -448,7 +470,7 @@ impl Domains {
         for p in particles {
             per_column[grid.global_coords(p.position_m).0] += 1;
         }
-        let partition = Arc::new(Partition::balanced(&per_column, config.workers())?);
+        let partition = Arc::new(Partition::balanced(&per_column, config.domains())?);
         let mut local: Vec<Vec<Particle>> = vec![Vec::new(); partition.domains()];
         for p in particles {
             for d in partition.recipients(grid.global_coords(p.position_m).0) {
@@ -462,9 +484,9 @@ impl Domains {
             .collect();
         let mesh: Box<dyn Mesh<ToDomain, Report>> = match config.kind {
             BackendKind::ActixDomains => {
-                Box::new(ActixMesh::new(peers).map_err(DomainsError::Start)?)
+                Box::new(ActixMesh::new(peers, config.workers()).map_err(DomainsError::Start)?)
             }
-            _ => Box::new(ChannelMesh::new(peers).map_err(DomainsError::Start)?),
+            _ => Box::new(ChannelMesh::new(peers, config.workers()).map_err(DomainsError::Start)?),
         };
         let (v2_max, a2_max) = particles.iter().fold((0.0f32, 0.0f32), |(v, a), p| {
             (
@@ -474,9 +496,43 @@ impl Domains {
         });
         Ok(Self {
             far: vec![Vec::new(); mesh.peers()],
+            owned: vec![0; mesh.peers()],
             mesh,
             maxima: (v2_max, a2_max),
+            world,
+            grid: grid.clone(),
+            config: *config,
+            rebalancing: true,
+            rebalances: 0,
         })
+    }
+
+    /// Whether the busiest domain owns more than [`REBALANCE_IMBALANCE`] above the mean.
+    pub fn imbalanced(&self) -> bool {
+        let total: usize = self.owned.iter().sum();
+        let mean = total as f64 / self.owned.len().max(1) as f64;
+        let busiest = self.owned.iter().copied().max().unwrap_or(0) as f64;
+        busiest > (1.0 + REBALANCE_IMBALANCE) * mean
+    }
+
+    /// Redraws the slabs for the particles where they are now: gathers them and starts the
+    /// domains afresh. The results do not change (they never depend on the slabs), only who
+    /// computes what.
+    pub fn rebalance(&mut self) -> Result<(), BackendError> {
+        let particles = self.gather()?;
+        let fresh =
+            Self::start(&particles, self.world.clone(), &self.grid, &self.config).map_err(|e| {
+                BackendError::Lost {
+                    worker: 0,
+                    detail: format!("the domains could not restart on new slabs: {e}"),
+                }
+            })?;
+        *self = Self {
+            rebalancing: self.rebalancing,
+            rebalances: self.rebalances + 1,
+            ..fresh
+        };
+        Ok(())
     }
 
     /// The largest speed and acceleration, for the time step.
@@ -486,6 +542,15 @@ impl Domains {
 
     /// Runs one step with `dt_s` on every domain.
     pub fn step(&mut self, step: u64, dt_s: f32) -> Result<DomainStep, (Phase, BackendError)> {
+        let start = Instant::now();
+        let mut waited = Duration::ZERO;
+        if self.rebalancing
+            && step > 0
+            && step.is_multiple_of(REBALANCE_CHECK_STEPS)
+            && self.imbalanced()
+        {
+            self.rebalance().map_err(|e| (Phase::DensityPressure, e))?;
+        }
         let k = self.mesh.peers();
         for d in 0..k {
             let far = std::mem::take(&mut self.far[d]);
@@ -497,9 +562,13 @@ impl Domains {
         let mut maxima = (0.0f32, 0.0f32);
         let mut done = 0;
         while done < k {
-            match self.mesh.recv(LIVENESS_CHECK) {
+            let waiting = Instant::now();
+            let report = self.mesh.recv(LIVENESS_CHECK);
+            waited += waiting.elapsed();
+            match report {
                 Ok(Report::Done {
                     domain,
+                    owned,
                     v2_max,
                     a2_max,
                     far,
@@ -510,6 +579,7 @@ impl Domains {
                         self.far[to].push(p);
                     }
                     workers[domain] = counters;
+                    self.owned[domain] = owned;
                     done += 1;
                 }
                 Ok(Report::Failed { phase, failure, .. }) => return Err((phase, failure)),
@@ -518,7 +588,10 @@ impl Domains {
             }
         }
         self.maxima = maxima;
-        Ok(DomainStep { workers })
+        Ok(DomainStep {
+            workers,
+            serial: start.elapsed().saturating_sub(waited),
+        })
     }
 
     /// Every particle, in the order a whole-grid sort would leave them: by the cell each was
@@ -547,6 +620,7 @@ impl Domains {
 
     /// Test-only: makes a phase fail on every domain.
     pub fn inject_fault(&mut self, fault: FaultInjection) {
+        Arc::make_mut(&mut self.world).fault = Some(fault);
         for d in 0..self.mesh.peers() {
             let _ = self.mesh.send(d, ToDomain::Fault(fault));
         }

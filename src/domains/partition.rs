@@ -10,7 +10,7 @@ pub struct Partition {
 
 #[derive(Debug, thiserror::Error, PartialEq)]
 #[error(
-    "{domains} domains need at least {domains} columns of grid cells, one each, but the tank has {columns}; use at most {columns} workers"
+    "{domains} domains need at least {domains} columns of grid cells, one each, but the tank has {columns}; use at most {columns} domains (--domains, or --workers without it)"
 )]
 pub struct TooManyDomains {
     pub domains: usize,
@@ -104,7 +104,7 @@ mod test {
     #[test]
     fn more_domains_than_columns_are_refused() {
         let e = Partition::balanced(&[1, 2, 3], 4).unwrap_err();
-        assert!(e.to_string().contains("at most 3 workers"), "{e}");
+        assert!(e.to_string().contains("at most 3 domains"), "{e}");
     }
 
     #[test]

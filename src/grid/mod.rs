@@ -167,9 +167,11 @@ impl Grid {
         unsafe { dst.set_len(src.len()) };
         self.cursor = cursor;
         // A cell holds a handful of items, mostly in order already (the last step's): an
-        // insertion sort puts them in key order at about one comparison each.
+        // insertion sort puts them in key order at about one comparison each, and `placed` sees
+        // them while they are in cache.
         for c in 0..self.cell_count() {
-            let cell = &mut dst[self.cell_start[c] as usize..self.cell_start[c + 1] as usize];
+            let range = self.cell_start[c] as usize..self.cell_start[c + 1] as usize;
+            let cell = &mut dst[range.clone()];
             for i in 1..cell.len() {
                 let mut j = i;
                 while j > 0 && key(&cell[j - 1]) > key(&cell[j]) {
@@ -177,9 +179,9 @@ impl Grid {
                     j -= 1;
                 }
             }
-        }
-        for (i, item) in dst.iter().enumerate() {
-            placed(i, item);
+            for (i, item) in range.zip(cell.iter()) {
+                placed(i, item);
+            }
         }
     }
 

@@ -2,9 +2,9 @@
 //!
 //! Format version 2, little-endian: magic `SPH2DCK\0`; version (u32); header length (u32); the
 //! header, JSON (the run's specification and its output schedule); steps (u64); simulated time in
-//! s (f64); the last dt in s (f32); particle count (u64); the particles **in the snapshot's
-//! order** (the order fixes the order of every neighbour sum, so it is part of the state), as
-//! `state` records; and a CRC-32 of everything before it. A truncated, corrupt or foreign file
+//! s (f64); the last dt in s (f32); particle count (u64); the particles in the snapshot's order
+//! (what the outputs saw; cells order their particles by id, so any order continues to the same
+//! bits), as `state` records; and a CRC-32 of everything before it. A truncated, corrupt or foreign file
 //! fails one of these checks and is refused whole.
 
 use super::state::{RECORD_BYTES, decode, encode};

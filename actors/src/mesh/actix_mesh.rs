@@ -1,6 +1,7 @@
-//! The mesh on actix: one actor per `Arbiter` (a thread with its own event loop), each holding
-//! its peers' addresses, so a peer's message goes straight to the other's mailbox. The caller is
-//! outside the actor system: it sends with `Addr::do_send` and hears reports on a channel.
+//! The mesh on actix: an actor per peer, peer `d` on `Arbiter` `d mod threads` (a thread with its
+//! own event loop, which serves all its actors), each holding its peers' addresses, so a peer's
+//! message goes straight to the other's mailbox. The caller is outside the actor system: it sends
+//! with `Addr::do_send` and hears reports on a channel.
 
 use super::{Mesh, Outbox, Peer, Silence, deliver};
 use actix::prelude::*;
@@ -59,21 +60,23 @@ pub struct ActixMesh<P: Peer> {
 }
 
 impl<P: Peer> ActixMesh<P> {
-    /// Starts an actix system on its own thread with one arbiter per peer.
-    pub fn new(peers: Vec<P>) -> std::io::Result<Self> {
+    /// Starts an actix system on its own thread with `threads` arbiters (at most one per peer).
+    pub fn new(peers: Vec<P>, threads: usize) -> std::io::Result<Self> {
+        let t = threads.clamp(1, peers.len().max(1));
         let (report_tx, reports) = unbounded();
         let (tx, rx) = std::sync::mpsc::channel();
         let thread = std::thread::Builder::new()
             .name("sph2d-actix-mesh".into())
             .spawn(move || {
                 let system = System::new();
-                let arbiters: Vec<Arbiter> = peers.iter().map(|_| Arbiter::new()).collect();
+                let arbiters: Vec<Arbiter> = (0..t).map(|_| Arbiter::new()).collect();
                 let addresses: Vec<Addr<PeerActor<P>>> = system.block_on(async {
                     peers
                         .into_iter()
-                        .zip(&arbiters)
-                        .map(|(peer, arbiter)| {
+                        .enumerate()
+                        .map(|(d, peer)| {
                             let reports = report_tx.clone();
+                            let arbiter = &arbiters[d % t];
                             PeerActor::start_in_arbiter(&arbiter.handle(), move |_| PeerActor {
                                 peer,
                                 peers: Vec::new(),

@@ -55,12 +55,16 @@ fn passes_the_token_and_reports_a_panic(mesh: Box<dyn Mesh<u64, Result<u64, Stri
 
 #[test]
 fn channel_mesh() {
-    passes_the_token_and_reports_a_panic(Box::new(ChannelMesh::new(ring(5)).unwrap()));
+    for threads in [5, 2, 1] {
+        passes_the_token_and_reports_a_panic(Box::new(ChannelMesh::new(ring(5), threads).unwrap()));
+    }
 }
 
 #[test]
 fn actix_mesh() {
-    passes_the_token_and_reports_a_panic(Box::new(ActixMesh::new(ring(5)).unwrap()));
+    for threads in [5, 2, 1] {
+        passes_the_token_and_reports_a_panic(Box::new(ActixMesh::new(ring(5), threads).unwrap()));
+    }
 }
 
 #[test]
@@ -75,7 +79,7 @@ fn dropping_a_mesh_joins_its_threads() {
             .unwrap()
     };
     // Other tests run beside this one: count only what this mesh adds and leaves.
-    let mesh = ChannelMesh::new(ring(6)).unwrap();
+    let mesh = ChannelMesh::new(ring(6), 6).unwrap();
     let with = threads();
     drop(mesh);
     assert!(threads() + 6 <= with + 2, "the peer threads ended");
