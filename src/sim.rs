@@ -44,7 +44,7 @@ enum Engine {
     /// Domains that keep their particles; `view` is the particles gathered for the outputs since
     /// the last step, if one asked.
     Domains {
-        domains: Domains,
+        domains: Box<Domains>,
         view: std::cell::OnceCell<Vec<Particle>>,
     },
 }
@@ -83,7 +83,7 @@ impl Simulation {
                     crate::domains::DomainsError::Start(io) => StartError::Threads(io),
                 })?;
             Engine::Domains {
-                domains,
+                domains: Box::new(domains),
                 view: std::cell::OnceCell::new(),
             }
         } else {
