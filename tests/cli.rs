@@ -80,7 +80,15 @@ fn a_run_writes_run_json_and_a_series_of_at_least_200_rows() {
 fn every_backend_writes_the_same_series() {
     let dir = tempfile::tempdir().unwrap();
     let mut series = Vec::new();
-    for backend in ["seq", "rayon", "actix", "channels"] {
+    for backend in [
+        "seq",
+        "rayon",
+        "actix",
+        "actix-sync",
+        "channels",
+        "channels-domains",
+        "actix-domains",
+    ] {
         let out = dir.path().join(backend);
         let o = sph2d(&[
             "run",
