@@ -15,6 +15,7 @@
 #![forbid(unsafe_code)]
 
 mod actix_pool;
+mod actix_system;
 mod channel_pool;
 pub mod mesh;
 mod unwind;

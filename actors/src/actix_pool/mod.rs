@@ -209,59 +209,43 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> ActixPool<T, S, E>
         let workers = workers.max(1);
         let sync_threads = (placement == Placement::SyncArbiter).then(|| std::sync::Arc::new(()));
         let alive = sync_threads.clone().unwrap_or_default();
-        let (tx, rx) = std::sync::mpsc::channel();
-        let thread = std::thread::Builder::new()
-            .name("sph2d-actix".into())
-            .spawn(move || {
-                let system = System::new();
-                let arbiters: Vec<Arbiter> = match placement {
-                    Placement::Arbiters => (0..workers).map(|_| Arbiter::new()).collect(),
-                    Placement::SyncArbiter => Vec::new(),
-                };
-                let coordinator = system.block_on(async {
-                    let targets = match placement {
-                        Placement::Arbiters => Workers::Arbiters(
-                            arbiters
-                                .iter()
-                                .enumerate()
-                                .map(|(index, arbiter)| {
-                                    let work = work.clone();
-                                    Worker::start_in_arbiter(&arbiter.handle(), move |_| Worker {
-                                        index,
-                                        work,
-                                    })
+        let arbiters = match placement {
+            Placement::Arbiters => workers,
+            Placement::SyncArbiter => 0,
+        };
+        let (coordinator, system, thread) =
+            crate::actix_system::spawn("sph2d-actix", arbiters, move |arbiters| {
+                let targets = match placement {
+                    Placement::Arbiters => Workers::Arbiters(
+                        arbiters
+                            .iter()
+                            .enumerate()
+                            .map(|(index, arbiter)| {
+                                let work = work.clone();
+                                Worker::start_in_arbiter(&arbiter.handle(), move |_| Worker {
+                                    index,
+                                    work,
                                 })
-                                .collect(),
-                        ),
-                        Placement::SyncArbiter => {
-                            let next = std::sync::atomic::AtomicUsize::new(0);
-                            Workers::Sync(SyncArbiter::start(workers, move || SyncWorker {
-                                index: next.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
-                                work: work.clone(),
-                                _alive: alive.clone(),
-                            }))
-                        }
-                    };
-                    Coordinator {
-                        workers: targets,
-                        count: workers,
-                        share,
-                        phases: 0,
+                            })
+                            .collect(),
+                    ),
+                    Placement::SyncArbiter => {
+                        let next = std::sync::atomic::AtomicUsize::new(0);
+                        Workers::Sync(SyncArbiter::start(workers, move || SyncWorker {
+                            index: next.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+                            work: work.clone(),
+                            _alive: alive.clone(),
+                        }))
                     }
-                    .start()
-                });
-                let _ = tx.send((coordinator, System::current()));
-                let _ = system.run();
-                for arbiter in &arbiters {
-                    arbiter.stop();
+                };
+                Coordinator {
+                    workers: targets,
+                    count: workers,
+                    share,
+                    phases: 0,
                 }
-                for arbiter in arbiters {
-                    let _ = arbiter.join();
-                }
+                .start()
             })?;
-        let (coordinator, system) = rx
-            .recv()
-            .map_err(|_| std::io::Error::other("the actix system thread did not start"))?;
         Ok(Self {
             coordinator,
             system,

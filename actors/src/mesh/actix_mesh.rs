@@ -64,42 +64,25 @@ impl<P: Peer> ActixMesh<P> {
     pub fn new(peers: Vec<P>, threads: usize) -> std::io::Result<Self> {
         let t = threads.clamp(1, peers.len().max(1));
         let (report_tx, reports) = unbounded();
-        let (tx, rx) = std::sync::mpsc::channel();
-        let thread = std::thread::Builder::new()
-            .name("sph2d-actix-mesh".into())
-            .spawn(move || {
-                let system = System::new();
-                let arbiters: Vec<Arbiter> = (0..t).map(|_| Arbiter::new()).collect();
-                let addresses: Vec<Addr<PeerActor<P>>> = system.block_on(async {
-                    peers
-                        .into_iter()
-                        .enumerate()
-                        .map(|(d, peer)| {
-                            let reports = report_tx.clone();
-                            let arbiter = &arbiters[d % t];
-                            PeerActor::start_in_arbiter(&arbiter.handle(), move |_| PeerActor {
-                                peer,
-                                peers: Vec::new(),
-                                reports,
-                            })
+        let (addresses, system, thread) =
+            crate::actix_system::spawn("sph2d-actix-mesh", t, move |arbiters| {
+                let addresses: Vec<Addr<PeerActor<P>>> = peers
+                    .into_iter()
+                    .enumerate()
+                    .map(|(d, peer)| {
+                        let reports = report_tx.clone();
+                        PeerActor::start_in_arbiter(&arbiters[d % t].handle(), move |_| PeerActor {
+                            peer,
+                            peers: Vec::new(),
+                            reports,
                         })
-                        .collect()
-                });
+                    })
+                    .collect();
                 for a in &addresses {
                     a.do_send(Envelope::Wire(addresses.clone()));
                 }
-                let _ = tx.send((addresses, System::current()));
-                let _ = system.run();
-                for arbiter in &arbiters {
-                    arbiter.stop();
-                }
-                for arbiter in arbiters {
-                    let _ = arbiter.join();
-                }
+                addresses
             })?;
-        let (addresses, system) = rx
-            .recv()
-            .map_err(|_| std::io::Error::other("the actix system thread did not start"))?;
         Ok(Self {
             addresses,
             reports,
