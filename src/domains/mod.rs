@@ -99,10 +99,9 @@ pub struct Domain {
     columns: Range<usize>,
     snapshot: Snapshot,
     scratch: Vec<Particle>,
-    /// The particles this domain owns, after the last step, in the local order.
-    owned: Vec<Particle>,
-    /// The whole grid's cell of each owned particle at the last sort.
-    keys: Vec<u32>,
+    /// A phase's results, at the local indices: after a step, the owned particles' new values
+    /// at the indices of the owned bands of `snapshot` (which still holds them as sorted).
+    results: Vec<Particle>,
     /// What this domain keeps for the next step's local set.
     staying: Vec<Particle>,
     exchange: [Option<Vec<Particle>>; 2],
@@ -130,8 +129,7 @@ impl Domain {
             columns,
             snapshot: Snapshot::new(Vec::new(), window),
             scratch: Vec::new(),
-            owned: Vec::new(),
-            keys: Vec::new(),
+            results: Vec::new(),
             staying: local,
             // The first local set is given whole: no exchange to wait for.
             exchange: [Some(Vec::new()), Some(Vec::new())],
@@ -171,26 +169,45 @@ impl Domain {
             .collect()
     }
 
-    /// Runs `phase` on the owned particles, band by band, into `out` (in the local order).
+    /// Runs `phase` on the owned particles, band by band, writing each one's result at its own
+    /// index of `out` (sized to the local set; the halo's entries are left as they were).
     fn run(&self, phase: Phase, ctx: StepContext, out: &mut Vec<Particle>) -> Result<(), Report> {
-        let bands = self.bands(self.columns.clone());
-        out.resize(bands.iter().map(|b| b.len()).sum(), Particle::default());
-        let mut at = 0;
-        for band in bands {
-            let slice = &mut out[at..at + band.len()];
-            crate::solver::run_phase(phase, slice, band.start, &self.snapshot, &self.world, ctx)
-                .map_err(|error| Report::Failed {
-                    step: ctx.step,
-                    phase,
-                    failure: BackendError::Failed {
-                        worker: self.index,
-                        batch: self.index,
-                        error,
-                    },
-                })?;
-            at += band.len();
+        out.resize(self.snapshot.particles.len(), Particle::default());
+        for band in self.bands(self.columns.clone()) {
+            let first = band.start;
+            crate::solver::run_phase(
+                phase,
+                &mut out[band],
+                first,
+                &self.snapshot,
+                &self.world,
+                ctx,
+            )
+            .map_err(|error| Report::Failed {
+                step: ctx.step,
+                phase,
+                failure: BackendError::Failed {
+                    worker: self.index,
+                    batch: self.index,
+                    error,
+                },
+            })?;
         }
         Ok(())
+    }
+
+    /// The local indices of the halo: the columns just outside the slab.
+    fn halo(&self) -> Vec<Range<usize>> {
+        let mut bands = Vec::new();
+        if self.has(Side::Left) {
+            let c = self.columns.start - 1;
+            bands.extend(self.bands(c..c + 1));
+        }
+        if self.has(Side::Right) {
+            let c = self.columns.end;
+            bands.extend(self.bands(c..c + 1));
+        }
+        bands
     }
 
     /// The sort and the density phase; then the pressures for the neighbours.
@@ -208,15 +225,14 @@ impl Domain {
         self.snapshot.particles = local;
         self.snapshot.sort(&mut self.scratch, |_| {});
         let ctx = StepContext { step, dt_s };
-        let mut values = std::mem::take(&mut self.scratch);
-        self.run(Phase::DensityPressure, ctx, &mut values)?;
-        let mut at = 0;
-        for band in self.bands(self.columns.clone()) {
-            let n = band.len();
-            self.snapshot.particles[band].copy_from_slice(&values[at..at + n]);
-            at += n;
+        // The owned particles' new densities, beside the halo as it came: the next snapshot.
+        let mut next = std::mem::take(&mut self.results);
+        self.run(Phase::DensityPressure, ctx, &mut next)?;
+        for band in self.halo() {
+            next[band.clone()].copy_from_slice(&self.snapshot.particles[band]);
         }
-        self.scratch = values;
+        std::mem::swap(&mut self.snapshot.particles, &mut next);
+        self.results = next;
         for side in [Side::Left, Side::Right] {
             if self.has(side) {
                 let column = match side {
@@ -277,23 +293,26 @@ impl Domain {
             }
         }
         self.snapshot.refresh_pressure();
-        let mut owned = std::mem::take(&mut self.owned);
-        self.run(Phase::ForcesIntegration, ctx, &mut owned)?;
+        let mut results = std::mem::take(&mut self.results);
+        self.run(Phase::ForcesIntegration, ctx, &mut results)?;
+        let owned_bands = self.bands(self.columns.clone());
         let grid = &self.snapshot.grid;
-        self.keys.clear();
-        for band in self.bands(self.columns.clone()) {
-            let particles = &self.snapshot.particles[band];
-            self.keys
-                .extend(particles.iter().map(|p| grid.global_cell(p.position_m)));
-        }
-        // Each particle goes to every domain that needs it, by its new column.
+        // Each particle goes to every domain that needs it, by its new column: most stay well
+        // inside the slab, needed here only.
+        let inside = self.columns.start + 1..self.columns.end.saturating_sub(1);
         let (mut v2_max, mut a2_max) = (0.0f32, 0.0f32);
         let mut sends: [Vec<Particle>; 2] = [Vec::new(), Vec::new()];
         let mut far = Vec::new();
-        for p in &owned {
+        let mut owned_count = 0;
+        for p in owned_bands.into_iter().flat_map(|b| &results[b]) {
+            owned_count += 1;
             v2_max = v2_max.max(p.velocity_m_s.length_squared());
             a2_max = a2_max.max(p.acceleration_m_s2.length_squared());
             let column = grid.global_coords(p.position_m).0;
+            if inside.contains(&column) {
+                self.staying.push(*p);
+                continue;
+            }
             for d in self.partition.recipients(column) {
                 match d {
                     d if d == self.index => self.staying.push(*p),
@@ -314,8 +333,7 @@ impl Domain {
                 );
             }
         }
-        let owned_count = owned.len();
-        self.owned = owned;
+        self.results = results;
         self.counters.busy += start.elapsed();
         self.counters.messages += 1;
         out.report(Report::Done {
@@ -377,10 +395,21 @@ impl Peer for Domain {
             ToDomain::Exchange(side, particles) => self.exchange[side as usize] = Some(particles),
             ToDomain::Pressure(side, values) => self.pressure[side as usize] = Some(values),
             ToDomain::Gather => {
-                let particles = self.keys.iter().copied().zip(self.owned.iter().copied());
+                // Each owned particle with the whole grid's cell it was sorted into.
+                let grid = &self.snapshot.grid;
+                let particles = self
+                    .bands(self.columns.clone())
+                    .into_iter()
+                    .flatten()
+                    .filter(|&i| i < self.results.len())
+                    .map(|i| {
+                        let cell = grid.global_cell(self.snapshot.particles[i].position_m);
+                        (cell, self.results[i])
+                    })
+                    .collect();
                 out.report(Report::Gathered {
                     domain: self.index,
-                    particles: particles.collect(),
+                    particles,
                 });
                 return;
             }
