@@ -369,6 +369,17 @@ fn print_summary(runner: &Runner, s: &RunSummary) {
     );
     let c = sim.counters();
     let per_step = |d: std::time::Duration| d.as_secs_f64() * 1e6 / c.steps.max(1) as f64;
+    if b.kind.is_domains() {
+        // The domains' counters hold the whole step in the density phase (crate::sim).
+        println!(
+            "per step: coordinator {:.1} µs; the domains' step {:.1} µs ({:.1} µs computing on the critical path, {:.1} µs overhead)",
+            per_step(c.grid),
+            per_step(c.density.wall),
+            per_step(c.density.busy_max),
+            per_step(c.density.overhead()),
+        );
+        return;
+    }
     println!(
         "per step: grid and dt {:.1} µs; density {:.1} µs ({:.1} µs computing on the critical path, {:.1} µs overhead); forces {:.1} µs ({:.1} µs computing, {:.1} µs overhead)",
         per_step(c.grid),
