@@ -5,6 +5,7 @@ use super::{BenchArgs, CliError};
 use crate::backend::BackendKind;
 use crate::bench::{self, Measurement, Row, us_per_step};
 use crate::io::paths::{self, Claim};
+use crate::runner::RunError;
 use crate::scenario::{self, Resolution, ScenarioKind, Setup};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
@@ -148,7 +149,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         print!("{}", breakdown(&rows));
     }
     if let Some(path) = &args.csv {
-        bench::write_csv(path, &rows).map_err(|source| CliError::Write {
+        bench::write_csv(path, &rows).map_err(|source| RunError::Write {
             path: path.clone(),
             source,
         })?;

@@ -12,7 +12,6 @@ pub use args::{
 use crate::config::{ConfigError, FromConfig};
 use crate::runner::RunError;
 use clap::Parser;
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// How a command failed, which decides the exit status: 2 for bad input (nothing was changed),
@@ -41,20 +40,6 @@ pub enum CliError {
     Plot(#[from] crate::plot::PlotError),
     #[error(transparent)]
     Bench(#[from] crate::bench::BenchError),
-    /// An output that cannot be written, found before anything was done.
-    #[error("cannot write {path}: {source}")]
-    Unwritable {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    /// An output that could not be written at the end.
-    #[error("cannot write {path}: {source}")]
-    Write {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
     #[error("the run stopped at {0}")]
     Step(#[source] crate::sim::StepError),
     /// SIGINT, SIGTERM or SIGHUP: after writing what the run produced.
@@ -81,7 +66,6 @@ impl CliError {
             CliError::RunFromConfig(e) if !e.source.is_refusal() => 1,
             CliError::Plot(crate::plot::PlotError::Draw { .. })
             | CliError::Bench(_)
-            | CliError::Write { .. }
             | CliError::Step(_) => 1,
             CliError::Interrupted { number, .. } => (128 + number) as u8,
             _ => 2,
@@ -137,8 +121,11 @@ fn plot_front(args: &PlotFrontArgs) -> Result<(), CliError> {
 
 /// Refuses an output file that cannot be created, naming it (not a temporary file).
 fn check_writable(path: &std::path::Path) -> Result<(), CliError> {
-    crate::io::check_writable(path).map_err(|source| CliError::Unwritable {
-        path: path.to_owned(),
-        source,
+    crate::io::check_writable(path).map_err(|source| {
+        RunError::Unwritable {
+            path: path.to_owned(),
+            source,
+        }
+        .into()
     })
 }

@@ -253,7 +253,7 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
     let trace = match &trace_path {
         Some(path) => {
             Some(
-                crate::io::trace::Trace::start(path).map_err(|source| CliError::Write {
+                crate::io::trace::Trace::start(path).map_err(|source| RunError::Write {
                     path: path.clone(),
                     source,
                 })?,
@@ -263,7 +263,7 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
     };
     let result = drive(runner, args.quiet);
     if let (Some(trace), Some(path)) = (trace, &trace_path) {
-        trace.finish().map_err(|source| CliError::Write {
+        trace.finish().map_err(|source| RunError::Write {
             path: path.clone(),
             source,
         })?;
@@ -424,9 +424,12 @@ pub fn render(args: &RenderArgs) -> Result<(), CliError> {
         Err(e) => return Err(e.into()),
     };
     let picture = crate::render::draw(&particles, &setup.world, time_s, args.color);
-    crate::render::write_png(&picture, &args.output).map_err(|source| CliError::Write {
-        path: args.output.clone(),
-        source,
+    crate::render::write_png(&picture, &args.output).map_err(|source| {
+        RunError::Write {
+            path: args.output.clone(),
+            source,
+        }
+        .into()
     })
 }
 
