@@ -1,13 +1,9 @@
 //! The `sph2d` command as a user meets it: outputs, bad input, Ctrl-C.
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
-fn sph2d(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_sph2d"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use common::sph2d;
+use std::path::Path;
+use std::process::Command;
 
 fn files_in(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir)
@@ -137,6 +133,14 @@ fn bad_input_is_refused_with_one_line_and_status_2() {
         vec!["run", "--workers", "0"],
         vec!["run", "--batches", "0"],
         vec!["run", "--batches", "100000000"],
+        vec!["run", "--backend", "channels-domains", "--domains", "0"],
+        vec![
+            "run",
+            "--backend",
+            "channels-domains",
+            "--domains",
+            "100000",
+        ],
         vec!["run", "--scenario", "tsunami"],
         vec!["run", "--backend", "mpi"],
         vec!["run", "--save-state", missing.to_str().unwrap()],

@@ -5,6 +5,32 @@ use sph2d::backend::{BackendConfig, BackendKind, SnapshotMode};
 use sph2d::diagnostics::Diagnostics;
 use sph2d::scenario::{self, Resolution, ScenarioKind, Setup};
 use sph2d::sim::Simulation;
+use std::path::Path;
+use std::process::{Command, Output};
+
+/// Runs the `sph2d` binary in `cwd`.
+pub fn sph2d_in(cwd: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sph2d"))
+        .current_dir(cwd)
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// Runs the `sph2d` binary.
+pub fn sph2d(args: &[&str]) -> Output {
+    sph2d_in(Path::new("."), args)
+}
+
+/// Runs the `sph2d` binary, which must succeed.
+pub fn ok(args: &[&str]) {
+    let o = sph2d(args);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
 
 pub fn setup(kind: ScenarioKind, particles: u64) -> Setup {
     scenario::build(kind, Resolution::Particles(particles), kind.physics()).unwrap()

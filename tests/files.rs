@@ -1,29 +1,11 @@
 //! A user's files are safe: a run owns its folder, nothing refused or resumed damages an earlier
 //! run, colliding outputs are refused before anything runs, and run.json says how a run ended.
+mod common;
+
+use common::{ok, sph2d, sph2d_in};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn sph2d_in(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_sph2d"))
-        .current_dir(cwd)
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn sph2d(args: &[&str]) -> Output {
-    sph2d_in(Path::new("."), args)
-}
-
-fn ok(args: &[&str]) {
-    let o = sph2d(args);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-}
+use std::process::Command;
 
 /// Exit status 2 with `needle` in the one-line message.
 fn refused(args: &[&str], needle: &str) -> String {

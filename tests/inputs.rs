@@ -1,13 +1,8 @@
 //! Inputs that used to hang, exhaust memory or run to a meaningless end are refused, or said.
-use std::process::{Command, Output};
-use std::time::{Duration, Instant};
+mod common;
 
-fn sph2d(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_sph2d"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use common::sph2d;
+use std::time::{Duration, Instant};
 
 /// Exit status 2 within a few seconds, with `needle` in its one-line message.
 fn refused(args: &[&str], needle: &str) {

@@ -1,22 +1,8 @@
 //! Pictures, files for other tools, configs and checkpoints, as a user meets them.
+mod common;
+
+use common::{ok, sph2d};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn sph2d(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_sph2d"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn ok(args: &[&str]) {
-    let o = sph2d(args);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-}
 
 fn files(dir: &Path, ext: &str) -> Vec<std::path::PathBuf> {
     let mut v: Vec<_> = std::fs::read_dir(dir)

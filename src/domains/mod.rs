@@ -80,7 +80,6 @@ pub enum Report {
         particles: Vec<(u32, Particle)>,
     },
     Failed {
-        step: u64,
         phase: Phase,
         failure: BackendError,
     },
@@ -184,7 +183,6 @@ impl Domain {
                 ctx,
             )
             .map_err(|error| Report::Failed {
-                step: ctx.step,
                 phase,
                 failure: BackendError::Failed {
                     worker: self.index,
@@ -281,12 +279,12 @@ impl Domain {
                 .flatten()
                 .collect();
             if halo.len() != values.len() {
-                return Err(self.lost(ctx, side, "its halo values do not match its halo"));
+                return Err(self.lost(side, "its halo values do not match its halo"));
             }
             for (i, (id, density, pressure)) in halo.into_iter().zip(values) {
                 let p = &mut self.snapshot.particles[i];
                 if p.id != id {
-                    return Err(self.lost(ctx, side, "its halo values are for other particles"));
+                    return Err(self.lost(side, "its halo values are for other particles"));
                 }
                 p.density_kg_m3 = density;
                 p.pressure_pa = pressure;
@@ -347,9 +345,8 @@ impl Domain {
         Ok(())
     }
 
-    fn lost(&self, ctx: StepContext, side: Side, what: &str) -> Report {
+    fn lost(&self, side: Side, what: &str) -> Report {
         Report::Failed {
-            step: ctx.step,
             phase: Phase::DensityPressure,
             failure: BackendError::Lost {
                 worker: self.neighbour(side),
@@ -425,15 +422,11 @@ impl Peer for Domain {
     }
 
     fn panicked(&self, message: String) -> Report {
-        let (step, phase) = match self.stage {
-            Stage::AwaitPressure(ctx) => (ctx.step, Phase::ForcesIntegration),
-            Stage::AwaitStep => (
-                self.step.as_ref().map_or(0, |s| s.0),
-                Phase::DensityPressure,
-            ),
+        let phase = match self.stage {
+            Stage::AwaitPressure(_) => Phase::ForcesIntegration,
+            Stage::AwaitStep => Phase::DensityPressure,
         };
         Report::Failed {
-            step,
             phase,
             failure: BackendError::Panicked {
                 worker: self.index,
