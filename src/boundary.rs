@@ -7,7 +7,7 @@ use crate::grid::Grid;
 use crate::lanes::Column;
 use glam::Vec2;
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Boundary {
     /// Sorted by `grid`'s cells.
     pub positions_m: Vec<Vec2>,
@@ -21,7 +21,7 @@ pub struct Boundary {
 }
 
 /// The x and y columns of a set of points.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Coordinates {
     pub x_m: Column,
     pub y_m: Column,

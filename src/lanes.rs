@@ -23,7 +23,7 @@ const FAR_M: f32 = 1.0e15;
 
 /// One field of every particle, in the snapshot's order, followed by [`LANES`] padding entries, so
 /// that the eight values from any particle's index load as one vector.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Column(Vec<f32>);
 
 impl Column {

@@ -4,7 +4,7 @@ use glam::Vec2;
 ///
 /// `Copy` and plain data, so a batch moves as one allocation and a snapshot copies with `memcpy`.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Particle {
     pub position_m: Vec2,
     pub velocity_m_s: Vec2,

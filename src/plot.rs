@@ -130,6 +130,7 @@ pub fn plot_bench(rows: &[Row], path: &Path) -> Result<(), PlotError> {
         (BackendKind::Channels, SnapshotMode::Copy) => RGBColor(86, 180, 233),
         (BackendKind::ChannelsDomains, _) => RGBColor(0, 90, 60),
         (BackendKind::ActixDomains, _) => RGBColor(140, 50, 0),
+        (BackendKind::Mpi, _) => RGBColor(90, 60, 160),
     };
     let label = |kind: BackendKind, snapshot: SnapshotMode| match (kind, snapshot) {
         (BackendKind::Seq | BackendKind::Rayon, _) | (_, SnapshotMode::Arc) => {

@@ -55,7 +55,7 @@ pub enum StartError {
     #[error("cannot start the backend's threads: {0}")]
     Threads(#[from] std::io::Error),
     #[error(transparent)]
-    Domains(#[from] crate::domains::partition::TooManyDomains),
+    Domains(#[from] crate::domains::DomainsError),
 }
 
 impl Simulation {
@@ -77,11 +77,7 @@ impl Simulation {
         let world = Arc::new(setup.world.clone());
         let grid = world.boundary.grid.clone();
         let engine = if config.kind.is_domains() {
-            let domains =
-                Domains::start(&particles, world.clone(), &grid, config).map_err(|e| match e {
-                    crate::domains::DomainsError::Partition(p) => StartError::Domains(p),
-                    crate::domains::DomainsError::Start(io) => StartError::Threads(io),
-                })?;
+            let domains = Domains::start(&particles, world.clone(), &grid, config)?;
             Engine::Domains {
                 domains: Box::new(domains),
                 view: std::cell::OnceCell::new(),

@@ -4,7 +4,7 @@
 use std::time::Duration;
 
 /// One worker's share of one phase, or of a phase over a run.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct WorkerCounters {
     /// Inside the phase function.
     pub busy: Duration,

@@ -66,7 +66,7 @@ pub struct Gathered<T> {
 }
 
 /// Why a phase did not complete. Always names the worker.
-#[derive(Debug, thiserror::Error, PartialEq)]
+#[derive(Debug, thiserror::Error, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Failure<E> {
     #[error("worker {worker} failed on batch {batch}: {error}")]
     Failed {

@@ -34,6 +34,9 @@ pub enum BackendKind {
     ChannelsDomains,
     /// The same domains as actix actors, one per `Arbiter`, holding each other's addresses.
     ActixDomains,
+    /// The same domains over MPI, one per rank (`mpirun -np K`); needs a build with
+    /// `--features mpi`.
+    Mpi,
 }
 
 impl BackendKind {
@@ -46,6 +49,7 @@ impl BackendKind {
             BackendKind::Channels => "channels",
             BackendKind::ChannelsDomains => "channels-domains",
             BackendKind::ActixDomains => "actix-domains",
+            BackendKind::Mpi => "mpi",
         }
     }
 
@@ -53,7 +57,7 @@ impl BackendKind {
     pub fn is_domains(self) -> bool {
         matches!(
             self,
-            BackendKind::ChannelsDomains | BackendKind::ActixDomains
+            BackendKind::ChannelsDomains | BackendKind::ActixDomains | BackendKind::Mpi
         )
     }
 }
@@ -106,14 +110,19 @@ impl BackendConfig {
         }
     }
 
-    /// Domain actors (one per worker unless `--domains` says otherwise).
+    /// Domain actors (one per worker unless `--domains` says otherwise; over MPI one per rank).
     pub fn domains(&self) -> usize {
-        self.domains.unwrap_or(self.workers()).max(1)
+        match self.kind {
+            BackendKind::Mpi => mpi_ranks(),
+            _ => self.domains.unwrap_or(self.workers()).max(1),
+        }
     }
 
+    /// Threads (over MPI: ranks, one thread each).
     pub fn workers(&self) -> usize {
         match self.kind {
             BackendKind::Seq => 1,
+            BackendKind::Mpi => mpi_ranks(),
             _ => self.workers.max(1),
         }
     }
@@ -146,6 +155,14 @@ impl BackendConfig {
             _ => Box::new(ActorBackend::new(self)?),
         })
     }
+}
+
+/// Ranks in this MPI job: 1 without `mpirun`, or in a build without the `mpi` feature.
+pub fn mpi_ranks() -> usize {
+    #[cfg(feature = "mpi")]
+    return actors::mesh::mpi_mesh::ranks();
+    #[cfg(not(feature = "mpi"))]
+    1
 }
 
 /// Everything one phase reads: the message's shared part.

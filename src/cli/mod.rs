@@ -74,9 +74,23 @@ impl CliError {
 }
 
 pub fn main() -> ExitCode {
+    // Under `mpirun`, rank 0 runs the command line and the other ranks serve its domains.
+    #[cfg(feature = "mpi")]
+    if let Some(job) = actors::mesh::mpi_mesh::join() {
+        return crate::domains::mpi::run_rank(job, command_line);
+    }
+    command_line()
+}
+
+/// Parses the command line, runs the command, and reports how it went.
+fn command_line() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
-        Err(e) => e.exit(),
+        // Returned, not exited: under MPI, rank 0 still has to end the job.
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+        }
     };
     let result = match cli.command.unwrap_or_default() {
         Command::Run(args) => run::run(&args),

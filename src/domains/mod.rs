@@ -23,6 +23,8 @@
 //! handler, so it runs on either mesh runtime, threads with crossbeam-channel mailboxes or actix
 //! actors holding each other's addresses.
 
+#[cfg(feature = "mpi")]
+pub mod mpi;
 pub mod partition;
 
 use crate::backend::{BackendConfig, BackendError, BackendKind};
@@ -32,12 +34,13 @@ use crate::solver::{FaultInjection, Phase, Snapshot, StepContext, World};
 use crate::stats::WorkerCounters;
 use actors::mesh::{ActixMesh, ChannelMesh, Mesh, Outbox, Peer, Silence};
 use partition::Partition;
+use serde::{Deserialize, Serialize};
 use std::ops::Range;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// Which neighbour a message comes from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Side {
     Left = 0,
     Right = 1,
@@ -46,6 +49,7 @@ pub enum Side {
 /// The new density and pressure of one particle, for a neighbour's halo.
 pub type PressureValue = (u32, f32, f32);
 
+#[derive(Serialize, Deserialize)]
 pub enum ToDomain {
     /// Run step `step` with `dt_s`; `far` are particles forwarded from beyond the neighbours.
     Step {
@@ -63,6 +67,7 @@ pub enum ToDomain {
     Fault(FaultInjection),
 }
 
+#[derive(Serialize, Deserialize)]
 pub enum Report {
     Done {
         domain: usize,
@@ -110,7 +115,19 @@ pub struct Domain {
     counters: WorkerCounters,
 }
 
-impl Domain {
+/// What a domain starts from: all a transport sends to start one elsewhere.
+#[derive(Serialize, Deserialize)]
+pub struct DomainSeed {
+    index: usize,
+    partition: Arc<Partition>,
+    world: Arc<World>,
+    /// The domain's window of the grid: its slab and a column each side.
+    window: Grid,
+    /// Its particles and its halo's.
+    local: Vec<Particle>,
+}
+
+impl DomainSeed {
     fn new(
         index: usize,
         partition: Arc<Partition>,
@@ -121,6 +138,26 @@ impl Domain {
         let columns = partition.range(index);
         let first = columns.start.saturating_sub(1);
         let window = grid.window(first, columns.end + 1 - first);
+        Self {
+            index,
+            partition,
+            world,
+            window,
+            local,
+        }
+    }
+}
+
+impl From<DomainSeed> for Domain {
+    fn from(seed: DomainSeed) -> Self {
+        let DomainSeed {
+            index,
+            partition,
+            world,
+            window,
+            local,
+        } = seed;
+        let columns = partition.range(index);
         Self {
             index,
             partition,
@@ -138,6 +175,9 @@ impl Domain {
             counters: WorkerCounters::default(),
         }
     }
+}
+
+impl Domain {
 
     fn has(&self, side: Side) -> bool {
         match side {
@@ -477,7 +517,15 @@ pub enum DomainsError {
     Partition(#[from] partition::TooManyDomains),
     #[error("cannot start the domains: {0}")]
     Start(#[source] std::io::Error),
+    #[cfg(feature = "mpi")]
+    #[error("cannot start the domains over MPI: {0}")]
+    Mpi(#[source] actors::mesh::mpi_mesh::MpiMeshError),
+    #[error("{NO_MPI}")]
+    NoMpi,
 }
+
+/// What a build without the `mpi` feature says to `--backend mpi`.
+pub const NO_MPI: &str = "this sph2d was built without MPI: --backend mpi needs `cargo build --release --features mpi` (with OpenMPI and clang installed: `apt-get install libopenmpi-dev openmpi-bin clang libclang-dev`), then `mpirun -np K target/release/sph2d run --backend mpi`; README's \"Running over MPI\" says more";
 
 impl Domains {
     /// Cuts `particles` into `config.domains()` domains over `grid`'s columns and starts them on
@@ -499,16 +547,23 @@ impl Domains {
                 local[d].push(*p);
             }
         }
-        let peers: Vec<Domain> = local
+        let seeds: Vec<DomainSeed> = local
             .into_iter()
             .enumerate()
-            .map(|(d, set)| Domain::new(d, partition.clone(), world.clone(), grid, set))
+            .map(|(d, set)| DomainSeed::new(d, partition.clone(), world.clone(), grid, set))
             .collect();
+        let peers = |seeds: Vec<DomainSeed>| seeds.into_iter().map(Domain::from).collect();
         let mesh: Box<dyn Mesh<ToDomain, Report>> = match config.kind {
             BackendKind::ActixDomains => {
-                Box::new(ActixMesh::new(peers, config.workers()).map_err(DomainsError::Start)?)
+                Box::new(ActixMesh::new(peers(seeds), config.workers()).map_err(DomainsError::Start)?)
             }
-            _ => Box::new(ChannelMesh::new(peers, config.workers()).map_err(DomainsError::Start)?),
+            #[cfg(feature = "mpi")]
+            BackendKind::Mpi => Box::new(
+                actors::mesh::MpiMesh::<Domain>::new(seeds).map_err(DomainsError::Mpi)?,
+            ),
+            #[cfg(not(feature = "mpi"))]
+            BackendKind::Mpi => return Err(DomainsError::NoMpi),
+            _ => Box::new(ChannelMesh::new(peers(seeds), config.workers()).map_err(DomainsError::Start)?),
         };
         let (v2_max, a2_max) = particles.iter().fold((0.0f32, 0.0f32), |(v, a), p| {
             (

@@ -3,7 +3,7 @@
 use std::ops::Range;
 
 /// Domain `d` owns the whole grid's columns `starts[d]..starts[d + 1]`.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Partition {
     starts: Vec<usize>,
 }

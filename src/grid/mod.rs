@@ -22,7 +22,7 @@ use std::ops::Range;
 #[cfg(test)]
 mod test;
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Grid {
     origin_m: Vec2,
     inv_cell_m: f32,

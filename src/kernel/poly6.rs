@@ -6,7 +6,7 @@ use wide::f32x8;
 /// `W(r) = 4 / (π h⁸) · (h² − r²)³` for `r < h`.
 ///
 /// It depends on `r²` only, so the density sum (eq. (3)) needs no square root.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Poly6 {
     support_sq_m2: f32,
     norm: f32,

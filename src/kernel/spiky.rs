@@ -7,7 +7,7 @@ use wide::f32x8;
 ///
 /// Its gradient does not vanish as `r → 0`, so close particles keep repelling; that is why the
 /// paper uses it for the pressure force.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Spiky {
     support_m: f32,
     norm: f32,

@@ -10,7 +10,7 @@ use wide::f32x8;
 ///
 /// Like the 3D original, `W` has an integrable singularity at `r = 0`; only the Laplacian is used
 /// by the viscosity force.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Viscosity {
     support_m: f32,
     norm: f32,

@@ -213,8 +213,9 @@ pub enum RunError {
     },
     #[error(transparent)]
     Collision(#[from] crate::io::paths::Collision),
+    /// Domains that cannot be cut or started as asked (too many, no MPI).
     #[error(transparent)]
-    Domains(crate::domains::partition::TooManyDomains),
+    Domains(crate::domains::DomainsError),
     #[error("--checkpoint-every needs --out DIR: checkpoints go into DIR/checkpoints")]
     CheckpointsNeedOut,
     /// An output that cannot be written, found before the run starts.
@@ -326,11 +327,14 @@ fn started(
     backend: &BackendConfig,
 ) -> Result<Simulation, RunError> {
     sim.map_err(|e| match e {
-        crate::sim::StartError::Domains(too_many) => RunError::Domains(too_many),
-        crate::sim::StartError::Threads(source) => RunError::Start {
-            backend: backend.kind.name(),
-            source,
-        },
+        crate::sim::StartError::Threads(source)
+        | crate::sim::StartError::Domains(crate::domains::DomainsError::Start(source)) => {
+            RunError::Start {
+                backend: backend.kind.name(),
+                source,
+            }
+        }
+        crate::sim::StartError::Domains(refused) => RunError::Domains(refused),
     })
 }
 

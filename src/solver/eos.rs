@@ -10,7 +10,7 @@
 /// (tensile instability); the clamp is the usual remedy in WCSPH for free-surface flows
 /// (Becker & Teschner 2007, "Weakly compressible SPH for free surface flows", §3;
 /// Ihmsen et al. 2014, "SPH fluids in computer graphics", §3.1).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Tait {
     pub rest_density_kg_m3: f32,
     pub sound_speed_m_s: f32,

@@ -131,7 +131,7 @@ impl Snapshot {
 }
 
 /// Which half of a step to run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Phase {
     /// (a) Density by summation and pressure from the equation of state.
     DensityPressure,
@@ -149,14 +149,14 @@ impl std::fmt::Display for Phase {
 }
 
 /// What a phase needs to know about the step it belongs to.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StepContext {
     pub step: u64,
     pub dt_s: f32,
 }
 
 /// A particle whose new values are not finite, or a fault injected on purpose.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error, serde::Serialize, serde::Deserialize)]
 #[error("particle {particle_id}: {what}")]
 pub struct ParticleFault {
     pub particle_id: u32,
@@ -164,7 +164,7 @@ pub struct ParticleFault {
 }
 
 /// Everything the phases read and nothing writes during a run.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct World {
     /// Initial lattice spacing Δx.
     pub spacing_m: f32,
@@ -202,7 +202,7 @@ impl World {
 /// A fault injected on purpose, to test that backends stop cleanly. Set only from tests through
 /// [`crate::sim::Simulation::inject_fault`]; nothing on the command line reaches it.
 #[doc(hidden)]
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FaultInjection {
     pub step: u64,
     pub phase: Phase,
@@ -211,7 +211,7 @@ pub struct FaultInjection {
 }
 
 #[doc(hidden)]
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum FaultKind {
     Panic,
     NotANumber,

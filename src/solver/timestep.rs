@@ -6,7 +6,7 @@
 /// - viscous: `dt ≤ C_ν h² / ν` (Morris et al. 1997 §2.4),
 ///
 /// with `C_cfl = C_f = 0.25` and `C_ν = 0.125` by default.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TimeStepRule {
     pub smoothing_length_m: f32,
     pub sound_speed_m_s: f32,

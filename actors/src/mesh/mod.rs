@@ -8,16 +8,21 @@
 //!
 //! Two runtimes speak it, as for the pool: [`ChannelMesh`] (one thread and one crossbeam-channel
 //! mailbox per peer) and [`ActixMesh`] (one actix actor per `Arbiter`, holding its peers'
-//! addresses). Dropping a mesh stops every peer and joins every thread.
+//! addresses); with the `mpi` feature a third, [`MpiMesh`], puts one peer on each MPI rank.
+//! Dropping a mesh stops every peer and joins every thread.
 
 mod actix_mesh;
 mod channel_mesh;
+#[cfg(feature = "mpi")]
+pub mod mpi_mesh;
 
 #[cfg(test)]
 mod test;
 
 pub use actix_mesh::ActixMesh;
 pub use channel_mesh::ChannelMesh;
+#[cfg(feature = "mpi")]
+pub use mpi_mesh::MpiMesh;
 
 use std::time::Duration;
 
