@@ -274,6 +274,14 @@ impl Simulation {
         self.counters = StageCounters::default();
     }
 
+    /// The domain backends' coordinator, if this backend is one.
+    pub fn domains(&self) -> Option<&Domains> {
+        match &self.engine {
+            Engine::Domains { domains, .. } => Some(domains),
+            Engine::Shared(_) => None,
+        }
+    }
+
     /// The domain backends' coordinator, for studies and tests (rebalancing on or off).
     pub fn domains_mut(&mut self) -> Option<&mut Domains> {
         match &mut self.engine {

@@ -170,3 +170,22 @@ fn an_output_path_from_a_config_is_named_by_its_line() {
         "o.toml:6: output.save_state: cannot write /nonexistent/x.state",
     );
 }
+
+#[test]
+#[cfg(not(feature = "mpi"))]
+fn the_mpi_backend_in_a_build_without_mpi_says_how_to_build_it() {
+    for command in [
+        &["run", "--backend", "mpi", "--steps", "1"][..],
+        &[
+            "bench",
+            "--backends",
+            "mpi",
+            "--particles",
+            "400",
+            "--seconds",
+            "0.1",
+        ][..],
+    ] {
+        refused(command, "--features mpi");
+    }
+}

@@ -129,7 +129,7 @@ pub struct RunArgs {
 pub struct BackendArgs {
     /// Who computes [default: actix]: seq, rayon, actix, actix-sync and channels cut each phase
     /// into batches of one shared snapshot; channels-domains and actix-domains keep a slab of
-    /// the tank per worker.
+    /// the tank per worker; mpi keeps one per rank of `mpirun -np K sph2d ...`.
     #[arg(long, value_enum)]
     pub backend: Option<BackendKind>,
 

@@ -58,8 +58,15 @@ fn backend(args: &BackendArgs, file: &Settings) -> Result<BackendConfig, CliErro
     if domains == Some(0) {
         return Err(CliError::Invalid("--domains must be at least 1".into()));
     }
+    let kind = args.backend.or(file.backend).unwrap_or(BackendKind::Actix);
+    let ranks = crate::backend::mpi_ranks();
+    if let Some(d) = domains.filter(|&d| kind == BackendKind::Mpi && d != ranks) {
+        return Err(CliError::Invalid(format!(
+            "--backend mpi runs one domain per MPI rank, and this job has {ranks}, not the {d} --domains asks for: start {d} ranks with `mpirun -np {d}` instead"
+        )));
+    }
     Ok(BackendConfig {
-        kind: args.backend.or(file.backend).unwrap_or(BackendKind::Actix),
+        kind,
         workers,
         batches,
         snapshot: args.snapshot.or(file.snapshot).unwrap_or(SnapshotMode::Arc),
@@ -345,7 +352,9 @@ fn progress_bar(quiet: bool) -> ProgressBar {
 
 fn print_summary(runner: &Runner, s: &RunSummary) {
     let (b, sim) = (&runner.backend, &runner.sim);
-    let pieces = if b.kind.is_domains() {
+    let pieces = if b.kind == BackendKind::Mpi {
+        format!("{} ranks, a domain each", b.domains())
+    } else if b.kind.is_domains() {
         format!("{} domains", b.domains())
     } else {
         format!("{} batches, {:?} snapshot", b.batches(), b.snapshot)
@@ -378,6 +387,9 @@ fn print_summary(runner: &Runner, s: &RunSummary) {
             per_step(c.density.busy_max),
             per_step(c.density.overhead()),
         );
+        if let Some(domains) = runner.sim.domains() {
+            println!("slabs redrawn {} times for balance", domains.rebalances);
+        }
         return;
     }
     println!(

@@ -178,7 +178,6 @@ impl From<DomainSeed> for Domain {
 }
 
 impl Domain {
-
     fn has(&self, side: Side) -> bool {
         match side {
             Side::Left => self.index > 0,
@@ -524,6 +523,19 @@ pub enum DomainsError {
     NoMpi,
 }
 
+impl DomainsError {
+    /// Domains asked for that cannot be (bad input: exit status 2), rather than a start that
+    /// failed.
+    pub fn is_refusal(&self) -> bool {
+        match self {
+            DomainsError::Partition(_) | DomainsError::NoMpi => true,
+            #[cfg(feature = "mpi")]
+            DomainsError::Mpi(e) => matches!(e, actors::mesh::mpi_mesh::MpiMeshError::Ranks { .. }),
+            DomainsError::Start(_) => false,
+        }
+    }
+}
+
 /// What a build without the `mpi` feature says to `--backend mpi`.
 pub const NO_MPI: &str = "this sph2d was built without MPI: --backend mpi needs `cargo build --release --features mpi` (with OpenMPI and clang installed: `apt-get install libopenmpi-dev openmpi-bin clang libclang-dev`), then `mpirun -np K target/release/sph2d run --backend mpi`; README's \"Running over MPI\" says more";
 
@@ -554,16 +566,18 @@ impl Domains {
             .collect();
         let peers = |seeds: Vec<DomainSeed>| seeds.into_iter().map(Domain::from).collect();
         let mesh: Box<dyn Mesh<ToDomain, Report>> = match config.kind {
-            BackendKind::ActixDomains => {
-                Box::new(ActixMesh::new(peers(seeds), config.workers()).map_err(DomainsError::Start)?)
-            }
-            #[cfg(feature = "mpi")]
-            BackendKind::Mpi => Box::new(
-                actors::mesh::MpiMesh::<Domain>::new(seeds).map_err(DomainsError::Mpi)?,
+            BackendKind::ActixDomains => Box::new(
+                ActixMesh::new(peers(seeds), config.workers()).map_err(DomainsError::Start)?,
             ),
+            #[cfg(feature = "mpi")]
+            BackendKind::Mpi => {
+                Box::new(actors::mesh::MpiMesh::<Domain>::new(seeds).map_err(DomainsError::Mpi)?)
+            }
             #[cfg(not(feature = "mpi"))]
             BackendKind::Mpi => return Err(DomainsError::NoMpi),
-            _ => Box::new(ChannelMesh::new(peers(seeds), config.workers()).map_err(DomainsError::Start)?),
+            _ => Box::new(
+                ChannelMesh::new(peers(seeds), config.workers()).map_err(DomainsError::Start)?,
+            ),
         };
         let (v2_max, a2_max) = particles.iter().fold((0.0f32, 0.0f32), |(v, a), p| {
             (

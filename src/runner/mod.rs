@@ -273,7 +273,10 @@ pub enum RunError {
 impl RunError {
     /// Bad input (exit status 2, nothing changed), rather than a run that failed (1).
     pub fn is_refusal(&self) -> bool {
-        !matches!(self, RunError::Start { .. } | RunError::Write { .. })
+        match self {
+            RunError::Domains(e) => e.is_refusal(),
+            _ => !matches!(self, RunError::Start { .. } | RunError::Write { .. }),
+        }
     }
 
     /// The file or folder the error is about, if one.

@@ -30,12 +30,23 @@ use std::time::{Duration, Instant};
 #[derive(Serialize, Deserialize)]
 enum Envelope<S, M, R> {
     /// Rank 0 to a rank: run the peer this seed makes, from now on in `generation`.
-    Start { generation: u64, seed: S },
+    Start {
+        generation: u64,
+        seed: S,
+    },
     /// Drop the peer of `generation` (a later one stays).
-    Stop { generation: u64 },
-    Message { generation: u64, message: M },
+    Stop {
+        generation: u64,
+    },
+    Message {
+        generation: u64,
+        message: M,
+    },
     /// A peer to rank 0.
-    Report { generation: u64, report: R },
+    Report {
+        generation: u64,
+        report: R,
+    },
     /// Rank 0 to a rank: the job is over; answer [`Envelope::Bye`] and return from [`serve`].
     Shutdown,
     Bye,

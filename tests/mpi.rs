@@ -1,0 +1,333 @@
+//! `--backend mpi` under `mpirun`: the same bits as `seq` for 1 to 4 ranks on every scenario
+//! (rebalancing on), checkpoints crossing between MPI and the single-process backends, and a
+//! rank that fails or is killed ending the whole job. Needs OpenMPI's `mpirun` on the PATH and a
+//! build with `--features mpi` (`.ci/run` installs and builds both).
+#![cfg(feature = "mpi")]
+mod common;
+
+use sph2d::backend::{BackendConfig, BackendKind, SnapshotMode};
+use sph2d::scenario::ScenarioKind;
+use sph2d::sim::Simulation;
+use sph2d::solver::{FaultInjection, FaultKind, Phase};
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// `mpirun -np ranks program args...`, as root and with more ranks than cores if need be.
+fn mpirun(ranks: usize, program: &Path, args: &[&str]) -> Command {
+    let mut command = Command::new("mpirun");
+    command
+        .args(["--allow-run-as-root", "--oversubscribe", "-np"])
+        .arg(ranks.to_string())
+        .arg(program)
+        .args(args);
+    command
+}
+
+fn sph2d_mpi(ranks: usize, args: &[&str]) -> Output {
+    let o = mpirun(ranks, Path::new(env!("CARGO_BIN_EXE_sph2d")), args)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "mpirun -np {ranks} sph2d {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+#[test]
+fn every_rank_count_gives_seqs_bits_on_every_scenario() {
+    let d = tempfile::tempdir().unwrap();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    for scenario in ["dam-break", "hydrostatic", "drop"] {
+        let run = ["run", "-q", "--scenario", scenario, "--particles", "1500"];
+        let run = [&run[..], &["--steps", "300"]].concat();
+        common::ok(&[&run[..], &["--backend", "seq", "--save-state", &p("seq")]].concat());
+        for ranks in 1..=4 {
+            let state = p(&format!("{scenario}-{ranks}"));
+            sph2d_mpi(
+                ranks,
+                &[&run[..], &["--backend", "mpi", "--save-state", &state]].concat(),
+            );
+            assert!(
+                std::fs::read(&state).unwrap() == std::fs::read(p("seq")).unwrap(),
+                "{scenario} on {ranks} ranks differs from seq"
+            );
+        }
+    }
+}
+
+#[test]
+fn rebalanced_ranks_give_seqs_bits() {
+    let d = tempfile::tempdir().unwrap();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    // The column spreads along the floor: the slabs drawn for it at rest go out of balance.
+    let run = ["run", "--particles", "1200", "--steps", "1500"];
+    common::ok(
+        &[
+            &run[..],
+            &["-q", "--backend", "seq", "--save-state", &p("seq")],
+        ]
+        .concat(),
+    );
+    let o = sph2d_mpi(
+        3,
+        &[&run[..], &["--backend", "mpi", "--save-state", &p("mpi")]].concat(),
+    );
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let redrawn: u64 = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("slabs redrawn "))
+        .and_then(|l| l.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no rebalancing count in {stdout}"));
+    assert!(redrawn > 0, "{stdout}");
+    assert!(std::fs::read(p("mpi")).unwrap() == std::fs::read(p("seq")).unwrap());
+}
+
+fn checkpoints(dir: &Path) -> Vec<String> {
+    let mut found: Vec<String> = std::fs::read_dir(dir.join("checkpoints"))
+        .map(|entries| {
+            entries
+                .map(|e| e.unwrap().path().to_str().unwrap().to_string())
+                .filter(|p| p.ends_with(".ckpt"))
+                .collect()
+        })
+        .unwrap_or_default();
+    found.sort();
+    found
+}
+
+#[test]
+fn checkpoints_cross_between_mpi_and_the_other_backends() {
+    let d = tempfile::tempdir().unwrap();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    let run = ["run", "-q", "--particles", "800", "--steps", "240"];
+    common::ok(&[&run[..], &["--backend", "seq", "--save-state", &p("seq")]].concat());
+    let every = ["--checkpoint-every", "0.005"];
+    // Written by seq, resumed on 3 ranks; written on 2 ranks, resumed by seq and by 4 ranks.
+    common::ok(
+        &[
+            &run[..],
+            &every[..],
+            &["--backend", "seq", "--out", &p("a")],
+        ]
+        .concat(),
+    );
+    sph2d_mpi(
+        2,
+        &[
+            &run[..],
+            &every[..],
+            &["--backend", "mpi", "--out", &p("b")],
+        ]
+        .concat(),
+    );
+    let from_seq = checkpoints(&d.path().join("a"));
+    let from_mpi = checkpoints(&d.path().join("b"));
+    assert!(!from_seq.is_empty() && !from_mpi.is_empty());
+    let resume = |checkpoint: &str, out: &str, ranks: Option<usize>| {
+        let state = p(&format!("{out}.state"));
+        let args = [
+            "resume",
+            checkpoint,
+            "-q",
+            "--out",
+            &p(out),
+            "--save-state",
+            &state,
+            "--backend",
+        ];
+        match ranks {
+            Some(k) => drop(sph2d_mpi(k, &[&args[..], &["mpi"]].concat())),
+            None => common::ok(&[&args[..], &["seq"]].concat()),
+        }
+        assert!(
+            std::fs::read(&state).unwrap() == std::fs::read(p("seq")).unwrap(),
+            "{checkpoint} resumed on {ranks:?} ranks"
+        );
+    };
+    resume(&from_seq[0], "seq-on-3", Some(3));
+    resume(&from_mpi[0], "mpi-on-seq", None);
+    resume(&from_mpi[0], "mpi-on-4", Some(4));
+}
+
+/// Set in the environment of this test binary when `mpirun` starts it as the ranks of
+/// [`a_rank_that_fails_stops_the_job`]: the fault's kind.
+const FAULT_JOB: &str = "SPH2D_TEST_MPI_FAULT";
+
+/// The ranks' part of the fault test: domains over 3 ranks, a fault in the last domain's
+/// particle at step 5; rank 0 prints the error and exits 1.
+fn fault_job(kind: FaultKind) -> ! {
+    let job = actors::mesh::mpi_mesh::join().expect("started by mpirun");
+    let code = sph2d::domains::mpi::run_rank(job, || {
+        let setup = common::setup(ScenarioKind::DamBreak, 1500);
+        // The rightmost particle: in the last slab, on the last rank.
+        let target = setup
+            .particles
+            .iter()
+            .max_by(|a, b| a.position_m.x.total_cmp(&b.position_m.x))
+            .unwrap()
+            .id;
+        let config = BackendConfig {
+            kind: BackendKind::Mpi,
+            workers: 1,
+            batches: None,
+            snapshot: SnapshotMode::Arc,
+            domains: None,
+        };
+        let mut sim = Simulation::new(&setup, &config, None).unwrap();
+        sim.inject_fault(FaultInjection {
+            step: 5,
+            phase: Phase::ForcesIntegration,
+            particle_id: target,
+            kind,
+        });
+        match (0..20).find_map(|_| sim.step().err()) {
+            Some(e) => eprintln!("FAULT target {target}: {e}"),
+            None => eprintln!("NO FAULT"),
+        }
+        std::process::ExitCode::FAILURE
+    });
+    // Rank 0 ran the closure and failed; the other ranks served and were told to stop.
+    std::process::exit(if code == std::process::ExitCode::SUCCESS {
+        0
+    } else {
+        1
+    })
+}
+
+#[test]
+fn a_rank_that_fails_stops_the_job() {
+    if let Ok(kind) = std::env::var(FAULT_JOB) {
+        fault_job(if kind == "panic" {
+            FaultKind::Panic
+        } else {
+            FaultKind::NotANumber
+        });
+    }
+    for kind in ["panic", "nan"] {
+        let start = Instant::now();
+        let o = mpirun(
+            3,
+            &std::env::current_exe().unwrap(),
+            &["--exact", "a_rank_that_fails_stops_the_job", "--nocapture"],
+        )
+        .env(FAULT_JOB, kind)
+        .output()
+        .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{kind}: {stderr}");
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "{kind}: took {:?}",
+            start.elapsed()
+        );
+        let line = stderr
+            .lines()
+            .find(|l| l.starts_with("FAULT target "))
+            .unwrap_or_else(|| panic!("{kind}: no fault reported: {stderr}"));
+        let target = line["FAULT target ".len()..].split(':').next().unwrap();
+        for part in [
+            "step 5",
+            "forces+integration",
+            "worker 2",
+            &format!("particle {target}"),
+        ] {
+            assert!(line.contains(part), "{kind}: {part:?} missing from {line}");
+        }
+    }
+}
+
+/// The pid of the process whose environment says it is `rank` and whose command line names
+/// `marker`.
+fn rank_pid(rank: usize, marker: &str) -> Option<u32> {
+    let wanted = format!("OMPI_COMM_WORLD_RANK={rank}");
+    std::fs::read_dir("/proc").ok()?.find_map(|e| {
+        let path = e.ok()?.path();
+        let pid: u32 = path.file_name()?.to_str()?.parse().ok()?;
+        let cmdline = std::fs::read(path.join("cmdline")).ok()?;
+        let environ = std::fs::read(path.join("environ")).ok()?;
+        let has = |bytes: &[u8], s: &str| bytes.split(|b| *b == 0).any(|w| w == s.as_bytes());
+        (has(&cmdline, marker) && has(&environ, &wanted)).then_some(pid)
+    })
+}
+
+#[test]
+fn a_rank_killed_from_outside_ends_the_job_and_the_last_checkpoint_resumes() {
+    let d = tempfile::tempdir().unwrap();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    let out = p("killed");
+    let run = ["run", "-q", "--particles", "3000", "--steps", "20000"];
+    let mut job = mpirun(2, Path::new(env!("CARGO_BIN_EXE_sph2d")), &run)
+        .args([
+            "--backend",
+            "mpi",
+            "--checkpoint-every",
+            "0.002",
+            "--out",
+            &out,
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait for a checkpoint or two, then kill rank 1.
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while checkpoints(Path::new(&out)).len() < 2 && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let pid = rank_pid(1, &out).expect("rank 1 runs");
+    let killed = Instant::now();
+    Command::new("kill")
+        .args(["-KILL", &pid.to_string()])
+        .status()
+        .unwrap();
+    let status = loop {
+        if let Some(status) = job.try_wait().unwrap() {
+            break status;
+        }
+        assert!(
+            killed.elapsed() < Duration::from_secs(20),
+            "the job goes on without rank 1"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(!status.success());
+    // The last complete checkpoint resumes, to the bits of an uninterrupted run 20 steps on.
+    let last = checkpoints(Path::new(&out)).pop().unwrap();
+    let step: u64 = last
+        .rsplit_once("checkpoint_")
+        .and_then(|(_, s)| s.strip_suffix(".ckpt"))
+        .and_then(|s| s.parse().ok())
+        .unwrap();
+    let target = (step + 20).to_string();
+    let resumed = p("resumed.state");
+    common::ok(&[
+        "resume",
+        &last,
+        "-q",
+        "--backend",
+        "seq",
+        "--steps",
+        &target,
+        "--out",
+        &p("resumed"),
+        "--save-state",
+        &resumed,
+    ]);
+    common::ok(&[
+        "run",
+        "-q",
+        "--particles",
+        "3000",
+        "--steps",
+        &target,
+        "--backend",
+        "seq",
+        "--save-state",
+        &p("straight.state"),
+    ]);
+    assert!(std::fs::read(&resumed).unwrap() == std::fs::read(p("straight.state")).unwrap());
+}
