@@ -100,6 +100,14 @@ pub fn configurations(
                     .flat_map(|s| domains.iter().map(move |d| (s, d)))
                 {
                     let config = match kind {
+                        // One per job: its ranks are its workers and its domains.
+                        BackendKind::Mpi => BackendConfig {
+                            kind,
+                            workers: crate::backend::mpi_ranks(),
+                            batches: None,
+                            snapshot: SnapshotMode::Arc,
+                            domains: None,
+                        },
                         k if k.is_domains() => BackendConfig {
                             kind,
                             workers: w,

@@ -60,3 +60,44 @@ pub fn run_until(
     }
     sim
 }
+
+/// The slices on each `domain D` track of a `--trace` file: (domain, phase name, start µs,
+/// duration µs), and the tracks' names.
+pub fn domain_slices(trace: &Path) -> (Vec<(u64, String, u64, u64)>, Vec<String>) {
+    let events: Vec<serde_json::Value> =
+        serde_json::from_str(&std::fs::read_to_string(trace).unwrap()).unwrap();
+    let names = events
+        .iter()
+        .filter(|e| e["ph"] == "M")
+        .filter_map(|e| e["args"]["name"].as_str().map(String::from))
+        .collect();
+    let slices = events
+        .iter()
+        .filter(|e| e["cat"] == "domain" && e["ph"] == "X")
+        .map(|e| {
+            (
+                e["tid"].as_u64().unwrap() - 1_000_000,
+                e["name"].as_str().unwrap().to_string(),
+                e["ts"].as_u64().unwrap(),
+                e["dur"].as_u64().unwrap(),
+            )
+        })
+        .collect();
+    (slices, names)
+}
+
+/// Asserts that a traced run of `steps` steps on `domains` domains has a track per domain with
+/// both phases of every step on it, in order, within the run.
+pub fn assert_domain_tracks(trace: &Path, domains: u64, steps: usize) {
+    let (slices, names) = domain_slices(trace);
+    for d in 0..domains {
+        assert!(names.contains(&format!("domain {d}")), "{names:?}");
+        let mine: Vec<_> = slices.iter().filter(|s| s.0 == d).collect();
+        assert_eq!(mine.len(), 2 * steps, "domain {d}: {mine:?}");
+        for pair in mine.chunks(2) {
+            assert_eq!(pair[0].1, "density+pressure");
+            assert_eq!(pair[1].1, "forces+integration");
+            assert!(pair[0].2 + pair[0].3 <= pair[1].2 + 1, "{pair:?}");
+        }
+    }
+}

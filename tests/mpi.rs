@@ -331,3 +331,26 @@ fn a_rank_killed_from_outside_ends_the_job_and_the_last_checkpoint_resumes() {
     ]);
     assert!(std::fs::read(&resumed).unwrap() == std::fs::read(p("straight.state")).unwrap());
 }
+
+#[test]
+fn the_trace_has_a_track_per_rank() {
+    let d = tempfile::tempdir().unwrap();
+    let path = d.path().join("trace.json");
+    let trace = path.to_str().unwrap();
+    sph2d_mpi(
+        3,
+        &[
+            "run",
+            "-q",
+            "--particles",
+            "500",
+            "--steps",
+            "6",
+            "--backend",
+            "mpi",
+            "--trace",
+            trace,
+        ],
+    );
+    common::assert_domain_tracks(&path, 3, 6);
+}

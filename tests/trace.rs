@@ -1,5 +1,7 @@
 //! `--trace` writes a Chrome trace: a track per actor, a span per phase per step per batch,
 //! and a flow (an arrow) for every message, both ways.
+mod common;
+
 use std::collections::HashMap;
 use std::process::Command;
 
@@ -66,4 +68,27 @@ fn the_trace_has_actor_tracks_phase_spans_and_message_flows() {
             .values()
             .all(|phases| phases.contains(&"s") && phases.contains(&"f"))
     );
+}
+
+#[test]
+fn the_domains_have_a_track_each_with_both_phases_of_every_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("trace.json");
+    common::ok(&[
+        "run",
+        "-q",
+        "--particles",
+        "500",
+        "--steps",
+        "6",
+        "--backend",
+        "channels-domains",
+        "--workers",
+        "2",
+        "--domains",
+        "3",
+        "--trace",
+        path.to_str().unwrap(),
+    ]);
+    common::assert_domain_tracks(&path, 3, 6);
 }

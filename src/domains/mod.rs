@@ -39,6 +39,41 @@ use std::ops::Range;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+/// One phase of one domain, for `--trace`: on the wall clock, which every process of a machine
+/// shares, so that a domain on another MPI rank can be drawn beside rank 0's threads
+/// ([`crate::io::trace`] turns each into a slice on the domain's own track).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+pub struct TraceSpan {
+    pub phase: Phase,
+    pub start_unix_us: u64,
+    pub duration_us: u64,
+}
+
+impl TraceSpan {
+    fn since(phase: Phase, start: Instant) -> Self {
+        let duration = start.elapsed();
+        let now = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap_or_default();
+        Self {
+            phase,
+            start_unix_us: now.saturating_sub(duration).as_micros() as u64,
+            duration_us: duration.as_micros() as u64,
+        }
+    }
+
+    /// Hands the span to the trace recorder, as an event of domain `domain`.
+    fn emit(self, domain: usize) {
+        tracing::info!(
+            domain,
+            phase = %self.phase,
+            start_unix_us = self.start_unix_us,
+            duration_us = self.duration_us,
+            "domain span"
+        );
+    }
+}
+
 /// Which neighbour a message comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Side {
@@ -56,6 +91,8 @@ pub enum ToDomain {
         step: u64,
         dt_s: f32,
         far: Vec<Particle>,
+        /// Whether to record the step's [`TraceSpan`]s.
+        trace: bool,
     },
     /// From the neighbour on `Side`: its particles that this domain needs next step.
     Exchange(Side, Vec<Particle>),
@@ -78,6 +115,8 @@ pub enum Report {
         /// Particles for domains other than the neighbours, with their domain.
         far: Vec<(usize, Particle)>,
         counters: WorkerCounters,
+        /// Its phases' spans, when the run is traced.
+        spans: Vec<TraceSpan>,
     },
     /// The domain's particles, each with the whole grid's cell it was sorted into.
     Gathered {
@@ -113,6 +152,10 @@ pub struct Domain {
     step: Option<(u64, f32, Vec<Particle>)>,
     stage: Stage,
     counters: WorkerCounters,
+    /// Whether to record [`TraceSpan`]s this step (the coordinator records a `--trace`; a
+    /// domain on another MPI rank has no recorder of its own, so it sends them).
+    trace: bool,
+    spans: Vec<TraceSpan>,
 }
 
 /// What a domain starts from: all a transport sends to start one elsewhere.
@@ -173,6 +216,8 @@ impl From<DomainSeed> for Domain {
             step: None,
             stage: Stage::AwaitStep,
             counters: WorkerCounters::default(),
+            trace: false,
+            spans: Vec::new(),
         }
     }
 }
@@ -247,6 +292,13 @@ impl Domain {
         bands
     }
 
+    /// Records a phase that began at `start`, when the run is traced.
+    fn record(&mut self, phase: Phase, start: Instant) {
+        if self.trace {
+            self.spans.push(TraceSpan::since(phase, start));
+        }
+    }
+
     /// The sort and the density phase; then the pressures for the neighbours.
     fn density(
         &mut self,
@@ -294,6 +346,7 @@ impl Domain {
             }
         }
         self.counters.busy += start.elapsed();
+        self.record(Phase::DensityPressure, start);
         Ok(ctx)
     }
 
@@ -372,6 +425,7 @@ impl Domain {
         }
         self.results = results;
         self.counters.busy += start.elapsed();
+        self.record(Phase::ForcesIntegration, start);
         self.counters.messages += 1;
         out.report(Report::Done {
             domain: self.index,
@@ -380,6 +434,7 @@ impl Domain {
             a2_max,
             far,
             counters: std::mem::take(&mut self.counters),
+            spans: std::mem::take(&mut self.spans),
         });
         Ok(())
     }
@@ -427,7 +482,15 @@ impl Peer for Domain {
 
     fn handle(&mut self, message: ToDomain, out: &mut Outbox<ToDomain, Report>) {
         match message {
-            ToDomain::Step { step, dt_s, far } => self.step = Some((step, dt_s, far)),
+            ToDomain::Step {
+                step,
+                dt_s,
+                far,
+                trace,
+            } => {
+                self.step = Some((step, dt_s, far));
+                self.trace = trace;
+            }
             ToDomain::Exchange(side, particles) => self.exchange[side as usize] = Some(particles),
             ToDomain::Pressure(side, values) => self.pressure[side as usize] = Some(values),
             ToDomain::Gather => {
@@ -643,10 +706,19 @@ impl Domains {
             self.rebalance().map_err(|e| (Phase::DensityPressure, e))?;
         }
         let k = self.mesh.peers();
+        let trace = tracing::dispatcher::has_been_set();
         for d in 0..k {
             let far = std::mem::take(&mut self.far[d]);
             self.mesh
-                .send(d, ToDomain::Step { step, dt_s, far })
+                .send(
+                    d,
+                    ToDomain::Step {
+                        step,
+                        dt_s,
+                        far,
+                        trace,
+                    },
+                )
                 .map_err(|s| (Phase::DensityPressure, lost(s)))?;
         }
         let mut workers = vec![WorkerCounters::default(); k];
@@ -664,7 +736,11 @@ impl Domains {
                     a2_max,
                     far,
                     counters,
+                    spans,
                 }) => {
+                    for span in spans {
+                        span.emit(domain);
+                    }
                     maxima = (maxima.0.max(v2_max), maxima.1.max(a2_max));
                     for (to, p) in far {
                         self.far[to].push(p);

@@ -128,18 +128,23 @@ fn poll(world: &SimpleCommunicator, arrived: &mut VecDeque<(usize, Bytes)>) -> b
 }
 
 /// How a rank waits for its next message: spinning first (a step's messages come within
-/// microseconds of each other), yielding the core to other ranks, then sleeping once idle.
+/// microseconds of each other), yielding the core to other ranks; then sleeping, briefly while
+/// a step may still be under way, longer once the rank has been idle a while (rank 0 writing
+/// outputs, or measuring another backend).
 struct Backoff(Option<Instant>);
 
 impl Backoff {
     const SPIN: Duration = Duration::from_millis(2);
+    const NAP: Duration = Duration::from_millis(100);
 
     fn wait(&mut self) {
-        let since = *self.0.get_or_insert_with(Instant::now);
-        if since.elapsed() < Self::SPIN {
+        let idle = self.0.get_or_insert_with(Instant::now).elapsed();
+        if idle < Self::SPIN {
             std::thread::yield_now();
+        } else if idle < Self::NAP {
+            std::thread::sleep(Duration::from_micros(50));
         } else {
-            std::thread::sleep(Duration::from_micros(100));
+            std::thread::sleep(Duration::from_millis(1));
         }
     }
 }
