@@ -61,9 +61,11 @@ pub fn run_until(
     sim
 }
 
-/// The slices on each `domain D` track of a `--trace` file: (domain, phase name, start µs,
-/// duration µs), and the tracks' names.
-pub fn domain_slices(trace: &Path) -> (Vec<(u64, String, u64, u64)>, Vec<String>) {
+/// A slice on a `domain D` track: (domain, phase name, start µs, duration µs).
+pub type DomainSlice = (u64, String, u64, u64);
+
+/// The slices on each `domain D` track of a `--trace` file, and the tracks' names.
+pub fn domain_slices(trace: &Path) -> (Vec<DomainSlice>, Vec<String>) {
     let events: Vec<serde_json::Value> =
         serde_json::from_str(&std::fs::read_to_string(trace).unwrap()).unwrap();
     let names = events

@@ -114,7 +114,7 @@ pub enum Report {
         a2_max: f32,
         /// Particles for domains other than the neighbours, with their domain.
         far: Vec<(usize, Particle)>,
-        counters: WorkerCounters,
+        counters: Box<WorkerCounters>,
         /// Its phases' spans, when the run is traced.
         spans: Vec<TraceSpan>,
     },
@@ -433,7 +433,7 @@ impl Domain {
             v2_max,
             a2_max,
             far,
-            counters: std::mem::take(&mut self.counters),
+            counters: Box::new(std::mem::take(&mut self.counters)),
             spans: std::mem::take(&mut self.spans),
         });
         Ok(())
@@ -745,7 +745,7 @@ impl Domains {
                     for (to, p) in far {
                         self.far[to].push(p);
                     }
-                    workers[domain] = counters;
+                    workers[domain] = *counters;
                     self.owned[domain] = owned;
                     done += 1;
                 }
