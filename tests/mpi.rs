@@ -354,3 +354,24 @@ fn the_trace_has_a_track_per_rank() {
     );
     common::assert_domain_tracks(&path, 3, 6);
 }
+
+#[test]
+fn without_mpirun_the_mpi_backend_is_one_rank() {
+    let d = tempfile::tempdir().unwrap();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    let run = [
+        "run",
+        "-q",
+        "--particles",
+        "800",
+        "--steps",
+        "100",
+        "--save-state",
+    ];
+    common::ok(&[&run[..], &[&p("seq"), "--backend", "seq"]].concat());
+    common::ok(&[&run[..], &[&p("mpi"), "--backend", "mpi"]].concat());
+    assert!(std::fs::read(p("mpi")).unwrap() == std::fs::read(p("seq")).unwrap());
+    let o = common::sph2d(&["run", "--backend", "mpi", "--domains", "2", "--steps", "1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("mpirun -np 2"));
+}
