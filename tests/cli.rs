@@ -142,10 +142,12 @@ fn bad_input_is_refused_with_one_line_and_status_2() {
             "100000",
         ],
         vec!["run", "--scenario", "tsunami"],
-        vec!["run", "--backend", "mpi"],
         vec!["run", "--save-state", missing.to_str().unwrap()],
         vec!["run", "--out", under_file.to_str().unwrap()],
     ];
+    // A build without MPI refuses its backend (tests/inputs.rs checks the message).
+    #[cfg(not(feature = "mpi"))]
+    let cases = [cases, vec![vec!["run", "--backend", "mpi"]]].concat();
     for args in cases {
         let o = sph2d(&args);
         let stderr = String::from_utf8_lossy(&o.stderr);

@@ -1,11 +1,23 @@
-//! The mesh on plain threads: peers spread over a number of threads, a crossbeam-channel mailbox
-//! per thread (a message names its peer), one report channel. Peer `d` runs on thread
-//! `d mod threads`; since a peer never waits inside a handler, one thread serves many.
+//! The mesh on plain threads: peers spread over a number of threads, one of them the caller's,
+//! a crossbeam-channel mailbox for each other thread (a message names its peer), and one channel
+//! back to the caller for reports and for the caller's peers' messages. Peer `d` runs on thread
+//! `d mod threads`; thread 0 is the caller's, which runs its peers inside [`Mesh::recv`]
+//! ([`super::host`]). Since a peer never waits inside a handler, one thread serves many.
+//!
+//! A thread waiting for a message polls its mailbox (yielding its core) for [`SPIN`] before it parks: a step's
+//! messages come within microseconds of each other, and waking a parked thread costs this kind
+//! of virtual machine 50–100 µs. With the caller hosting peers there is no thread more than
+//! `threads`, so a spinning thread takes no core another needs while `threads` ≤ cores.
 
-use super::{Mesh, Outbox, Peer, Silence, deliver};
-use crossbeam_channel::{Receiver, RecvTimeoutError, Sender, unbounded};
+use super::host::Host;
+use super::{Mesh, Peer, Silence, deliver};
+use crossbeam_channel::{Receiver, RecvTimeoutError, Sender, TryRecvError, unbounded};
+use std::sync::Mutex;
 use std::thread::JoinHandle;
-use std::time::Duration;
+use std::time::{Duration, Instant};
+
+/// How long a waiting thread polls its mailbox before it parks.
+pub const SPIN: Duration = Duration::from_micros(200);
 
 enum Envelope<M> {
     /// A message for the peer of this index.
@@ -13,41 +25,63 @@ enum Envelope<M> {
     Stop,
 }
 
-pub struct ChannelMesh<M, R> {
-    mailboxes: Vec<Sender<Envelope<M>>>,
+/// What reaches the caller's thread.
+enum ToCaller<M, R> {
+    Message(usize, M),
+    Report(R),
+}
+
+/// Waits for the next item of `inbox`, spinning for [`SPIN`] first; `None` once it is closed.
+fn next<T>(inbox: &Receiver<T>) -> Option<T> {
+    let start = Instant::now();
+    loop {
+        match inbox.try_recv() {
+            Ok(item) => return Some(item),
+            Err(TryRecvError::Disconnected) => return None,
+            Err(TryRecvError::Empty) if start.elapsed() < SPIN => std::thread::yield_now(),
+            Err(TryRecvError::Empty) => return inbox.recv().ok(),
+        }
+    }
+}
+
+pub struct ChannelMesh<P: Peer> {
+    /// The mailboxes of threads 1, 2, …
+    mailboxes: Vec<Sender<Envelope<P::Message>>>,
     peers: usize,
-    reports: Receiver<R>,
+    to_caller: Receiver<ToCaller<P::Message, P::Report>>,
+    host: Mutex<Host<P>>,
     threads: Vec<JoinHandle<()>>,
 }
 
-impl<M: Send + 'static, R: Send + 'static> ChannelMesh<M, R> {
-    /// Starts `threads` threads (at most one per peer) for `peers`.
-    pub fn new<P: Peer<Message = M, Report = R>>(
-        peers: Vec<P>,
-        threads: usize,
-    ) -> std::io::Result<Self> {
+impl<P: Peer> ChannelMesh<P> {
+    /// Serves `peers` on `threads` threads (at most one per peer): the caller's, and
+    /// `threads - 1` started here.
+    pub fn new(peers: Vec<P>, threads: usize) -> std::io::Result<Self> {
         let count = peers.len();
         let t = threads.clamp(1, count.max(1));
-        let (report_tx, reports) = unbounded();
+        let (caller_tx, to_caller) = unbounded();
         let (senders, receivers): (Vec<_>, Vec<_>) =
-            (0..t).map(|_| unbounded::<Envelope<M>>()).unzip();
+            (1..t).map(|_| unbounded::<Envelope<P::Message>>()).unzip();
         // Thread `i` holds peers i, i + t, i + 2t, …: peer d is its (d / t)-th.
         let mut served: Vec<Vec<Option<P>>> = (0..t).map(|_| Vec::new()).collect();
+        let mut hosted: Vec<Option<P>> = Vec::with_capacity(count);
         for (d, peer) in peers.into_iter().enumerate() {
-            served[d % t].push(Some(peer));
+            if d % t == 0 {
+                hosted.push(Some(peer));
+            } else {
+                hosted.push(None);
+                served[d % t].push(Some(peer));
+            }
         }
-        let mut handles = Vec::with_capacity(t);
-        for (index, (mut mine, inbox)) in served.into_iter().zip(receivers).enumerate() {
-            let (others, report_tx) = (senders.clone(), report_tx.clone());
+        let mut handles = Vec::with_capacity(t - 1);
+        for (slot, (mut mine, inbox)) in served.into_iter().skip(1).zip(receivers).enumerate() {
+            let (others, caller_tx) = (senders.clone(), caller_tx.clone());
             handles.push(
                 std::thread::Builder::new()
-                    .name(format!("sph2d-mesh-{index}"))
+                    .name(format!("sph2d-mesh-{}", slot + 1))
                     .spawn(move || {
-                        let mut out = Outbox::default();
-                        for envelope in inbox {
-                            let Envelope::Message(to, message) = envelope else {
-                                break;
-                            };
+                        let mut out = super::Outbox::default();
+                        while let Some(Envelope::Message(to, message)) = next(&inbox) {
                             // A peer that panicked takes no more messages.
                             let Some(peer) = mine[to / t].as_mut() else {
                                 continue;
@@ -56,10 +90,14 @@ impl<M: Send + 'static, R: Send + 'static> ChannelMesh<M, R> {
                                 mine[to / t] = None;
                             }
                             for (next, m) in out.to_peers.drain(..) {
-                                let _ = others[next % t].send(Envelope::Message(next, m));
+                                // A closed mailbox: the mesh is being dropped.
+                                let _ = match next % t {
+                                    0 => caller_tx.send(ToCaller::Message(next, m)).is_ok(),
+                                    i => others[i - 1].send(Envelope::Message(next, m)).is_ok(),
+                                };
                             }
                             for r in out.to_caller.drain(..) {
-                                let _ = report_tx.send(r);
+                                let _ = caller_tx.send(ToCaller::Report(r));
                             }
                         }
                     })?,
@@ -68,26 +106,22 @@ impl<M: Send + 'static, R: Send + 'static> ChannelMesh<M, R> {
         Ok(Self {
             mailboxes: senders,
             peers: count,
-            reports,
+            to_caller,
+            host: Mutex::new(Host::new(hosted)),
             threads: handles,
         })
     }
-}
 
-impl<M: Send + 'static, R: Send + 'static> Mesh<M, R> for ChannelMesh<M, R> {
-    fn peers(&self) -> usize {
-        self.peers
-    }
-
-    fn send(&self, peer: usize, message: M) -> Result<(), Silence> {
-        let t = peer % self.mailboxes.len();
-        if self.threads[t].is_finished() {
+    /// Sends `message` to peer `peer` on another thread.
+    fn forward(&self, peer: usize, message: P::Message) -> Result<(), Silence> {
+        let thread = peer % (self.mailboxes.len() + 1) - 1;
+        if self.threads[thread].is_finished() {
             return Err(Silence::Lost {
                 peer,
                 detail: "its thread has ended".into(),
             });
         }
-        self.mailboxes[t]
+        self.mailboxes[thread]
             .send(Envelope::Message(peer, message))
             .map_err(|_| Silence::Lost {
                 peer,
@@ -95,27 +129,75 @@ impl<M: Send + 'static, R: Send + 'static> Mesh<M, R> for ChannelMesh<M, R> {
             })
     }
 
-    fn recv(&self, timeout: Duration) -> Result<R, Silence> {
-        match self.reports.recv_timeout(timeout) {
-            Ok(report) => Ok(report),
-            Err(RecvTimeoutError::Timeout) => {
-                match self.threads.iter().position(|t| t.is_finished()) {
-                    Some(peer) => Err(Silence::Lost {
-                        peer,
-                        detail: "its thread has ended".into(),
-                    }),
-                    None => Err(Silence::Timeout),
-                }
-            }
-            Err(RecvTimeoutError::Disconnected) => Err(Silence::Lost {
-                peer: 0,
-                detail: "every peer thread has ended".into(),
-            }),
+    /// Why nothing came: a thread that ended, or only the time.
+    fn silence(&self) -> Silence {
+        match self.threads.iter().position(|t| t.is_finished()) {
+            Some(thread) => Silence::Lost {
+                peer: thread + 1,
+                detail: "its thread has ended".into(),
+            },
+            None => Silence::Timeout,
         }
     }
 }
 
-impl<M, R> Drop for ChannelMesh<M, R> {
+impl<P: Peer> Mesh<P::Message, P::Report> for ChannelMesh<P> {
+    fn peers(&self) -> usize {
+        self.peers
+    }
+
+    fn send(&self, peer: usize, message: P::Message) -> Result<(), Silence> {
+        let mut host = self.host.lock().unwrap_or_else(|e| e.into_inner());
+        if host.hosts(peer) {
+            host.post(peer, message);
+            Ok(())
+        } else {
+            self.forward(peer, message)
+        }
+    }
+
+    fn recv(&self, timeout: Duration) -> Result<P::Report, Silence> {
+        let start = Instant::now();
+        let mut host = self.host.lock().unwrap_or_else(|e| e.into_inner());
+        loop {
+            if let Some(report) = host.reports.pop_front() {
+                return Ok(report);
+            }
+            if host.run_next(|peer, message| self.forward(peer, message))? {
+                continue;
+            }
+            let waited = start.elapsed();
+            let arrived = match self.to_caller.try_recv() {
+                Ok(item) => item,
+                Err(TryRecvError::Empty) if waited < SPIN.min(timeout) => {
+                    std::thread::yield_now();
+                    continue;
+                }
+                Err(_) if self.threads.is_empty() => {
+                    // Nothing but the caller's own peers, and they are idle.
+                    std::thread::sleep(timeout.saturating_sub(waited));
+                    return Err(Silence::Timeout);
+                }
+                Err(_) => match self.to_caller.recv_timeout(timeout.saturating_sub(waited)) {
+                    Ok(item) => item,
+                    Err(RecvTimeoutError::Timeout) => return Err(self.silence()),
+                    Err(RecvTimeoutError::Disconnected) => {
+                        return Err(Silence::Lost {
+                            peer: 1,
+                            detail: "every peer thread has ended".into(),
+                        });
+                    }
+                },
+            };
+            match arrived {
+                ToCaller::Message(peer, message) => host.post(peer, message),
+                ToCaller::Report(report) => return Ok(report),
+            }
+        }
+    }
+}
+
+impl<P: Peer> Drop for ChannelMesh<P> {
     /// Tells every thread to stop, and joins it.
     fn drop(&mut self) {
         for mailbox in &self.mailboxes {

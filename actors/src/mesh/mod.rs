@@ -6,13 +6,14 @@
 //! never blocks; it simply gets no more messages, and the caller, which sees every report,
 //! decides. The caller (the coordinator) sends peers messages and receives their reports.
 //!
-//! Two runtimes speak it, as for the pool: [`ChannelMesh`] (one thread and one crossbeam-channel
-//! mailbox per peer) and [`ActixMesh`] (one actix actor per `Arbiter`, holding its peers'
+//! Two runtimes speak it, as for the pool: [`ChannelMesh`] (threads with crossbeam-channel
+//! mailboxes, the caller's own among them) and [`ActixMesh`] (one actix actor per `Arbiter`, holding its peers'
 //! addresses); with the `mpi` feature a third, [`MpiMesh`], puts one peer on each MPI rank.
 //! Dropping a mesh stops every peer and joins every thread.
 
 mod actix_mesh;
 mod channel_mesh;
+mod host;
 #[cfg(feature = "mpi")]
 pub mod mpi_mesh;
 

@@ -17,6 +17,7 @@
 //! Messages are serialized with postcard. Without MPI initialised (a run not started by
 //! `mpirun`), the mesh is one rank that never calls MPI.
 
+use super::host::Host;
 use super::{Mesh, Outbox, Peer, Silence, deliver};
 use mpi::point_to_point::{Destination, MatchedReceiveVec, Source};
 use mpi::topology::{Communicator, SimpleCommunicator};
@@ -157,14 +158,10 @@ fn decode<T: DeserializeOwned>(rank: usize, bytes: &[u8]) -> Result<T, MpiMeshEr
     postcard::from_bytes(bytes).map_err(|source| MpiMeshError::Decode { rank, source })
 }
 
-/// Rank 0's side of peer 0: its state and what waits for it.
+/// Rank 0's side: peer 0, hosted here, and what arrived from the other ranks.
 struct Local<P: Peer> {
-    /// `None` once it panicked.
-    peer: Option<P>,
-    inbox: VecDeque<P::Message>,
-    reports: VecDeque<P::Report>,
+    host: Host<P>,
     arrived: VecDeque<(usize, Bytes)>,
-    out: Outbox<P::Message, P::Report>,
 }
 
 /// A started mesh over MPI, as rank 0 sees it. Peer `d` runs on rank `d`; peer 0 here.
@@ -195,7 +192,9 @@ where
         }
         let generation = GENERATION.fetch_add(1, Ordering::Relaxed);
         let mut seeds = seeds.into_iter();
-        let first = seeds.next().map(P::from);
+        // Peer 0 is hosted here; the others start on their ranks.
+        let mut hosted: Vec<Option<P>> = (0..ranks).map(|_| None).collect();
+        hosted[0] = seeds.next().map(P::from);
         let mut outgoing = Vec::with_capacity(ranks - 1);
         for (index, seed) in seeds.enumerate() {
             let start = Envelope::<S, (), ()>::Start { generation, seed };
@@ -207,11 +206,8 @@ where
             generation,
             peers: ranks,
             local: Mutex::new(Local {
-                peer: first,
-                inbox: VecDeque::new(),
-                reports: VecDeque::new(),
+                host: Host::new(hosted),
                 arrived,
-                out: Outbox::default(),
             }),
         })
     }
@@ -223,28 +219,15 @@ where
         })
     }
 
-    /// Runs one message through peer 0 and sends on what it sends.
-    fn run_local(&self, local: &mut Local<P>, message: P::Message) -> Result<(), Silence> {
-        let Local {
-            peer, out, inbox, ..
-        } = local;
-        let Some(p) = peer.as_mut() else {
-            return Ok(());
-        };
-        if !deliver(p, message, out) {
-            *peer = None;
-        }
+    /// Runs the next message queued for peer 0, if any, and sends on what it sends.
+    fn run_local(&self, local: &mut Local<P>) -> Result<bool, Silence> {
         let mut outgoing = Vec::new();
-        for (to, message) in out.to_peers.drain(..) {
-            if to == 0 {
-                inbox.push_back(message);
-            } else {
-                outgoing.push((to, self.envelope(message).map_err(lost(0))?));
-            }
-        }
-        local.reports.extend(local.out.to_caller.drain(..));
+        let ran = local.host.run_next(|to, message| {
+            outgoing.push((to, self.envelope(message).map_err(lost(0))?));
+            Ok(())
+        })?;
         flush(&outgoing, &mut local.arrived);
-        Ok(())
+        Ok(ran)
     }
 
     /// Sorts one message from another rank into peer 0's inbox or the reports.
@@ -253,9 +236,9 @@ where
             Envelope::Message {
                 generation,
                 message,
-            } if generation == self.generation => local.inbox.push_back(message),
+            } if generation == self.generation => local.host.post(0, message),
             Envelope::Report { generation, report } if generation == self.generation => {
-                local.reports.push_back(report)
+                local.host.reports.push_back(report)
             }
             // From a mesh that has ended, or not for rank 0.
             _ => {}
@@ -283,8 +266,8 @@ where
 
     fn send(&self, peer: usize, message: P::Message) -> Result<(), Silence> {
         let mut local = self.local.lock().unwrap_or_else(|e| e.into_inner());
-        if peer == 0 {
-            local.inbox.push_back(message);
+        if local.host.hosts(peer) {
+            local.host.post(peer, message);
             return Ok(());
         }
         let bytes = self.envelope(message).map_err(lost(peer))?;
@@ -297,11 +280,10 @@ where
         let mut backoff = Backoff(None);
         let mut local = self.local.lock().unwrap_or_else(|e| e.into_inner());
         loop {
-            if let Some(report) = local.reports.pop_front() {
+            if let Some(report) = local.host.reports.pop_front() {
                 return Ok(report);
             }
-            if let Some(message) = local.inbox.pop_front() {
-                self.run_local(&mut local, message)?;
+            if self.run_local(&mut local)? {
                 continue;
             }
             if let Some((rank, bytes)) = local.arrived.pop_front() {

@@ -82,5 +82,6 @@ fn dropping_a_mesh_joins_its_threads() {
     let mesh = ChannelMesh::new(ring(6), 6).unwrap();
     let with = threads();
     drop(mesh);
-    assert!(threads() + 6 <= with + 2, "the peer threads ended");
+    // Six peers on six threads: the caller's and five of the mesh's own.
+    assert!(threads() + 5 <= with + 1, "the peer threads ended");
 }
