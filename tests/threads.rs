@@ -33,8 +33,15 @@ fn every_worker_thread_is_joined_when_the_run_ends() {
         let mut sim = Simulation::new(&setup, &config, None).unwrap();
         sim.step().unwrap();
         // The channel domains run on the caller's thread and three of their own.
-        let own = if kind == BackendKind::ChannelsDomains { 3 } else { 4 };
-        assert!(threads() >= before + own, "{kind:?} runs on its own threads");
+        let own = if kind == BackendKind::ChannelsDomains {
+            3
+        } else {
+            4
+        };
+        assert!(
+            threads() >= before + own,
+            "{kind:?} runs on its own threads"
+        );
         drop(sim);
         // rayon's pool joins its threads asynchronously after the last reference goes.
         let deadline = std::time::Instant::now() + std::time::Duration::from_secs(2);
