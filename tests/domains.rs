@@ -164,3 +164,33 @@ fn rebalancing_moves_the_slabs_and_changes_no_bit() {
     assert!(on.particles_by_id() == expected, "rebalanced run differs");
     assert!(off.particles_by_id() == expected, "unbalanced run differs");
 }
+
+#[test]
+fn a_domain_run_reports_how_evenly_the_domains_computed() {
+    let o = common::sph2d(&[
+        "run",
+        "--backend",
+        "channels-domains",
+        "--workers",
+        "2",
+        "--domains",
+        "3",
+        "--particles",
+        "800",
+        "--steps",
+        "150",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("the domains' computing over the run: busiest "))
+        .unwrap_or_else(|| panic!("no balance line in {stdout}"));
+    let ratio: f64 = line
+        .rsplit_once('(')
+        .and_then(|(_, r)| r.strip_suffix("× the mean)"))
+        .and_then(|r| r.parse().ok())
+        .unwrap_or_else(|| panic!("{line}"));
+    // The busiest of three is at least the mean, and no domain did all the work.
+    assert!((1.0..3.0).contains(&ratio), "{line}");
+}

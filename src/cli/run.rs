@@ -390,6 +390,20 @@ fn print_summary(runner: &Runner, s: &RunSummary) {
         if let Some(domains) = runner.sim.domains() {
             println!("slabs redrawn {} times for balance", domains.rebalances);
         }
+        let busy: Vec<f64> = c
+            .density
+            .workers
+            .iter()
+            .map(|w| w.busy.as_secs_f64())
+            .collect();
+        let mean = busy.iter().sum::<f64>() / busy.len().max(1) as f64;
+        let busiest = busy.iter().copied().fold(0.0, f64::max);
+        if mean > 0.0 {
+            println!(
+                "the domains' computing over the run: busiest {busiest:.2} s, mean {mean:.2} s ({:.2}× the mean)",
+                busiest / mean
+            );
+        }
         return;
     }
     println!(
