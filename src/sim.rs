@@ -12,12 +12,14 @@ use std::sync::Arc;
 use std::time::Instant;
 
 #[derive(Debug, thiserror::Error, PartialEq)]
-#[error("step {step}, phase {phase}: {source}")]
+#[error("step {step}, phase {phase}: {source}{}", .rank.map_or(String::new(), |r| format!(" (MPI rank {r})")))]
 pub struct StepError {
     pub step: u64,
     pub phase: Phase,
     #[source]
     pub source: BackendError,
+    /// Over MPI, the rank of the worker the failure names (worker d runs on rank d).
+    pub rank: Option<usize>,
 }
 
 pub struct Simulation {
@@ -129,6 +131,8 @@ impl Simulation {
                 .map_err(|(phase, source)| StepError {
                     step: self.steps,
                     phase,
+                    rank: (domains.kind() == crate::backend::BackendKind::Mpi)
+                        .then(|| source.worker()),
                     source,
                 })?;
             *view = std::cell::OnceCell::new();
@@ -190,6 +194,7 @@ impl Simulation {
                     step: self.steps,
                     phase,
                     source,
+                    rank: None,
                 })?;
             let mut next = std::mem::take(&mut self.scratch);
             let snapshot = self.snapshot_mut();

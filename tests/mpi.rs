@@ -233,6 +233,7 @@ fn a_rank_that_fails_stops_the_job() {
             "step 5",
             "forces+integration",
             "worker 2",
+            "(MPI rank 2)",
             &format!("particle {target}"),
         ] {
             assert!(line.contains(part), "{kind}: {part:?} missing from {line}");

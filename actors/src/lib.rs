@@ -84,6 +84,17 @@ pub enum Failure<E> {
     Lost { worker: usize, detail: String },
 }
 
+impl<E> Failure<E> {
+    /// The worker the failure names.
+    pub fn worker(&self) -> usize {
+        match self {
+            Failure::Failed { worker, .. }
+            | Failure::Panicked { worker, .. }
+            | Failure::Lost { worker, .. } => *worker,
+        }
+    }
+}
+
 /// A runtime that scatters batches to its workers and gathers them back.
 pub trait ForkJoin<T, S, E>: Send {
     fn workers(&self) -> usize;

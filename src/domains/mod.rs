@@ -689,6 +689,11 @@ impl Domains {
         Ok(())
     }
 
+    /// The backend these domains run on.
+    pub fn kind(&self) -> BackendKind {
+        self.config.kind
+    }
+
     /// The largest speed and acceleration, for the time step.
     pub fn maxima(&self) -> (f32, f32) {
         (self.maxima.0.sqrt(), self.maxima.1.sqrt())
