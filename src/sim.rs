@@ -60,6 +60,13 @@ pub enum StartError {
     Domains(#[from] crate::domains::DomainsError),
 }
 
+impl StartError {
+    /// Asked for what cannot be (bad input: exit status 2), rather than a start that failed.
+    pub fn is_refusal(&self) -> bool {
+        matches!(self, StartError::Domains(e) if e.is_refusal())
+    }
+}
+
 impl Simulation {
     /// Starts `config`'s backend on `setup`'s particles; `fixed_dt_s` overrides the adaptive step.
     pub fn new(

@@ -62,10 +62,11 @@ impl From<FromConfig<RunError>> for CliError {
 impl CliError {
     pub fn exit_status(&self) -> u8 {
         match self {
-            CliError::Bench(crate::bench::BenchError::Start {
-                source: crate::sim::StartError::Domains(e),
-                ..
-            }) if e.is_refusal() => 2,
+            CliError::Bench(crate::bench::BenchError::Start { source, .. })
+                if source.is_refusal() =>
+            {
+                2
+            }
             CliError::Run(e) if !e.is_refusal() => 1,
             CliError::RunFromConfig(e) if !e.source.is_refusal() => 1,
             CliError::Plot(crate::plot::PlotError::Draw { .. })
