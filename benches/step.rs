@@ -55,7 +55,7 @@ fn steps(c: &mut Criterion) {
     for particles in [400u64, 1_000, 10_000, 100_000] {
         for (name, cfg) in &backends {
             let mut sim = warm(particles, cfg);
-            group.throughput(Throughput::Elements(sim.particles().len() as u64));
+            group.throughput(Throughput::Elements(sim.fluid_particles() as u64));
             group.bench_function(BenchmarkId::new(*name, particles), |b| {
                 b.iter(|| sim.step().unwrap())
             });

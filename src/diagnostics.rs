@@ -3,6 +3,7 @@
 use crate::particle::Particle;
 use crate::solver::World;
 use glam::DVec2;
+use serde::{Deserialize, Serialize};
 
 /// Whole-system measurements of one state, in SI units.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -26,36 +27,146 @@ pub struct Diagnostics {
 
 impl Diagnostics {
     pub fn measure(particles: &[Particle], world: &World) -> Self {
-        let rho0 = world.rest_density_kg_m3();
-        let m = world.particle_mass_kg as f64;
-        let mut d = Diagnostics {
+        let mut tally = Tally::default();
+        for p in particles {
+            tally.add(p, world);
+        }
+        tally.finish()
+    }
+}
+
+/// A sum of `f64` terms whose result does not depend on their order: each term is rounded once
+/// to a multiple of 2⁻⁸⁰ and the integers add exactly. Partial sums over any split of the
+/// particles (the domains' slabs) then combine to the bits of one pass over all of them, which
+/// a floating-point sum cannot promise. The range (±1.4·10¹⁴) and the resolution (8·10⁻²⁵ per
+/// term) cover every energy, momentum and density error a run reports.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ExactSum(i128);
+
+impl ExactSum {
+    const SCALE: f64 = (1u128 << 80) as f64;
+
+    pub fn add(&mut self, term: f64) {
+        // `as` saturates (and takes NaN to 0): a diverged run is reported by its step, not here.
+        self.0 = self.0.saturating_add((term * Self::SCALE) as i128);
+    }
+
+    pub fn merge(&mut self, other: ExactSum) {
+        self.0 = self.0.saturating_add(other.0);
+    }
+
+    pub fn value(self) -> f64 {
+        self.0 as f64 / Self::SCALE
+    }
+}
+
+/// The [`Diagnostics`] of some of the particles, to be merged with the rest's: what a domain
+/// sends the coordinator instead of its particles. Merging in any order gives the same bits.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Tally {
+    particles: u64,
+    front_x_m: f32,
+    kinetic_energy_j: ExactSum,
+    momentum_kg_m_s: [ExactSum; 2],
+    max_density_error: f32,
+    density_error_sum: ExactSum,
+    max_speed_m_s: f32,
+    outside: u64,
+    wall_contacts: u64,
+}
+
+impl Default for Tally {
+    fn default() -> Self {
+        Self {
+            particles: 0,
             front_x_m: f32::NEG_INFINITY,
-            kinetic_energy_j: 0.0,
+            kinetic_energy_j: ExactSum::default(),
+            momentum_kg_m_s: [ExactSum::default(); 2],
             max_density_error: 0.0,
-            mean_density_error: 0.0,
+            density_error_sum: ExactSum::default(),
             max_speed_m_s: 0.0,
-            momentum_kg_m_s: DVec2::ZERO,
             outside: 0,
             wall_contacts: 0,
+        }
+    }
+}
+
+impl Tally {
+    pub fn add(&mut self, p: &Particle, world: &World) {
+        let m = world.particle_mass_kg as f64;
+        let v = p.velocity_m_s.as_dvec2();
+        self.particles += 1;
+        self.front_x_m = self.front_x_m.max(p.position_m.x);
+        self.kinetic_energy_j.add(0.5 * m * v.length_squared());
+        self.momentum_kg_m_s[0].add(m * v.x);
+        self.momentum_kg_m_s[1].add(m * v.y);
+        self.max_speed_m_s = self.max_speed_m_s.max(p.velocity_m_s.length());
+        let error = (p.density_kg_m3 / world.rest_density_kg_m3() - 1.0).max(0.0);
+        self.max_density_error = self.max_density_error.max(error);
+        self.density_error_sum.add(error as f64);
+        self.wall_contacts += p.wall_contacts as u64;
+        if !world.boundary.contains(p.position_m) {
+            self.outside += 1;
+        }
+    }
+
+    pub fn merge(&mut self, other: &Tally) {
+        self.particles += other.particles;
+        self.front_x_m = self.front_x_m.max(other.front_x_m);
+        self.kinetic_energy_j.merge(other.kinetic_energy_j);
+        for (a, b) in self.momentum_kg_m_s.iter_mut().zip(other.momentum_kg_m_s) {
+            a.merge(b);
+        }
+        self.max_speed_m_s = self.max_speed_m_s.max(other.max_speed_m_s);
+        self.max_density_error = self.max_density_error.max(other.max_density_error);
+        self.density_error_sum.merge(other.density_error_sum);
+        self.wall_contacts += other.wall_contacts;
+        self.outside += other.outside;
+    }
+
+    pub fn finish(&self) -> Diagnostics {
+        let mean_density_error = if self.particles > 0 {
+            (self.density_error_sum.value() / self.particles as f64) as f32
+        } else {
+            0.0
         };
-        let mut error_sum = 0.0f64;
-        for p in particles {
-            let v = p.velocity_m_s.as_dvec2();
-            d.front_x_m = d.front_x_m.max(p.position_m.x);
-            d.kinetic_energy_j += 0.5 * m * v.length_squared();
-            d.momentum_kg_m_s += m * v;
-            d.max_speed_m_s = d.max_speed_m_s.max(p.velocity_m_s.length());
-            let error = (p.density_kg_m3 / rho0 - 1.0).max(0.0);
-            d.max_density_error = d.max_density_error.max(error);
-            error_sum += error as f64;
-            d.wall_contacts += p.wall_contacts as u64;
-            if !world.boundary.contains(p.position_m) {
-                d.outside += 1;
-            }
+        Diagnostics {
+            front_x_m: self.front_x_m,
+            kinetic_energy_j: self.kinetic_energy_j.value(),
+            max_density_error: self.max_density_error,
+            mean_density_error,
+            max_speed_m_s: self.max_speed_m_s,
+            momentum_kg_m_s: DVec2::new(
+                self.momentum_kg_m_s[0].value(),
+                self.momentum_kg_m_s[1].value(),
+            ),
+            outside: self.outside as usize,
+            wall_contacts: self.wall_contacts,
         }
-        if !particles.is_empty() {
-            d.mean_density_error = (error_sum / particles.len() as f64) as f32;
-        }
-        d
+    }
+}
+
+#[cfg(test)]
+mod test {
+    use super::*;
+
+    #[test]
+    fn an_exact_sum_does_not_depend_on_the_order_of_its_terms() {
+        let terms: Vec<f64> = (1..2000)
+            .map(|i| (i as f64).sin() * 10f64.powi(i % 9 - 4))
+            .collect();
+        let sum = |it: &mut dyn Iterator<Item = &f64>| {
+            let mut s = ExactSum::default();
+            it.for_each(|&t| s.add(t));
+            s
+        };
+        let forward = sum(&mut terms.iter());
+        let mut halves = sum(&mut terms[1000..].iter());
+        halves.merge(sum(&mut terms[..1000].iter()));
+        assert_eq!(forward, sum(&mut terms.iter().rev()));
+        assert_eq!(forward, halves);
+        // And it is the sum: within rounding of the floating-point one.
+        let float: f64 = terms.iter().sum();
+        assert!((forward.value() - float).abs() <= 1e-12 * float.abs().max(1.0));
     }
 }

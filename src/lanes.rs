@@ -36,13 +36,16 @@ impl Column {
 
     /// Replaces the values, keeping the allocation.
     pub fn fill(&mut self, values: impl IntoIterator<Item = f32>) {
+        let values = values.into_iter();
         self.0.clear();
+        crate::buffer::make_room(&mut self.0, values.size_hint().0 + LANES);
         self.0.extend(values);
         self.0.extend([FAR_M; LANES]);
     }
 
     /// Makes room for `n` values (their contents are to be [`Column::set`]), then the padding.
     pub fn resize(&mut self, n: usize) {
+        crate::buffer::make_room(&mut self.0, n + LANES);
         self.0.resize(n + LANES, FAR_M);
         self.0[n..].fill(FAR_M);
     }

@@ -9,6 +9,7 @@
 pub mod backend;
 pub mod bench;
 pub mod boundary;
+pub mod buffer;
 pub mod cli;
 pub mod config;
 pub mod diagnostics;

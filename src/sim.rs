@@ -3,6 +3,7 @@
 //! domain backends, one step of the domains, which keep the particles themselves.
 
 use crate::backend::{Backend, BackendConfig, BackendError, PhaseJob};
+use crate::diagnostics::Diagnostics;
 use crate::domains::Domains;
 use crate::particle::Particle;
 use crate::scenario::Setup;
@@ -24,31 +25,44 @@ pub struct StepError {
 
 pub struct Simulation {
     world: Arc<World>,
-    /// Before the first step of the domains: the particles as given (the order they were saved
-    /// in); on the other backends always the snapshot.
-    snapshot: Arc<Snapshot>,
-    /// The buffer the next snapshot is written into; swapped with the snapshot's after a phase.
-    scratch: Vec<Particle>,
+    fluid_particles: usize,
     engine: Engine,
     fixed_dt_s: Option<f32>,
     time_s: f64,
     steps: u64,
-    /// The step this simulation started (or was restored) at.
-    first_step: u64,
     last_dt_s: f32,
     counters: StageCounters,
 }
 
 /// Who computes the steps.
 enum Engine {
-    /// A backend that computes batches of one shared snapshot.
-    Shared(Box<dyn Backend>),
+    Shared(Shared),
     /// Domains that keep their particles; `view` is the particles gathered for the outputs since
     /// the last step, if one asked.
     Domains {
         domains: Box<Domains>,
         view: std::cell::OnceCell<Vec<Particle>>,
     },
+}
+
+/// A backend that computes batches of one shared snapshot, and the snapshot.
+struct Shared {
+    backend: Box<dyn Backend>,
+    /// The particles, sorted into the grid; rebuilt in place after each phase.
+    snapshot: Arc<Snapshot>,
+    /// The buffer the next snapshot is written into; swapped with the snapshot's after a phase.
+    scratch: Vec<Particle>,
+}
+
+impl Shared {
+    /// The snapshot, for writing: every share handed out in the last phase has been dropped, so
+    /// this is the same allocation; were one still held, it would be copied (and counted).
+    fn snapshot_mut(&mut self, counters: &mut StageCounters) -> &mut Snapshot {
+        if Arc::get_mut(&mut self.snapshot).is_none() {
+            counters.snapshot_clones += 1;
+        }
+        Arc::make_mut(&mut self.snapshot)
+    }
 }
 
 /// Why a simulation could not start.
@@ -68,7 +82,8 @@ impl StartError {
 }
 
 impl Simulation {
-    /// Starts `config`'s backend on `setup`'s particles; `fixed_dt_s` overrides the adaptive step.
+    /// Starts `config`'s backend on a copy of `setup`'s particles; `fixed_dt_s` overrides the
+    /// adaptive step.
     pub fn new(
         setup: &Setup,
         config: &BackendConfig,
@@ -77,32 +92,40 @@ impl Simulation {
         Self::start(setup, config, fixed_dt_s, setup.particles.clone())
     }
 
-    fn start(
+    /// Starts `config`'s backend on `particles` (a setup's own, handed over so that the run
+    /// holds them once). Every backend sorts them into the grid at once, so [`Self::particles`]
+    /// is in the grid's order from the start, whichever backend computes.
+    pub fn start(
         setup: &Setup,
         config: &BackendConfig,
         fixed_dt_s: Option<f32>,
         particles: Vec<Particle>,
     ) -> Result<Self, StartError> {
         let world = Arc::new(setup.world.clone());
-        let grid = world.boundary.grid.clone();
+        let fluid_particles = particles.len();
         let engine = if config.kind.is_domains() {
-            let domains = Domains::start(&particles, world.clone(), &grid, config)?;
             Engine::Domains {
-                domains: Box::new(domains),
+                domains: Box::new(Domains::start(particles, world.clone(), config)?),
                 view: std::cell::OnceCell::new(),
             }
         } else {
-            Engine::Shared(config.start()?)
+            let backend = config.start()?;
+            let mut snapshot = Snapshot::new(particles, world.boundary.grid.clone());
+            let mut scratch = Vec::new();
+            snapshot.sort(&mut scratch, |_| {});
+            Engine::Shared(Shared {
+                backend,
+                snapshot: Arc::new(snapshot),
+                scratch,
+            })
         };
         Ok(Self {
             world,
-            snapshot: Arc::new(Snapshot::new(particles, grid)),
-            scratch: Vec::new(),
+            fluid_particles,
             engine,
             fixed_dt_s,
             time_s: 0.0,
             steps: 0,
-            first_step: 0,
             last_dt_s: 0.0,
             counters: StageCounters::default(),
         })
@@ -118,7 +141,6 @@ impl Simulation {
     ) -> Result<Self, StartError> {
         let mut sim = Self::start(setup, config, fixed_dt_s, particles)?;
         sim.steps = steps;
-        sim.first_step = steps;
         sim.time_s = time_s;
         sim.last_dt_s = last_dt_s;
         Ok(sim)
@@ -135,19 +157,8 @@ impl Simulation {
             let _step = tracing::info_span!("step", step = self.steps).entered();
             let done = domains
                 .step(self.steps, dt_s)
-                .map_err(|(phase, source)| StepError {
-                    step: self.steps,
-                    phase,
-                    rank: (domains.kind() == crate::backend::BackendKind::Mpi)
-                        .then(|| source.worker()),
-                    source,
-                })?;
+                .map_err(|(phase, source)| domains_failed(domains, self.steps, phase, source))?;
             *view = std::cell::OnceCell::new();
-            // The particles as given are only read before the first step.
-            if !self.snapshot.particles.is_empty() {
-                self.snapshot =
-                    Arc::new(Snapshot::new(Vec::new(), self.world.boundary.grid.clone()));
-            }
             // The coordinator's serial work stands where the grid rebuild does on the other
             // backends; one phase covers the rest of the step: sort, both phases, exchanges.
             self.counters.grid += done.serial;
@@ -161,18 +172,23 @@ impl Simulation {
             self.advanced(dt_s);
             return Ok(());
         }
+        let Engine::Shared(shared) = &mut self.engine else {
+            unreachable!("the domains returned above");
+        };
         let _step = tracing::info_span!("step", step = self.steps).entered();
         let grid_span = tracing::info_span!("grid+dt").entered();
         let start = Instant::now();
         // One pass over memory: the sort reads every particle, and the largest speed and
         // acceleration for the time step are gathered on the way.
         let (mut v2_max, mut a2_max) = (0.0f32, 0.0f32);
-        let mut scratch = std::mem::take(&mut self.scratch);
-        self.snapshot_mut().sort(&mut scratch, |p| {
-            v2_max = v2_max.max(p.velocity_m_s.length_squared());
-            a2_max = a2_max.max(p.acceleration_m_s2.length_squared());
-        });
-        self.scratch = scratch;
+        let mut scratch = std::mem::take(&mut shared.scratch);
+        shared
+            .snapshot_mut(&mut self.counters)
+            .sort(&mut scratch, |p| {
+                v2_max = v2_max.max(p.velocity_m_s.length_squared());
+                a2_max = a2_max.max(p.acceleration_m_s2.length_squared());
+            });
+        shared.scratch = scratch;
         let dt_s = self
             .fixed_dt_s
             .unwrap_or_else(|| self.world.time_step.dt_for(v2_max.sqrt(), a2_max.sqrt()));
@@ -189,27 +205,25 @@ impl Simulation {
             let job = PhaseJob {
                 phase,
                 ctx,
-                snapshot: Arc::clone(&self.snapshot),
+                snapshot: Arc::clone(&shared.snapshot),
                 world: Arc::clone(&self.world),
             };
-            let Engine::Shared(backend) = &mut self.engine else {
-                unreachable!("the domains returned above");
-            };
-            let timing = backend
-                .run_phase(job, &mut self.scratch)
+            let timing = shared
+                .backend
+                .run_phase(job, &mut shared.scratch)
                 .map_err(|source| StepError {
                     step: self.steps,
                     phase,
                     source,
                     rank: None,
                 })?;
-            let mut next = std::mem::take(&mut self.scratch);
-            let snapshot = self.snapshot_mut();
+            let mut next = std::mem::take(&mut shared.scratch);
+            let snapshot = shared.snapshot_mut(&mut self.counters);
             std::mem::swap(&mut snapshot.particles, &mut next);
             if phase == Phase::DensityPressure {
                 snapshot.refresh_pressure();
             }
-            self.scratch = next;
+            shared.scratch = next;
             let counters = match phase {
                 Phase::DensityPressure => &mut self.counters.density,
                 Phase::ForcesIntegration => &mut self.counters.forces,
@@ -228,28 +242,39 @@ impl Simulation {
         self.counters.steps += 1;
     }
 
-    /// The snapshot, for writing: every share handed out in the last phase has been dropped, so
-    /// this is the same allocation; were one still held, it would be copied (and counted).
-    fn snapshot_mut(&mut self) -> &mut Snapshot {
-        if Arc::get_mut(&mut self.snapshot).is_none() {
-            self.counters.snapshot_clones += 1;
-        }
-        Arc::make_mut(&mut self.snapshot)
-    }
-
-    /// The fluid particles, in the grid's order (by cell, then id; as given, before the first
-    /// step). The domains are asked for them only when this is called, once per step at most.
+    /// The fluid particles, in the grid's order: by the cell each was last sorted into, then by
+    /// id. The domains are asked for them only when this is called, once per step at most.
     pub fn particles(&self) -> &[Particle] {
         match &self.engine {
-            Engine::Domains { domains, view } if self.steps > self.first_step => {
-                view.get_or_init(|| {
-                    domains.gather().unwrap_or_else(|e| {
-                        tracing::error!("cannot gather the domains' particles: {e}");
-                        Vec::new()
-                    })
+            Engine::Domains { domains, view } => view.get_or_init(|| {
+                domains.gather().unwrap_or_else(|e| {
+                    tracing::error!("cannot gather the domains' particles: {e}");
+                    Vec::new()
                 })
-            }
-            _ => &self.snapshot.particles,
+            }),
+            Engine::Shared(shared) => &shared.snapshot.particles,
+        }
+    }
+
+    /// How many fluid particles there are, without asking the domains for them.
+    pub fn fluid_particles(&self) -> usize {
+        self.fluid_particles
+    }
+
+    /// The series' measurements of the particles now: the domains tally their own (the same
+    /// bits as measuring them gathered), the other backends measure their snapshot.
+    pub fn diagnostics(&self) -> Result<Diagnostics, StepError> {
+        match &self.engine {
+            Engine::Domains { domains, view } => match view.get() {
+                Some(particles) => Ok(Diagnostics::measure(particles, &self.world)),
+                None => domains.measure().map_err(|source| {
+                    domains_failed(domains, self.steps, Phase::ForcesIntegration, source)
+                }),
+            },
+            Engine::Shared(shared) => Ok(Diagnostics::measure(
+                &shared.snapshot.particles,
+                &self.world,
+            )),
         }
     }
 
@@ -309,5 +334,15 @@ impl Simulation {
         if let Engine::Domains { domains, .. } = &mut self.engine {
             domains.inject_fault(fault);
         }
+    }
+}
+
+/// A failure of the domains in `phase` of `step`, naming the MPI rank when there are ranks.
+fn domains_failed(domains: &Domains, step: u64, phase: Phase, source: BackendError) -> StepError {
+    StepError {
+        step,
+        phase,
+        rank: (domains.kind() == crate::backend::BackendKind::Mpi).then(|| source.worker()),
+        source,
     }
 }

@@ -55,7 +55,7 @@ pub fn run_until(
     let mut sim = Simulation::new(setup, &seq(), None).unwrap();
     while sim.time_s() < until_s {
         sim.step().unwrap();
-        let d = Diagnostics::measure(sim.particles(), sim.world());
+        let d = sim.diagnostics().unwrap();
         observe(&sim, &d);
     }
     sim

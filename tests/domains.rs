@@ -194,3 +194,33 @@ fn a_domain_run_reports_how_evenly_the_domains_computed() {
     // The busiest of three is at least the mean, and no domain did all the work.
     assert!((1.0..3.0).contains(&ratio), "{line}");
 }
+
+#[test]
+fn the_domains_tallies_and_gathers_match_the_whole_snapshot_from_the_first_step_on() {
+    // The series' measurements come from tallies the domains make of their own particles, and
+    // the outputs from their particles gathered row by row: both must have seq's bits, before
+    // the first step (every backend gives the particles in the grid's order from the start) and
+    // after, with slabs of any width.
+    let setup = common::setup(ScenarioKind::DamBreak, 1500);
+    let mut seq = Simulation::new(&setup, &common::seq(), None).unwrap();
+    let mut runs: Vec<Simulation> = [2, 3, 7]
+        .into_iter()
+        .map(|w| Simulation::new(&setup, &domains(BackendKind::ChannelsDomains, w), None).unwrap())
+        .collect();
+    for step in 0..120 {
+        if step % 40 == 0 {
+            let expected = seq.diagnostics().unwrap();
+            assert!(expected.kinetic_energy_j > 0.0 || step == 0);
+            for sim in &runs {
+                assert_eq!(sim.diagnostics().unwrap(), expected, "step {step}");
+                assert!(sim.particles() == seq.particles(), "step {step}");
+                // Measured on the gathered particles: the same bits as the tally.
+                assert_eq!(sim.diagnostics().unwrap(), expected, "step {step}");
+            }
+        }
+        seq.step().unwrap();
+        for sim in &mut runs {
+            sim.step().unwrap();
+        }
+    }
+}

@@ -3,24 +3,26 @@
 use std::path::Path;
 use std::process::Command;
 
-/// Runs sph2d to completion and returns its peak resident memory in bytes and its run.json.
+/// Runs sph2d for two steps, saving its state and writing run.json into `o`, and returns its peak
+/// resident memory in bytes and its run.json.
 fn peak_rss(dir: &Path, args: &[&str]) -> (f64, serde_json::Value) {
     let out = dir.join("o");
     let _ = std::fs::remove_dir_all(&out);
+    let mut all = vec!["--steps", "2", "--save-state", "s.state", "--out", "o"];
+    all.extend(args);
+    let peak = peak_rss_of(dir, &all);
+    let info =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    (peak, info)
+}
+
+/// Runs `sph2d run -q args` to completion in `dir` and returns its peak resident memory in bytes.
+fn peak_rss_of(dir: &Path, args: &[&str]) -> f64 {
     // Reaped by wait4 below, which std's Child cannot do, and which reports its peak memory.
     #[allow(clippy::zombie_processes)]
     let child = Command::new(env!("CARGO_BIN_EXE_sph2d"))
         .current_dir(dir)
-        .args([
-            "run",
-            "--steps",
-            "2",
-            "-q",
-            "--save-state",
-            "s.state",
-            "--out",
-            "o",
-        ])
+        .args(["run", "-q"])
         .args(args)
         .spawn()
         .unwrap();
@@ -31,9 +33,7 @@ fn peak_rss(dir: &Path, args: &[&str]) -> (f64, serde_json::Value) {
     let pid = unsafe { libc::wait4(child.id() as i32, &mut status, 0, &mut usage) };
     assert_eq!(pid, child.id() as i32);
     assert_eq!(status, 0, "{args:?} failed");
-    let info =
-        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
-    (usage.ru_maxrss as f64 * 1024.0, info)
+    usage.ru_maxrss as f64 * 1024.0
 }
 
 #[test]
@@ -46,8 +46,9 @@ fn the_estimate_matches_the_measured_peak() {
     .unwrap();
     // What the process takes whatever it runs: the binary, its libraries, its threads.
     let (baseline, _) = peak_rss(d.path(), &["--particles", "300", "--backend", "seq"]);
-    let cases: [&[&str]; 4] = [
-        // Dominated by the grid's cells, then by the particles, on each kind of backend.
+    let cases: [&[&str]; 5] = [
+        // Dominated by the grid's cells, then by the particles, on each kind of backend (the
+        // domains' peak is at the end, where --save-state gathers every particle).
         &["--config", "big.toml", "--backend", "seq"],
         &["--particles", "200000", "--backend", "seq"],
         &[
@@ -67,6 +68,14 @@ fn the_estimate_matches_the_measured_peak() {
             "2",
             "--snapshot",
             "copy",
+        ],
+        &[
+            "--particles",
+            "200000",
+            "--backend",
+            "channels-domains",
+            "--workers",
+            "2",
         ],
     ];
     for args in cases {
@@ -123,4 +132,37 @@ fn a_run_that_would_not_fit_is_refused_with_the_estimate_and_the_limit() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("ulimit -v") && err.contains("MiB"), "{err}");
+}
+
+#[test]
+fn a_domain_run_holds_each_particle_about_twice() {
+    // Each domain keeps its particles in two buffers that trade roles, with their columns and
+    // cell indices: 108 bytes a particle, and its window's cells. A run whose outputs gather
+    // nothing (the series comes from the domains' tallies) stays near that; a domain used to
+    // hold a particle up to five times (some 400 bytes).
+    let d = tempfile::tempdir().unwrap();
+    let baseline = peak_rss_of(d.path(), &["--particles", "300", "--steps", "2"]);
+    let n = 200_000.0;
+    for backend in ["channels-domains", "actix-domains"] {
+        let peak = peak_rss_of(
+            d.path(),
+            &[
+                "--particles",
+                "200000",
+                "--steps",
+                "20",
+                "--backend",
+                backend,
+                "--workers",
+                "2",
+                "--out",
+                backend,
+            ],
+        );
+        let per_particle = (peak - baseline) / n;
+        assert!(
+            (100.0..140.0).contains(&per_particle),
+            "{backend}: {per_particle:.0} bytes per particle"
+        );
+    }
 }

@@ -135,8 +135,9 @@ impl BackendConfig {
         let copied = particle + Columns::BYTES_PER_PARTICLE as f64;
         let bytes_per_particle = match (self.kind, self.snapshot) {
             (BackendKind::Seq | BackendKind::Rayon, _) => 0.0,
-            // A domain holds its particles twice more: the ones it owns after a step, and the
-            // ones it keeps for the next.
+            // The domains' two buffers and columns stand for the snapshot and the scratch; an
+            // output's gather adds the coordinator's copy of every particle, and the messages
+            // that carried them, whose memory the allocator keeps for the domains' threads.
             (k, _) if k.is_domains() => 2.0 * particle,
             (_, SnapshotMode::Arc) => particle,
             (_, SnapshotMode::Copy) => particle + self.workers() as f64 * copied,

@@ -364,7 +364,7 @@ fn print_summary(runner: &Runner, s: &RunSummary) {
         runner.spec.scenario.name(),
         b.kind.name(),
         b.workers(),
-        sim.particles().len(),
+        sim.fluid_particles(),
         sim.world().boundary.positions_m.len()
     );
     println!(

@@ -3,10 +3,11 @@
 //! The grid's columns are cut into one slab per domain ([`partition`]), balanced by fluid
 //! particles. A domain keeps its particles between steps, and each step:
 //!
-//! 1. builds its local set: the particles it kept, those its neighbours sent (their particles
-//!    now in its slab, and those in the columns just outside it, its *halo*), and any the
-//!    coordinator forwarded from farther away; sorts them into a [window](crate::grid::Grid::window)
-//!    of the grid (its slab and one column each side), by cell and within a cell by id;
+//! 1. builds its local set: the particles it keeps (its last step's results, compacted in
+//!    place), those its neighbours sent (their particles now in its slab, and those in the
+//!    columns just outside it, its *halo*), and any the coordinator forwarded from farther away;
+//!    sorts them into a [window](crate::grid::Grid::window) of the grid (its slab and one column
+//!    each side), by cell and within a cell by id;
 //! 2. runs the density phase on its own particles, row band by row band, and sends each neighbour
 //!    the new density and pressure of its particles in that neighbour's halo column;
 //! 3. once both neighbours' values are in, runs the forces phase on its own particles;
@@ -14,8 +15,13 @@
 //!    coordinator its largest speed and acceleration (for the next time step) and any particle
 //!    that moved farther than a neighbour.
 //!
-//! The coordinator combines those K reports into the next step's dt: it does no O(n) work, and
-//! gathers particles only when an output asks for them. Every domain sees each of its
+//! The coordinator combines those K reports into the next step's dt: it does no O(n) work. The
+//! series' measurements are [tallies](crate::diagnostics::Tally) each domain makes of its own
+//! particles, and the coordinator gathers particles only when an output asks for them.
+//!
+//! A domain holds its particles in two buffers that trade roles every phase (the sort's source
+//! and destination, a phase's input and output), so the run holds each particle about twice,
+//! with its columns, and allocates nothing per step once the buffers have grown. Every domain sees each of its
 //! particles' cell rows exactly as the whole grid does (same particles, same order), so the
 //! neighbour sums, and with them the results, are bit for bit those of every other backend.
 //!
@@ -28,6 +34,8 @@ pub mod mpi;
 pub mod partition;
 
 use crate::backend::{BackendConfig, BackendError, BackendKind};
+use crate::buffer::make_room;
+use crate::diagnostics::{Diagnostics, Tally};
 use crate::grid::Grid;
 use crate::particle::Particle;
 use crate::solver::{FaultInjection, Phase, Snapshot, StepContext, World};
@@ -100,6 +108,8 @@ pub enum ToDomain {
     Pressure(Side, Vec<PressureValue>),
     /// Send the coordinator this domain's particles.
     Gather,
+    /// Send the coordinator the [`Tally`] of this domain's particles.
+    Measure,
     /// Test-only: make a phase fail.
     Fault(FaultInjection),
 }
@@ -118,11 +128,14 @@ pub enum Report {
         /// Its phases' spans, when the run is traced.
         spans: Vec<TraceSpan>,
     },
-    /// The domain's particles, each with the whole grid's cell it was sorted into.
+    /// The domain's particles in its snapshot's order, and how many of them are in each row of
+    /// cells: the whole grid's order is each row's particles of domain 0, then of domain 1, …
     Gathered {
         domain: usize,
-        particles: Vec<(u32, Particle)>,
+        per_row: Vec<u32>,
+        particles: Vec<Particle>,
     },
+    Measured(Box<Tally>),
     Failed {
         phase: Phase,
         failure: BackendError,
@@ -141,12 +154,9 @@ pub struct Domain {
     world: Arc<World>,
     columns: Range<usize>,
     snapshot: Snapshot,
-    scratch: Vec<Particle>,
-    /// A phase's results, at the local indices: after a step, the owned particles' new values
+    /// A phase's results, at the local indices: between steps, the owned particles' new values
     /// at the indices of the owned bands of `snapshot` (which still holds them as sorted).
     results: Vec<Particle>,
-    /// What this domain keeps for the next step's local set.
-    staying: Vec<Particle>,
     exchange: [Option<Vec<Particle>>; 2],
     pressure: [Option<Vec<PressureValue>>; 2],
     step: Option<(u64, f32, Vec<Particle>)>,
@@ -201,24 +211,39 @@ impl From<DomainSeed> for Domain {
             local,
         } = seed;
         let columns = partition.range(index);
-        Self {
+        let mut domain = Self {
             index,
             partition,
             world,
             columns,
             snapshot: Snapshot::new(Vec::new(), window),
-            scratch: Vec::new(),
             results: Vec::new(),
-            staying: local,
-            // The first local set is given whole: no exchange to wait for.
-            exchange: [Some(Vec::new()), Some(Vec::new())],
+            exchange: [None, None],
             pressure: [None, None],
             step: None,
             stage: Stage::AwaitStep,
             counters: WorkerCounters::default(),
             trace: false,
             spans: Vec::new(),
+        };
+        // Sorted at once, as after a step: the owned particles' values are in `results`, where
+        // the outputs read them, and the halo is where the first step takes it from, as if the
+        // neighbours had sent it.
+        domain.snapshot.particles = local;
+        domain.snapshot.sort(&mut domain.results, |_| {});
+        domain.results.clear();
+        domain.results.extend_from_slice(&domain.snapshot.particles);
+        for side in [Side::Left, Side::Right] {
+            let halo = domain.has(side).then(|| {
+                let column = match side {
+                    Side::Left => domain.columns.start - 1,
+                    Side::Right => domain.columns.end,
+                };
+                domain.particles_in(column..column + 1).collect()
+            });
+            domain.exchange[side as usize] = Some(halo.unwrap_or_default());
         }
+        domain
     }
 }
 
@@ -250,6 +275,20 @@ impl Domain {
             .map(|row| self.snapshot.grid.band(row, columns.clone()))
             .filter(|r| !r.is_empty())
             .collect()
+    }
+
+    /// The snapshot's particles in whole-grid columns `columns`, row by row.
+    fn particles_in(&self, columns: Range<usize>) -> impl Iterator<Item = Particle> + '_ {
+        self.bands(columns)
+            .into_iter()
+            .flat_map(|band| &self.snapshot.particles[band])
+            .copied()
+    }
+
+    /// Whether this domain keeps a particle in whole-grid column `column`: it owns it, or holds
+    /// it in its halo.
+    fn keeps(&self, column: usize) -> bool {
+        self.partition.recipients(column).any(|d| d == self.index)
     }
 
     /// Runs `phase` on the owned particles, band by band, writing each one's result at its own
@@ -306,16 +345,38 @@ impl Domain {
         out: &mut Outbox<ToDomain, Report>,
     ) -> Result<StepContext, Report> {
         let start = Instant::now();
-        let mut local = std::mem::take(&mut self.staying);
+        // The local set, built in the last step's results: the owned particles this domain
+        // keeps, moved down in place (each to an index at most its own), then what came in.
+        let mut local = std::mem::take(&mut self.results);
+        let grid = &self.snapshot.grid;
+        let mut kept = 0;
+        for i in self.bands(self.columns.clone()).into_iter().flatten() {
+            let p = local[i];
+            if self.keeps(grid.global_coords(p.position_m).0) {
+                local[kept] = p;
+                kept += 1;
+            }
+        }
+        local.truncate(kept);
+        let incoming = [&self.exchange[0], &self.exchange[1]]
+            .into_iter()
+            .flatten()
+            .map(Vec::len)
+            .sum::<usize>()
+            + far.len();
+        make_room(&mut local, kept + incoming);
         for slot in &mut self.exchange {
             local.extend(slot.take().unwrap_or_default());
         }
         local.extend(far);
-        self.snapshot.particles = local;
-        self.snapshot.sort(&mut self.scratch, |_| {});
+        // Sorted into the last snapshot's buffer; the local set's buffer then takes the
+        // densities.
+        let mut next = std::mem::replace(&mut self.snapshot.particles, local);
+        next.clear();
+        make_room(&mut next, self.snapshot.particles.len());
+        self.snapshot.sort(&mut next, |_| {});
         let ctx = StepContext { step, dt_s };
         // The owned particles' new densities, beside the halo as it came: the next snapshot.
-        let mut next = std::mem::take(&mut self.results);
         self.run(Phase::DensityPressure, ctx, &mut next)?;
         for band in self.halo() {
             next[band.clone()].copy_from_slice(&self.snapshot.particles[band]);
@@ -400,12 +461,12 @@ impl Domain {
             a2_max = a2_max.max(p.acceleration_m_s2.length_squared());
             let column = grid.global_coords(p.position_m).0;
             if inside.contains(&column) {
-                self.staying.push(*p);
                 continue;
             }
+            // Kept here or not, the next step's compaction decides again by the same column.
             for d in self.partition.recipients(column) {
                 match d {
-                    d if d == self.index => self.staying.push(*p),
+                    d if d == self.index => {}
                     d if d + 1 == self.index => sends[Side::Left as usize].push(*p),
                     d if d == self.index + 1 => sends[Side::Right as usize].push(*p),
                     d => far.push((d, *p)),
@@ -494,22 +555,29 @@ impl Peer for Domain {
             ToDomain::Exchange(side, particles) => self.exchange[side as usize] = Some(particles),
             ToDomain::Pressure(side, values) => self.pressure[side as usize] = Some(values),
             ToDomain::Gather => {
-                // Each owned particle with the whole grid's cell it was sorted into.
                 let grid = &self.snapshot.grid;
-                let particles = self
-                    .bands(self.columns.clone())
-                    .into_iter()
-                    .flatten()
-                    .filter(|&i| i < self.results.len())
-                    .map(|i| {
-                        let cell = grid.global_cell(self.snapshot.particles[i].position_m);
-                        (cell, self.results[i])
-                    })
+                let rows: Vec<Range<usize>> = (0..grid.rows())
+                    .map(|row| grid.band(row, self.columns.clone()))
                     .collect();
+                let mut particles = Vec::with_capacity(rows.iter().map(|r| r.len()).sum());
+                for band in &rows {
+                    particles.extend_from_slice(&self.results[band.clone()]);
+                }
                 out.report(Report::Gathered {
                     domain: self.index,
+                    per_row: rows.iter().map(|r| r.len() as u32).collect(),
                     particles,
                 });
+                return;
+            }
+            ToDomain::Measure => {
+                let mut tally = Tally::default();
+                for band in self.bands(self.columns.clone()) {
+                    for p in &self.results[band] {
+                        tally.add(p, &self.world);
+                    }
+                }
+                out.report(Report::Measured(Box::new(tally)));
                 return;
             }
             ToDomain::Fault(fault) => {
@@ -563,9 +631,8 @@ pub struct Domains {
     far: Vec<Vec<Particle>>,
     /// How many particles each domain owned in the last step.
     owned: Vec<usize>,
-    /// What a restart on new slabs needs.
+    /// What a restart on new slabs needs (its boundary's grid is the whole grid).
     world: Arc<World>,
-    grid: Grid,
     config: BackendConfig,
     /// Whether the slabs are redrawn when the load drifts ([`REBALANCE_IMBALANCE`]).
     pub rebalancing: bool,
@@ -603,25 +670,39 @@ impl DomainsError {
 pub const NO_MPI: &str = "this sph2d was built without MPI: --backend mpi needs `cargo build --release --features mpi` (with OpenMPI and clang installed: `apt-get install libopenmpi-dev openmpi-bin clang libclang-dev`), then `mpirun -np K target/release/sph2d run --backend mpi`; README's \"Running over MPI\" says more";
 
 impl Domains {
-    /// Cuts `particles` into `config.domains()` domains over `grid`'s columns and starts them on
-    /// `config.workers()` threads.
+    /// Cuts `particles` into `config.domains()` domains over the grid's columns and starts them on
+    /// `config.workers()` threads. The particles are handed over: each domain's share is copied
+    /// out at its exact size, and the whole set is dropped before the domains sort theirs.
     pub fn start(
-        particles: &[Particle],
+        particles: Vec<Particle>,
         world: Arc<World>,
-        grid: &Grid,
         config: &BackendConfig,
     ) -> Result<Self, DomainsError> {
+        let grid = &world.boundary.grid;
         let mut per_column = vec![0; grid.all_columns()];
-        for p in particles {
+        for p in &particles {
             per_column[grid.global_coords(p.position_m).0] += 1;
         }
         let partition = Arc::new(Partition::balanced(&per_column, config.domains())?);
-        let mut local: Vec<Vec<Particle>> = vec![Vec::new(); partition.domains()];
-        for p in particles {
+        let mut local: Vec<Vec<Particle>> = (0..partition.domains())
+            .map(|d| {
+                let r = partition.range(d);
+                let halo = r.start.saturating_sub(1)..(r.end + 1).min(per_column.len());
+                Vec::with_capacity(per_column[halo].iter().sum())
+            })
+            .collect();
+        let (v2_max, a2_max) = particles.iter().fold((0.0f32, 0.0f32), |(v, a), p| {
+            (
+                v.max(p.velocity_m_s.length_squared()),
+                a.max(p.acceleration_m_s2.length_squared()),
+            )
+        });
+        for p in &particles {
             for d in partition.recipients(grid.global_coords(p.position_m).0) {
                 local[d].push(*p);
             }
         }
+        drop(particles);
         let seeds: Vec<DomainSeed> = local
             .into_iter()
             .enumerate()
@@ -642,19 +723,12 @@ impl Domains {
                 ChannelMesh::new(peers(seeds), config.workers()).map_err(DomainsError::Start)?,
             ),
         };
-        let (v2_max, a2_max) = particles.iter().fold((0.0f32, 0.0f32), |(v, a), p| {
-            (
-                v.max(p.velocity_m_s.length_squared()),
-                a.max(p.acceleration_m_s2.length_squared()),
-            )
-        });
         Ok(Self {
             far: vec![Vec::new(); mesh.peers()],
             owned: vec![0; mesh.peers()],
             mesh,
             maxima: (v2_max, a2_max),
             world,
-            grid: grid.clone(),
             config: *config,
             rebalancing: true,
             rebalances: 0,
@@ -674,13 +748,12 @@ impl Domains {
     /// computes what.
     pub fn rebalance(&mut self) -> Result<(), BackendError> {
         let particles = self.gather()?;
-        let fresh =
-            Self::start(&particles, self.world.clone(), &self.grid, &self.config).map_err(|e| {
-                BackendError::Lost {
-                    worker: 0,
-                    detail: format!("the domains could not restart on new slabs: {e}"),
-                }
-            })?;
+        let fresh = Self::start(particles, self.world.clone(), &self.config).map_err(|e| {
+            BackendError::Lost {
+                worker: 0,
+                detail: format!("the domains could not restart on new slabs: {e}"),
+            }
+        })?;
         *self = Self {
             rebalancing: self.rebalancing,
             rebalances: self.rebalances + 1,
@@ -755,7 +828,7 @@ impl Domains {
                     done += 1;
                 }
                 Ok(Report::Failed { phase, failure, .. }) => return Err((phase, failure)),
-                Ok(Report::Gathered { .. }) | Err(Silence::Timeout) => {}
+                Ok(Report::Gathered { .. } | Report::Measured(_)) | Err(Silence::Timeout) => {}
                 Err(s) => return Err((Phase::DensityPressure, lost(s))),
             }
         }
@@ -766,28 +839,62 @@ impl Domains {
         })
     }
 
-    /// Every particle, in the order a whole-grid sort would leave them: by the cell each was
-    /// sorted into, then by id. What the outputs read, gathered only when they ask.
-    pub fn gather(&self) -> Result<Vec<Particle>, BackendError> {
+    /// Sends every domain `ask` and returns their K answers (in the order they came).
+    fn ask_all(&self, ask: impl Fn() -> ToDomain) -> Result<Vec<Report>, BackendError> {
         let k = self.mesh.peers();
         for d in 0..k {
-            self.mesh.send(d, ToDomain::Gather).map_err(lost)?;
+            self.mesh.send(d, ask()).map_err(lost)?;
         }
-        let mut all: Vec<(u32, Particle)> = Vec::new();
-        let mut answered = 0;
-        while answered < k {
+        let mut answers = Vec::with_capacity(k);
+        while answers.len() < k {
             match self.mesh.recv(LIVENESS_CHECK) {
-                Ok(Report::Gathered { particles, .. }) => {
-                    all.extend(particles);
-                    answered += 1;
-                }
                 Ok(Report::Failed { failure, .. }) => return Err(failure),
                 Ok(Report::Done { .. }) | Err(Silence::Timeout) => {}
+                Ok(answer) => answers.push(answer),
                 Err(s) => return Err(lost(s)),
             }
         }
-        all.sort_unstable_by_key(|(cell, p)| (*cell, p.id));
-        Ok(all.into_iter().map(|(_, p)| p).collect())
+        Ok(answers)
+    }
+
+    /// Every particle, in the order a whole-grid sort would leave them: by the cell each was
+    /// sorted into, then by id. What the outputs read, gathered only when they ask.
+    pub fn gather(&self) -> Result<Vec<Particle>, BackendError> {
+        let mut parts: Vec<(Vec<u32>, Vec<Particle>)> = vec![Default::default(); self.mesh.peers()];
+        for answer in self.ask_all(|| ToDomain::Gather)? {
+            if let Report::Gathered {
+                domain,
+                per_row,
+                particles,
+            } = answer
+            {
+                parts[domain] = (per_row, particles);
+            }
+        }
+        // Row by row, each domain's part of the row (the slabs are in column order).
+        let mut all = Vec::with_capacity(parts.iter().map(|(_, p)| p.len()).sum());
+        let mut next = vec![0; parts.len()];
+        for row in 0..self.world.boundary.grid.rows() {
+            for ((per_row, particles), at) in parts.iter().zip(&mut next) {
+                let n = per_row.get(row).map_or(0, |&n| n as usize);
+                all.extend_from_slice(&particles[*at..*at + n]);
+                *at += n;
+            }
+        }
+        Ok(all)
+    }
+
+    /// The series' measurements of every particle, from the domains' tallies: no particle
+    /// leaves its domain, and the result has the bits of [`Diagnostics::measure`] over all of
+    /// them.
+    pub fn measure(&self) -> Result<Diagnostics, BackendError> {
+        let mut tally = Tally::default();
+        for answer in self.ask_all(|| ToDomain::Measure)? {
+            if let Report::Measured(part) = answer {
+                tally.merge(&part);
+            }
+        }
+        Ok(tally.finish())
     }
 
     /// Test-only: makes a phase fail on every domain.

@@ -33,9 +33,8 @@ pub struct Grid {
     rows: usize,
     /// `cell_start[c]..cell_start[c + 1]` are the sorted indices of cell `c`'s particles.
     cell_start: Vec<u32>,
-    /// Scratch: each particle's cell, and a write cursor per cell, kept between sorts.
+    /// Scratch: each particle's cell, kept between sorts.
     cell_of: Vec<u32>,
-    cursor: Vec<u32>,
 }
 
 impl Grid {
@@ -53,7 +52,6 @@ impl Grid {
             rows,
             cell_start: vec![0; columns * rows + 1],
             cell_of: Vec::new(),
-            cursor: Vec::new(),
         }
     }
 
@@ -69,7 +67,6 @@ impl Grid {
             first_column: first,
             cell_start: vec![0; columns * self.rows + 1],
             cell_of: Vec::new(),
-            cursor: Vec::new(),
             ..self.clone_shape()
         }
     }
@@ -84,7 +81,6 @@ impl Grid {
             rows: self.rows,
             cell_start: Vec::new(),
             cell_of: Vec::new(),
-            cursor: Vec::new(),
         }
     }
 
@@ -141,6 +137,7 @@ impl Grid {
         dst: &mut Vec<T>,
     ) {
         self.cell_of.clear();
+        crate::buffer::make_room(&mut self.cell_of, src.len());
         self.cell_start.iter_mut().for_each(|s| *s = 0);
         for item in src {
             let (x, y) = self.coords(position(item));
@@ -148,24 +145,22 @@ impl Grid {
             self.cell_of.push(cell as u32);
             self.cell_start[cell + 1] += 1;
         }
-        for c in 0..self.cell_count() {
-            self.cell_start[c + 1] += self.cell_start[c];
+        // `cell_start[c + 1]` becomes where cell `c` starts, and serves as its write cursor: once
+        // its items are in, it is where the cell ends, which is where `c + 1` starts.
+        let mut start = 0;
+        for count in &mut self.cell_start[1..] {
+            (*count, start) = (start, start + *count);
         }
         dst.clear();
-        dst.reserve(src.len());
-        // Fill in place through a cursor per cell; every slot is written exactly once.
-        let mut cursor = std::mem::take(&mut self.cursor);
-        cursor.clear();
-        cursor.extend_from_slice(&self.cell_start[..self.cell_count()]);
+        crate::buffer::make_room(dst, src.len());
         let spare = dst.spare_capacity_mut();
         for (item, &cell) in src.iter().zip(&self.cell_of) {
-            let slot = &mut cursor[cell as usize];
+            let slot = &mut self.cell_start[cell as usize + 1];
             spare[*slot as usize].write(*item);
             *slot += 1;
         }
         // SAFETY: the cursors partition 0..src.len(), so every element up to len was written.
         unsafe { dst.set_len(src.len()) };
-        self.cursor = cursor;
         // A cell holds a handful of items, mostly in order already (the last step's): an
         // insertion sort puts them in key order at about one comparison each, and `placed` sees
         // them while they are in cache.

@@ -103,7 +103,7 @@ impl RunInfo {
             gravity_m_s2: setup.physics.gravity_m_s2,
             kinematic_viscosity_m2_s: w.kinematic_viscosity_m2_s,
             viscosity_alpha: setup.physics.viscosity_alpha,
-            fluid_particles: setup.particles.len(),
+            fluid_particles: setup.fluid_particles(),
             boundary_particles: w.boundary.positions_m.len(),
             backend: backend.kind.name().into(),
             workers: backend.workers(),

@@ -316,6 +316,7 @@ pub struct ResumeChanges {
 
 pub struct Runner {
     pub spec: RunSpec,
+    /// The run's world; its particles have gone to `sim` (this `particles` is empty).
     pub setup: Setup,
     pub backend: BackendConfig,
     pub sim: Simulation,
@@ -351,9 +352,14 @@ impl Runner {
         inputs: &[(&'static str, PathBuf)],
         overwrite: bool,
     ) -> Result<Self, RunError> {
-        let setup = spec.build()?;
+        let mut setup = spec.build()?;
         setup.memory.check(backend.memory_cost())?;
-        let sim = started(Simulation::new(&setup, &backend, spec.fixed_dt_s), &backend)?;
+        // The simulation takes the particles: the run holds them once.
+        let particles = std::mem::take(&mut setup.particles);
+        let sim = started(
+            Simulation::start(&setup, &backend, spec.fixed_dt_s, particles),
+            &backend,
+        )?;
         let opening = Opening {
             run_id: crate::io::run_info::new_run_id(),
             resumed: None,
@@ -397,7 +403,7 @@ impl Runner {
             )));
         }
         let mut spec = header.spec;
-        let setup = spec.build()?;
+        let mut setup = spec.build()?;
         let w = &setup.world;
         let mut ids: Vec<u32> = saved.particles.iter().map(|p| p.id).collect();
         ids.sort_unstable();
@@ -426,6 +432,8 @@ impl Runner {
         spec.outputs.trace = None;
         spec.validate()?;
         setup.memory.check(backend.memory_cost())?;
+        // The checkpoint's particles replace the setup's, which are not kept.
+        setup.particles = Vec::new();
         let restored = Simulation::restore(
             &setup,
             &backend,
@@ -479,33 +487,44 @@ impl Runner {
         let start_steps = self.sim.steps();
         let target = self.spec.target;
         let row_interval = 1.0 / SERIES_ROWS as f64;
-        if self.sim.steps() == 0 {
-            let d = self.outputs.row(&self.sim)?;
-            self.schedule.max_density_error = d.max_density_error;
+        let (mut last, measured) = match self.sim.diagnostics() {
+            Ok(d) => (d, None),
+            Err(e) => (Diagnostics::default(), Some(Ending::Failed(e))),
+        };
+        if measured.is_none() && self.sim.steps() == 0 {
+            self.outputs.row(&self.sim, &last)?;
+            self.schedule.max_density_error = last.max_density_error;
             self.schedule.next_row = row_interval;
         }
-        let mut last = Diagnostics::measure(self.sim.particles(), self.sim.world());
         self.on_schedule()?;
-        let ending = loop {
-            if target.reached(&self.sim) {
-                break Ending::Finished;
+        let ending = if let Some(failed) = measured {
+            failed
+        } else {
+            loop {
+                if target.reached(&self.sim) {
+                    break Ending::Finished;
+                }
+                if let Some(reason) = stop() {
+                    break Ending::Interrupted(reason);
+                }
+                if let Err(e) = self.sim.step() {
+                    break Ending::Failed(e);
+                }
+                let fraction = target.fraction(&self.sim);
+                if fraction >= self.schedule.next_row || target.reached(&self.sim) {
+                    self.schedule.next_row =
+                        (fraction / row_interval).floor() * row_interval + row_interval;
+                    last = match self.sim.diagnostics() {
+                        Ok(d) => d,
+                        Err(e) => break Ending::Failed(e),
+                    };
+                    self.outputs.row(&self.sim, &last)?;
+                    self.schedule.max_density_error =
+                        self.schedule.max_density_error.max(last.max_density_error);
+                }
+                self.on_schedule()?;
+                progress(&self.sim, fraction);
             }
-            if let Some(reason) = stop() {
-                break Ending::Interrupted(reason);
-            }
-            if let Err(e) = self.sim.step() {
-                break Ending::Failed(e);
-            }
-            let fraction = target.fraction(&self.sim);
-            if fraction >= self.schedule.next_row || target.reached(&self.sim) {
-                self.schedule.next_row =
-                    (fraction / row_interval).floor() * row_interval + row_interval;
-                last = self.outputs.row(&self.sim)?;
-                self.schedule.max_density_error =
-                    self.schedule.max_density_error.max(last.max_density_error);
-            }
-            self.on_schedule()?;
-            progress(&self.sim, fraction);
         };
         let wall = start.elapsed().as_secs_f64();
         let steps_per_s = (self.sim.steps() - start_steps) as f64 / wall.max(1e-9);
@@ -514,7 +533,7 @@ impl Runner {
             simulated_time_s: self.sim.time_s(),
             wall_time_s: wall,
             steps_per_s,
-            particle_steps_per_s: steps_per_s * self.sim.particles().len() as f64,
+            particle_steps_per_s: steps_per_s * self.sim.fluid_particles() as f64,
             max_density_error: self.schedule.max_density_error,
             density_error_bound: DENSITY_ERROR_BOUND,
             density_error_exceeded: self.schedule.max_density_error > DENSITY_ERROR_BOUND,
@@ -563,7 +582,7 @@ impl Runner {
                 run_id: self.run_id.clone(),
                 spec: self.spec.clone(),
                 schedule: self.schedule.clone(),
-                fluid_particles: self.setup.particles.len(),
+                fluid_particles: self.sim.fluid_particles(),
                 spacing_m: self.setup.world.spacing_m,
                 particle_mass_kg: self.setup.world.particle_mass_kg,
             };

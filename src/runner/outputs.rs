@@ -411,22 +411,22 @@ impl Outputs {
         Ok(())
     }
 
-    pub(super) fn row(&mut self, sim: &Simulation) -> Result<Diagnostics, RunError> {
-        let d = Diagnostics::measure(sim.particles(), sim.world());
+    /// Writes the series' row of `sim`'s state, measured as `d`.
+    pub(super) fn row(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), RunError> {
         if let (Some(series), Some(dir)) = (&mut self.series, &self.dir) {
             series
                 .row(&SeriesRow::new(
                     sim.steps(),
                     sim.time_s(),
                     sim.last_dt_s(),
-                    &d,
+                    d,
                 ))
                 .map_err(|source| RunError::Write {
                     path: dir.join(SERIES_CSV),
                     source,
                 })?;
         }
-        Ok(d)
+        Ok(())
     }
 
     /// Frames, VTK and CSV particle files for the current state.

@@ -4,17 +4,18 @@
 //!
 //! The figures are what the code allocates, per item (checked against measured peaks by
 //! `tests/memory.rs`):
-//! - a grid cell: its start index in the fluid grid and in the wall grid, the sort's cursor, and
-//!   the copies of the wall grid that the setup and the running simulation each hold: 24 bytes;
-//! - a fluid particle, on every backend: the setup's copy, the snapshot with its columns and its
-//!   cell index, the scratch buffer, the id-ordered copy an output makes: 180 bytes, and what
-//!   what the backend adds (`BackendConfig::memory_cost` in `backend`);
+//! - a grid cell: its start index in the fluid grid (or the domains' windows of it), and in the
+//!   wall grid of the setup's world and of the running simulation's: 12 bytes;
+//! - a fluid particle, on every backend: the snapshot with its columns and its cell index, the
+//!   scratch buffer, the id-ordered copy an output makes: 148 bytes (the setup's own copy is
+//!   handed to the simulation, not kept), and what the backend adds
+//!   (`BackendConfig::memory_cost` in `backend`);
 //! - a wall particle: its position, its columns, its cell index and cell entry: 32 bytes.
 
 use super::SetupError;
 
-pub const BYTES_PER_CELL: f64 = 24.0;
-pub const BYTES_PER_FLUID_PARTICLE: f64 = 180.0;
+pub const BYTES_PER_CELL: f64 = 12.0;
+pub const BYTES_PER_FLUID_PARTICLE: f64 = 148.0;
 pub const BYTES_PER_WALL_PARTICLE: f64 = 32.0;
 /// Address space a worker thread reserves beyond what it touches: its stack (2 MiB) and the
 /// allocator's arena (64 MiB with glibc). Counted against `ulimit -v` only.

@@ -150,6 +150,14 @@ pub struct Setup {
     pub memory: memory::Estimate,
 }
 
+impl Setup {
+    /// How many fluid particles it has, also once a simulation has taken them (the estimate
+    /// counts them exactly, from the same blocks the particles are laid out in).
+    pub fn fluid_particles(&self) -> usize {
+        self.memory.fluid_particles as usize
+    }
+}
+
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum SetupError {
     #[error("{0}")]

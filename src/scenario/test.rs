@@ -9,6 +9,7 @@ fn the_resolution_sets_the_particle_count() {
             Physics::default(),
         )
         .unwrap();
+        assert_eq!(setup.fluid_particles(), setup.particles.len());
         let got = setup.particles.len() as f64;
         assert!((got / n as f64 - 1.0).abs() < 0.1, "asked {n}, got {got}");
         // The spacing divides the column width exactly.
