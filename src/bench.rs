@@ -44,16 +44,18 @@ pub enum BenchError {
     },
 }
 
-/// Runs `warmup` steps, then times the budget's steps of `setup` on `config`.
+/// Runs `warmup` steps, then times the budget's steps of `setup` on `config`. The simulation
+/// takes the setup's particles, so that the peak memory is of one copy.
 pub fn measure(
-    setup: &Setup,
+    mut setup: Setup,
     config: &BackendConfig,
     warmup: u64,
     budget: StepBudget,
 ) -> Result<Measurement, BenchError> {
     reset_peak_rss();
     let backend = config.kind.name();
-    let mut sim = Simulation::new(setup, config, None)
+    let particles = std::mem::take(&mut setup.particles);
+    let mut sim = Simulation::start(&setup, config, None, particles)
         .map_err(|source| BenchError::Start { backend, source })?;
     let step_error = |source| BenchError::Step { backend, source };
     let start = Instant::now();

@@ -45,10 +45,20 @@ pub struct ExactSum(i128);
 
 impl ExactSum {
     const SCALE: f64 = (1u128 << 80) as f64;
+    const TWO_64: f64 = 18446744073709551616.0;
+    const INV_2_64: f64 = 1.0 / 18446744073709551616.0;
 
     pub fn add(&mut self, term: f64) {
-        // `as` saturates (and takes NaN to 0): a diverged run is reported by its step, not here.
-        self.0 = self.0.saturating_add((term * Self::SCALE) as i128);
+        // `(term * SCALE) as i128` (rounding toward zero), in two 64-bit halves of the
+        // magnitude, which convert in hardware where `as i128` is a slow library call. Both are
+        // exact: `high` is the scaled magnitude's bits above 2⁶⁴, `low` the rest. `as`
+        // saturates (and takes NaN to 0): a diverged run is reported by its step, not here.
+        let magnitude = (term * Self::SCALE).abs();
+        let high = (magnitude * Self::INV_2_64).floor();
+        let low = magnitude - high * Self::TWO_64;
+        let fixed = ((high as u64 as i128) << 64) + low as u64 as i128;
+        let signed = if term < 0.0 { -fixed } else { fixed };
+        self.0 = self.0.saturating_add(signed);
     }
 
     pub fn merge(&mut self, other: ExactSum) {
@@ -164,6 +174,15 @@ mod test {
         let mut halves = sum(&mut terms[1000..].iter());
         halves.merge(sum(&mut terms[..1000].iter()));
         assert_eq!(forward, sum(&mut terms.iter().rev()));
+        // Each term is its value in units of 2⁻⁸⁰, rounded toward zero, as `as i128` rounds.
+        for term in terms
+            .iter()
+            .chain(&[1.5, -1.5, 3.0e-20, -3.0e-20, 1.0e10, -7.25e13])
+        {
+            let mut one = ExactSum::default();
+            one.add(*term);
+            assert_eq!(one.0, (term * ExactSum::SCALE) as i128, "{term}");
+        }
         assert_eq!(forward, halves);
         // And it is the sum: within rounding of the floating-point one.
         let float: f64 = terms.iter().sum();

@@ -6,7 +6,7 @@ use crate::backend::BackendKind;
 use crate::bench::{self, Measurement, Row, us_per_step};
 use crate::io::paths::{self, Claim};
 use crate::runner::RunError;
-use crate::scenario::{self, Resolution, ScenarioKind, Setup};
+use crate::scenario::{self, Resolution, ScenarioKind};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 
@@ -61,12 +61,17 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         super::check_writable(path)?;
     }
     let kind = ScenarioKind::DamBreak;
-    let setups: Vec<Setup> = args
+    let build = |n: u64| {
+        scenario::build(kind, Resolution::Particles(n), kind.physics())
+            .map_err(crate::runner::RunError::from)
+    };
+    // Each measurement builds its setup afresh and hands the particles to its simulation: the
+    // process then holds no other copy, and its peak memory is the configuration's own.
+    let sizes: Vec<usize> = args
         .particles
         .iter()
-        .map(|&n| scenario::build(kind, Resolution::Particles(n), kind.physics()))
-        .collect::<Result<_, _>>()
-        .map_err(crate::runner::RunError::from)?;
+        .map(|&n| Ok(build(n)?.fluid_particles()))
+        .collect::<Result<_, RunError>>()?;
     let batches: Vec<Option<usize>> = if args.batches.is_empty() {
         vec![None]
     } else {
@@ -84,7 +89,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         &args.snapshot,
         &domains,
     );
-    let total = (args.repeat * setups.len() * configs.len()) as u64;
+    let total = (args.repeat * sizes.len() * configs.len()) as u64;
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {
@@ -95,17 +100,18 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
     {
         bar.set_style(style.progress_chars("=> "));
     }
-    let mut results: Vec<Vec<Measurement>> = vec![Vec::new(); setups.len() * configs.len()];
+    let mut results: Vec<Vec<Measurement>> = vec![Vec::new(); sizes.len() * configs.len()];
     // Interleaved: A B C … A B C …, so a noisy machine's drift hits every configuration alike.
     for _ in 0..args.repeat {
-        for (s, setup) in setups.iter().enumerate() {
+        for (s, &asked) in args.particles.iter().enumerate() {
             for (c, config) in configs.iter().enumerate() {
                 bar.set_message(format!(
                     "{} ×{} {} particles",
                     config.kind.name(),
                     config.workers(),
-                    setup.particles.len()
+                    sizes[s]
                 ));
+                let setup = build(asked)?;
                 setup
                     .memory
                     .check(config.memory_cost())
@@ -136,7 +142,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
             let closest_steps = closest.steps;
             Row {
                 config: configs[c],
-                particles: setups[s].particles.len(),
+                particles: sizes[s],
                 steps: closest_steps,
                 peak_rss_bytes: ms.iter().filter_map(|m| m.peak_rss_bytes).max(),
                 steps_per_s,
@@ -171,7 +177,7 @@ fn table(rows: &[Row]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<10} {:<5} {:>7} {:>7} {:>9} {:>11} {:>19} {:>14} {:>8} {:>9} {:>11}",
+        "{:<16} {:<5} {:>7} {:>7} {:>9} {:>11} {:>19} {:>14} {:>8} {:>9} {:>11}",
         "backend",
         "snap",
         "workers",
@@ -192,7 +198,7 @@ fn table(rows: &[Row]) -> String {
             sequential(rows, r.particles).map_or("".into(), |seq| format!("{:.2}×", median / seq));
         let _ = writeln!(
             s,
-            "{:<10} {:<5} {:>7} {:>7} {:>9} {:>11.1} {:>19} {:>14.3e} {:>8} {:>9} {:>11.1}",
+            "{:<16} {:<5} {:>7} {:>7} {:>9} {:>11.1} {:>19} {:>14.3e} {:>8} {:>9} {:>11.1}",
             r.config.kind.name(),
             r.config.snapshot.name(),
             r.config.workers(),
@@ -216,7 +222,7 @@ fn breakdown(rows: &[Row]) -> String {
     );
     let _ = writeln!(
         s,
-        "{:<10} {:<5} {:>7} {:>9} {:>8} {:>9} {:>9} {:>8} {:>9} {:>9} {:>8}  per worker: busy/idle (of it in transit) µs, msgs, KiB per step",
+        "{:<16} {:<5} {:>7} {:>9} {:>8} {:>9} {:>9} {:>8} {:>9} {:>9} {:>8}  per worker: busy/idle (of it in transit) µs, msgs, KiB per step",
         "backend",
         "snap",
         "workers",
@@ -248,7 +254,7 @@ fn breakdown(rows: &[Row]) -> String {
             .collect();
         let _ = writeln!(
             s,
-            "{:<10} {:<5} {:>7} {:>9} {}  {}",
+            "{:<16} {:<5} {:>7} {:>9} {}  {}",
             r.config.kind.name(),
             r.config.snapshot.name(),
             r.config.workers(),

@@ -286,9 +286,10 @@ impl Domain {
     }
 
     /// Whether this domain keeps a particle in whole-grid column `column`: it owns it, or holds
-    /// it in its halo.
+    /// it in its halo (the columns just outside its slab: [`Partition::recipients`] names it
+    /// for exactly these).
     fn keeps(&self, column: usize) -> bool {
-        self.partition.recipients(column).any(|d| d == self.index)
+        (self.columns.start.saturating_sub(1)..=self.columns.end).contains(&column)
     }
 
     /// Runs `phase` on the owned particles, band by band, writing each one's result at its own
@@ -351,9 +352,8 @@ impl Domain {
         let grid = &self.snapshot.grid;
         let mut kept = 0;
         for i in self.bands(self.columns.clone()).into_iter().flatten() {
-            let p = local[i];
-            if self.keeps(grid.global_coords(p.position_m).0) {
-                local[kept] = p;
+            if self.keeps(grid.global_coords(local[i].position_m).0) {
+                local[kept] = local[i];
                 kept += 1;
             }
         }

@@ -4,10 +4,11 @@
 //! `d mod threads`; thread 0 is the caller's, which runs its peers inside [`Mesh::recv`]
 //! ([`super::host`]). Since a peer never waits inside a handler, one thread serves many.
 //!
-//! A thread waiting for a message polls its mailbox (yielding its core) for [`SPIN`] before it parks: a step's
-//! messages come within microseconds of each other, and waking a parked thread costs this kind
-//! of virtual machine 50–100 µs. With the caller hosting peers there is no thread more than
-//! `threads`, so a spinning thread takes no core another needs while `threads` ≤ cores.
+//! A thread waiting for a message polls its mailbox (yielding its core) for [`SPIN`] before it
+//! parks: a step's messages come within microseconds of each other, and waking a parked thread
+//! costs this kind of virtual machine 50–100 µs. With the caller hosting peers there is no
+//! thread more than `threads`, so a spinning thread takes no core another needs while
+//! `threads` ≤ cores.
 
 use super::host::Host;
 use super::{Mesh, Peer, Silence, deliver};
@@ -16,8 +17,10 @@ use std::sync::Mutex;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-/// How long a waiting thread polls its mailbox before it parks.
-pub const SPIN: Duration = Duration::from_micros(200);
+/// How long a waiting thread polls its mailbox before it parks: as long as the MPI mesh's ranks
+/// spin. 200 µs parked a domain waiting out a neighbour's slower phase at 100,000 particles, and
+/// cost that step the wake-up (REPORT §11 measured both).
+pub const SPIN: Duration = Duration::from_millis(2);
 
 enum Envelope<M> {
     /// A message for the peer of this index.
