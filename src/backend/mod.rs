@@ -40,6 +40,11 @@ pub enum BackendKind {
 }
 
 impl BackendKind {
+    /// What `run` computes on unless told: the domain actors on threads, the fastest of the
+    /// actor backends at every size measured, and the one that runs the main job 1.6× faster
+    /// than `seq` on two cores (REPORT §11). The design-card backend is `actix`.
+    pub const DEFAULT: BackendKind = BackendKind::ChannelsDomains;
+
     pub fn name(self) -> &'static str {
         match self {
             BackendKind::Seq => "seq",

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 /// A headless 2D fluid simulator (weakly compressible SPH).
 ///
 /// With no command, runs the main job: the dam break at about 10,000 fluid particles to
-/// t = 1 s on the actix actor backend, with a progress bar and a summary.
+/// t = 1 s on the domain actors (channels-domains), with a progress bar and a summary.
 #[derive(Debug, Parser)]
 #[command(name = "sph2d", version, about, long_about)]
 pub struct Cli {
@@ -127,7 +127,7 @@ pub struct RunArgs {
 /// Who computes, and how: shared by `run` and `resume`.
 #[derive(Debug, Args, Clone, Default)]
 pub struct BackendArgs {
-    /// Who computes [default: actix]: seq, rayon, actix, actix-sync and channels cut each phase
+    /// Who computes [default: channels-domains]: seq, rayon, actix, actix-sync and channels cut each phase
     /// into batches of one shared snapshot; channels-domains and actix-domains keep a slab of
     /// the tank per worker; mpi keeps one per rank of `mpirun -np K sph2d ...`.
     #[arg(long, value_enum)]

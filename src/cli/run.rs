@@ -58,7 +58,10 @@ fn backend(args: &BackendArgs, file: &Settings) -> Result<BackendConfig, CliErro
     if domains == Some(0) {
         return Err(CliError::Invalid("--domains must be at least 1".into()));
     }
-    let kind = args.backend.or(file.backend).unwrap_or(BackendKind::Actix);
+    let kind = args
+        .backend
+        .or(file.backend)
+        .unwrap_or(BackendKind::DEFAULT);
     let ranks = crate::backend::mpi_ranks();
     if let Some(d) = domains.filter(|&d| kind == BackendKind::Mpi && d != ranks) {
         return Err(CliError::Invalid(format!(

@@ -492,7 +492,7 @@ support_factor = {h}         # kernel support / spacing, in [1.5, 6]
 cfl_factor = {cfl}           # CFL number, in (0, 1]
 
 [backend]
-kind = "actix"             # seq | rayon | actix | actix-sync | channels | channels-domains | actix-domains | mpi
+kind = "channels-domains"  # seq | rayon | actix | actix-sync | channels | channels-domains | actix-domains | mpi
 workers = 2                # in [1, 1024]
 # batches = 2              # batches per phase, in [1, 65536]; default: one per worker
 snapshot = "arc"           # arc | copy
