@@ -300,8 +300,15 @@ pub fn median_min_max(values: &[f64]) -> (f64, f64, f64) {
     (median, v[0], v[n - 1])
 }
 
-/// Resets the kernel's peak-RSS mark for this process (`VmHWM`; Linux ≥ 4.0).
+/// Resets the kernel's peak-RSS mark for this process (`VmHWM`; Linux ≥ 4.0), after handing
+/// the memory the allocator kept from earlier measurements back to the system: otherwise the
+/// next configuration's peak would count it.
 fn reset_peak_rss() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: malloc_trim only releases free memory of glibc's heaps; it takes no pointers.
+    unsafe {
+        libc::malloc_trim(0);
+    }
     let _ = std::fs::write("/proc/self/clear_refs", "5");
 }
 

@@ -372,8 +372,6 @@ impl Domain {
         // Sorted into the last snapshot's buffer; the local set's buffer then takes the
         // densities.
         let mut next = std::mem::replace(&mut self.snapshot.particles, local);
-        next.clear();
-        make_room(&mut next, self.snapshot.particles.len());
         self.snapshot.sort(&mut next, |_| {});
         let ctx = StepContext { step, dt_s };
         // The owned particles' new densities, beside the halo as it came: the next snapshot.
