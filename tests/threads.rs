@@ -32,12 +32,8 @@ fn every_worker_thread_is_joined_when_the_run_ends() {
         };
         let mut sim = Simulation::new(&setup, &config, None).unwrap();
         sim.step().unwrap();
-        // The channel domains run on the caller's thread and three of their own.
-        let own = if kind == BackendKind::ChannelsDomains {
-            3
-        } else {
-            4
-        };
+        // The domain meshes run on the caller's thread and three of their own.
+        let own = if kind.is_domains() { 3 } else { 4 };
         assert!(
             threads() >= before + own,
             "{kind:?} runs on its own threads"

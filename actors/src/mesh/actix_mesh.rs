@@ -1,18 +1,25 @@
 //! The mesh on actix: an actor per peer, peer `d` on `Arbiter` `d mod threads` (a thread with its
 //! own event loop, which serves all its actors), each holding its peers' addresses, so a peer's
-//! message goes straight to the other's mailbox. The caller is outside the actor system: it sends
-//! with `Addr::do_send` and hears reports on a channel.
+//! message goes straight to the other's mailbox.
+//!
+//! Arbiter 0 is the caller's own thread: the mesh's `System` is made there, and the caller runs
+//! its event loop inside [`Mesh::recv`], polling for what arrives (yielding the core) for
+//! [`super::SPIN`] before it blocks. So `threads` workers are `threads` threads, not one more,
+//! and the caller's hand-offs to its own arbiter's actors wake no one: with a thread of its own
+//! beside the arbiters, the caller was preempted by the arbiter its send had just woken (for
+//! milliseconds, on two cores), which is what [`super::host`] spares the channel mesh too.
 
 use super::{Mesh, Outbox, Peer, Silence, deliver};
 use actix::prelude::*;
-use crossbeam_channel::{Receiver, RecvTimeoutError, Sender, unbounded};
-use std::thread::JoinHandle;
-use std::time::Duration;
+use futures::StreamExt;
+use futures::channel::mpsc::{TryRecvError, UnboundedReceiver, UnboundedSender, unbounded};
+use std::cell::RefCell;
+use std::time::{Duration, Instant};
 
 struct PeerActor<P: Peer> {
     peer: P,
     peers: Vec<Addr<PeerActor<P>>>,
-    reports: Sender<P::Report>,
+    reports: UnboundedSender<P::Report>,
 }
 
 impl<P: Peer> Actor for PeerActor<P> {
@@ -42,7 +49,7 @@ impl<P: Peer> Handler<Envelope<P>> for PeerActor<P> {
                     self.peers[to].do_send(Envelope::Message(m));
                 }
                 for r in out.to_caller {
-                    let _ = self.reports.send(r);
+                    let _ = self.reports.unbounded_send(r);
                 }
                 if !alive {
                     ctx.stop();
@@ -54,41 +61,60 @@ impl<P: Peer> Handler<Envelope<P>> for PeerActor<P> {
 
 pub struct ActixMesh<P: Peer> {
     addresses: Vec<Addr<PeerActor<P>>>,
-    reports: Receiver<P::Report>,
-    system: System,
-    thread: Option<JoinHandle<()>>,
+    reports: RefCell<UnboundedReceiver<P::Report>>,
+    /// Arbiters 1, 2, …, each on a thread of its own.
+    arbiters: Vec<Arbiter>,
+    /// The caller's thread's system, whose arbiter serves peers 0, t, 2t, …
+    runner: SystemRunner,
 }
 
 impl<P: Peer> ActixMesh<P> {
-    /// Starts an actix system on its own thread with `threads` arbiters (at most one per peer).
+    /// Starts a system on the caller's thread and `threads - 1` arbiters beside it (at most one
+    /// thread per peer).
     pub fn new(peers: Vec<P>, threads: usize) -> std::io::Result<Self> {
         let t = threads.clamp(1, peers.len().max(1));
         let (report_tx, reports) = unbounded();
-        let (addresses, system, thread) =
-            crate::actix_system::spawn("sph2d-actix-mesh", t, move |arbiters| {
-                let addresses: Vec<Addr<PeerActor<P>>> = peers
-                    .into_iter()
-                    .enumerate()
-                    .map(|(d, peer)| {
-                        let reports = report_tx.clone();
-                        PeerActor::start_in_arbiter(&arbiters[d % t].handle(), move |_| PeerActor {
-                            peer,
-                            peers: Vec::new(),
-                            reports,
-                        })
+        let runner = System::new();
+        let (addresses, arbiters) = runner.block_on(async move {
+            let arbiters: Vec<Arbiter> = (1..t).map(|_| Arbiter::new()).collect();
+            let addresses: Vec<Addr<PeerActor<P>>> = peers
+                .into_iter()
+                .enumerate()
+                .map(|(d, peer)| {
+                    let arbiter = match d % t {
+                        0 => Arbiter::current(),
+                        i => arbiters[i - 1].handle(),
+                    };
+                    let reports = report_tx.clone();
+                    PeerActor::start_in_arbiter(&arbiter, move |_| PeerActor {
+                        peer,
+                        peers: Vec::new(),
+                        reports,
                     })
-                    .collect();
-                for a in &addresses {
-                    a.do_send(Envelope::Wire(addresses.clone()));
-                }
-                addresses
-            })?;
+                })
+                .collect();
+            for a in &addresses {
+                a.do_send(Envelope::Wire(addresses.clone()));
+            }
+            (addresses, arbiters)
+        });
         Ok(Self {
             addresses,
-            reports,
-            system,
-            thread: Some(thread),
+            reports: RefCell::new(reports),
+            arbiters,
+            runner,
         })
+    }
+
+    /// Why nothing came: an actor that stopped, or only the time.
+    fn silence(&self) -> Silence {
+        match self.addresses.iter().position(|a| !a.connected()) {
+            Some(peer) => Silence::Lost {
+                peer,
+                detail: "its actor has stopped".into(),
+            },
+            None => Silence::Timeout,
+        }
     }
 }
 
@@ -110,31 +136,49 @@ impl<P: Peer> Mesh<P::Message, P::Report> for ActixMesh<P> {
     }
 
     fn recv(&self, timeout: Duration) -> Result<P::Report, Silence> {
-        match self.reports.recv_timeout(timeout) {
-            Ok(report) => Ok(report),
-            Err(RecvTimeoutError::Timeout) => {
-                match self.addresses.iter().position(|a| !a.connected()) {
-                    Some(peer) => Err(Silence::Lost {
-                        peer,
-                        detail: "its actor has stopped".into(),
-                    }),
-                    None => Err(Silence::Timeout),
+        let start = Instant::now();
+        let mut reports = self.reports.borrow_mut();
+        loop {
+            // Let the caller's own actors handle what has come for them.
+            self.runner.block_on(tokio::task::yield_now());
+            match reports.try_recv() {
+                Ok(report) => return Ok(report),
+                Err(TryRecvError::Closed) => {
+                    return Err(Silence::Lost {
+                        peer: 0,
+                        detail: "every peer has stopped".into(),
+                    });
                 }
+                Err(TryRecvError::Empty) if start.elapsed() < super::SPIN.min(timeout) => {
+                    std::thread::yield_now()
+                }
+                Err(TryRecvError::Empty) => break,
             }
-            Err(RecvTimeoutError::Disconnected) => Err(Silence::Lost {
+        }
+        let left = timeout.saturating_sub(start.elapsed());
+        match self
+            .runner
+            .block_on(async { actix::clock::timeout(left, reports.next()).await })
+        {
+            Ok(Some(report)) => Ok(report),
+            Ok(None) => Err(Silence::Lost {
                 peer: 0,
                 detail: "every peer has stopped".into(),
             }),
+            Err(_) => Err(self.silence()),
         }
     }
 }
 
 impl<P: Peer> Drop for ActixMesh<P> {
-    /// Stops the system, then every arbiter, and joins all their threads.
+    /// Stops every arbiter and joins its thread; the caller's arbiter and its actors go with
+    /// the system's runner.
     fn drop(&mut self) {
-        self.system.stop();
-        if let Some(thread) = self.thread.take() {
-            let _ = thread.join();
+        for arbiter in &self.arbiters {
+            arbiter.stop();
+        }
+        for arbiter in self.arbiters.drain(..) {
+            let _ = arbiter.join();
         }
     }
 }

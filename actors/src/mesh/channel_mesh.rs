@@ -11,16 +11,11 @@
 //! `threads` ≤ cores.
 
 use super::host::Host;
-use super::{Mesh, Peer, Silence, deliver};
+use super::{Mesh, Peer, SPIN, Silence, deliver};
 use crossbeam_channel::{Receiver, RecvTimeoutError, Sender, TryRecvError, unbounded};
 use std::sync::Mutex;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
-
-/// How long a waiting thread polls its mailbox before it parks: as long as the MPI mesh's ranks
-/// spin. 200 µs parked a domain waiting out a neighbour's slower phase at 100,000 particles, and
-/// cost that step the wake-up (REPORT §11 measured both).
-pub const SPIN: Duration = Duration::from_millis(2);
 
 enum Envelope<M> {
     /// A message for the peer of this index.

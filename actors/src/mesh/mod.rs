@@ -27,6 +27,11 @@ pub use mpi_mesh::MpiMesh;
 
 use std::time::Duration;
 
+/// How long a thread waiting for a message polls for it (yielding its core) before it parks: as
+/// long as the MPI mesh's ranks spin. 200 µs parked a domain waiting out a neighbour's slower
+/// phase, and cost that step the wake-up (REPORT §11 measured both).
+pub const SPIN: Duration = Duration::from_millis(2);
+
 /// One actor of a mesh.
 pub trait Peer: Send + Unpin + 'static {
     type Message: Send + 'static;
@@ -74,7 +79,7 @@ pub enum Silence {
 }
 
 /// A started mesh, as its caller sees it.
-pub trait Mesh<M, R>: Send {
+pub trait Mesh<M, R> {
     fn peers(&self) -> usize;
 
     /// Sends `message` to peer `peer`.
