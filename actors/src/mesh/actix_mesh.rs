@@ -13,13 +13,49 @@ use super::{Mesh, Outbox, Peer, Silence, deliver};
 use actix::prelude::*;
 use futures::StreamExt;
 use futures::channel::mpsc::{TryRecvError, UnboundedReceiver, UnboundedSender, unbounded};
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
+use std::rc::Rc;
 use std::time::{Duration, Instant};
 
 struct PeerActor<P: Peer> {
     peer: P,
     peers: Vec<Addr<PeerActor<P>>>,
     reports: UnboundedSender<P::Report>,
+    /// On an arbiter of its own thread: keeps that event loop awake for [`super::SPIN`] after
+    /// each message (the caller's arbiter runs inside `recv`, which polls by itself).
+    awake: Option<Awake>,
+}
+
+/// A task that keeps an arbiter's event loop busy, yielding, until [`super::SPIN`] has passed
+/// since the last message: a message that comes meanwhile is picked up at once, where a parked
+/// event loop would first have to be woken (50–100 µs on this kind of virtual machine).
+#[derive(Clone)]
+struct Awake {
+    last: Rc<Cell<Instant>>,
+    running: Rc<Cell<bool>>,
+}
+
+impl Awake {
+    fn new() -> Self {
+        Self {
+            last: Rc::new(Cell::new(Instant::now())),
+            running: Rc::new(Cell::new(false)),
+        }
+    }
+
+    /// Notes a message, and starts the task if it is not running.
+    fn touch(&self) {
+        self.last.set(Instant::now());
+        if !self.running.replace(true) {
+            let awake = self.clone();
+            actix::spawn(async move {
+                while awake.last.get().elapsed() < super::SPIN {
+                    tokio::task::yield_now().await;
+                }
+                awake.running.set(false);
+            });
+        }
+    }
 }
 
 impl<P: Peer> Actor for PeerActor<P> {
@@ -53,6 +89,8 @@ impl<P: Peer> Handler<Envelope<P>> for PeerActor<P> {
                 }
                 if !alive {
                     ctx.stop();
+                } else if let Some(awake) = &self.awake {
+                    awake.touch();
                 }
             }
         }
@@ -86,10 +124,12 @@ impl<P: Peer> ActixMesh<P> {
                         i => arbiters[i - 1].handle(),
                     };
                     let reports = report_tx.clone();
+                    let own_thread = d % t != 0;
                     PeerActor::start_in_arbiter(&arbiter, move |_| PeerActor {
                         peer,
                         peers: Vec::new(),
                         reports,
+                        awake: own_thread.then(Awake::new),
                     })
                 })
                 .collect();
