@@ -32,7 +32,8 @@ pub enum BackendKind {
     /// Workers that own a slab of the tank each, exchanging halos and migrants with their
     /// neighbours: on threads with crossbeam-channel mailboxes.
     ChannelsDomains,
-    /// The same domains as actix actors, one per `Arbiter`, holding each other's addresses.
+    /// The same domains as actix actors, one per `Arbiter` (the caller's thread is arbiter 0),
+    /// holding each other's addresses.
     ActixDomains,
     /// The same domains over MPI, one per rank (`mpirun -np K`); needs a build with
     /// `--features mpi`.
