@@ -293,14 +293,21 @@ impl Domain {
     }
 
     /// Runs `phase` on the owned particles, band by band, writing each one's result at its own
-    /// index of `out` (sized to the local set; the halo's entries are left as they were).
-    fn run(&self, phase: Phase, ctx: StepContext, out: &mut Vec<Particle>) -> Result<(), Report> {
+    /// index of `out` (sized to the local set; the halo's entries are left as they were), and
+    /// hands each band's results to `done` while they are in cache.
+    fn run(
+        &self,
+        phase: Phase,
+        ctx: StepContext,
+        out: &mut Vec<Particle>,
+        mut done: impl FnMut(&[Particle]),
+    ) -> Result<(), Report> {
         out.resize(self.snapshot.particles.len(), Particle::default());
         for band in self.bands(self.columns.clone()) {
             let first = band.start;
             crate::solver::run_phase(
                 phase,
-                &mut out[band],
+                &mut out[band.clone()],
                 first,
                 &self.snapshot,
                 &self.world,
@@ -314,6 +321,7 @@ impl Domain {
                     error,
                 },
             })?;
+            done(&out[band]);
         }
         Ok(())
     }
@@ -353,7 +361,10 @@ impl Domain {
         let mut kept = 0;
         for i in self.bands(self.columns.clone()).into_iter().flatten() {
             if self.keeps(grid.global_coords(local[i].position_m).0) {
-                local[kept] = local[i];
+                // Most stay where they are: no write until the first one leaves.
+                if kept != i {
+                    local[kept] = local[i];
+                }
                 kept += 1;
             }
         }
@@ -375,7 +386,7 @@ impl Domain {
         self.snapshot.sort(&mut next, |_| {});
         let ctx = StepContext { step, dt_s };
         // The owned particles' new densities, beside the halo as it came: the next snapshot.
-        self.run(Phase::DensityPressure, ctx, &mut next)?;
+        self.run(Phase::DensityPressure, ctx, &mut next, |_| {})?;
         for band in self.halo() {
             next[band.clone()].copy_from_slice(&self.snapshot.particles[band]);
         }
@@ -443,8 +454,6 @@ impl Domain {
         }
         self.snapshot.refresh_pressure();
         let mut results = std::mem::take(&mut self.results);
-        self.run(Phase::ForcesIntegration, ctx, &mut results)?;
-        let owned_bands = self.bands(self.columns.clone());
         let grid = &self.snapshot.grid;
         // Each particle goes to every domain that needs it, by its new column: most stay well
         // inside the slab, needed here only.
@@ -453,24 +462,26 @@ impl Domain {
         let mut sends: [Vec<Particle>; 2] = [Vec::new(), Vec::new()];
         let mut far = Vec::new();
         let mut owned_count = 0;
-        for p in owned_bands.into_iter().flat_map(|b| &results[b]) {
-            owned_count += 1;
-            v2_max = v2_max.max(p.velocity_m_s.length_squared());
-            a2_max = a2_max.max(p.acceleration_m_s2.length_squared());
-            let column = grid.global_coords(p.position_m).0;
-            if inside.contains(&column) {
-                continue;
-            }
-            // Kept here or not, the next step's compaction decides again by the same column.
-            for d in self.partition.recipients(column) {
-                match d {
-                    d if d == self.index => {}
-                    d if d + 1 == self.index => sends[Side::Left as usize].push(*p),
-                    d if d == self.index + 1 => sends[Side::Right as usize].push(*p),
-                    d => far.push((d, *p)),
+        self.run(Phase::ForcesIntegration, ctx, &mut results, |band| {
+            for p in band {
+                owned_count += 1;
+                v2_max = v2_max.max(p.velocity_m_s.length_squared());
+                a2_max = a2_max.max(p.acceleration_m_s2.length_squared());
+                let column = grid.global_coords(p.position_m).0;
+                if inside.contains(&column) {
+                    continue;
+                }
+                // Kept here or not, the next step's compaction decides again by the same column.
+                for d in self.partition.recipients(column) {
+                    match d {
+                        d if d == self.index => {}
+                        d if d + 1 == self.index => sends[Side::Left as usize].push(*p),
+                        d if d == self.index + 1 => sends[Side::Right as usize].push(*p),
+                        d => far.push((d, *p)),
+                    }
                 }
             }
-        }
+        })?;
         for side in [Side::Left, Side::Right] {
             if self.has(side) {
                 let particles = std::mem::take(&mut sends[side as usize]);

@@ -21,8 +21,9 @@ struct PeerActor<P: Peer> {
     peer: P,
     peers: Vec<Addr<PeerActor<P>>>,
     reports: UnboundedSender<P::Report>,
-    /// On an arbiter of its own thread: keeps that event loop awake for [`super::SPIN`] after
-    /// each message (the caller's arbiter runs inside `recv`, which polls by itself).
+    /// On an arbiter of its own thread, while the mesh polls at all: keeps that event loop awake
+    /// for [`super::SPIN`] after each message (the caller's arbiter runs inside `recv`, which
+    /// polls by itself).
     awake: Option<Awake>,
 }
 
@@ -104,6 +105,8 @@ pub struct ActixMesh<P: Peer> {
     arbiters: Vec<Arbiter>,
     /// The caller's thread's system, whose arbiter serves peers 0, t, 2t, …
     runner: SystemRunner,
+    /// How long the caller polls, and each arbiter stays awake ([`super::spin_for`] the threads).
+    spin: Duration,
 }
 
 impl<P: Peer> ActixMesh<P> {
@@ -111,6 +114,7 @@ impl<P: Peer> ActixMesh<P> {
     /// thread per peer).
     pub fn new(peers: Vec<P>, threads: usize) -> std::io::Result<Self> {
         let t = threads.clamp(1, peers.len().max(1));
+        let spin = super::spin_for(t);
         let (report_tx, reports) = unbounded();
         let runner = System::new();
         let (addresses, arbiters) = runner.block_on(async move {
@@ -124,7 +128,7 @@ impl<P: Peer> ActixMesh<P> {
                         i => arbiters[i - 1].handle(),
                     };
                     let reports = report_tx.clone();
-                    let own_thread = d % t != 0;
+                    let own_thread = d % t != 0 && !spin.is_zero();
                     PeerActor::start_in_arbiter(&arbiter, move |_| PeerActor {
                         peer,
                         peers: Vec::new(),
@@ -143,6 +147,7 @@ impl<P: Peer> ActixMesh<P> {
             reports: RefCell::new(reports),
             arbiters,
             runner,
+            spin,
         })
     }
 
@@ -189,7 +194,7 @@ impl<P: Peer> Mesh<P::Message, P::Report> for ActixMesh<P> {
                         detail: "every peer has stopped".into(),
                     });
                 }
-                Err(TryRecvError::Empty) if start.elapsed() < super::SPIN.min(timeout) => {
+                Err(TryRecvError::Empty) if start.elapsed() < self.spin.min(timeout) => {
                     std::thread::yield_now()
                 }
                 Err(TryRecvError::Empty) => break,

@@ -4,14 +4,14 @@
 //! `d mod threads`; thread 0 is the caller's, which runs its peers inside [`Mesh::recv`]
 //! ([`super::host`]). Since a peer never waits inside a handler, one thread serves many.
 //!
-//! A thread waiting for a message polls its mailbox (yielding its core) for [`SPIN`] before it
+//! A thread waiting for a message polls its mailbox (yielding its core) for [`super::SPIN`] before it
 //! parks: a step's messages come within microseconds of each other, and waking a parked thread
 //! costs this kind of virtual machine 50–100 µs. With the caller hosting peers there is no
 //! thread more than `threads`, so a spinning thread takes no core another needs while
 //! `threads` ≤ cores.
 
 use super::host::Host;
-use super::{Mesh, Peer, SPIN, Silence, deliver};
+use super::{Mesh, Peer, Silence, deliver};
 use crossbeam_channel::{Receiver, RecvTimeoutError, Sender, TryRecvError, unbounded};
 use std::sync::Mutex;
 use std::thread::JoinHandle;
@@ -29,14 +29,14 @@ enum ToCaller<M, R> {
     Report(R),
 }
 
-/// Waits for the next item of `inbox`, spinning for [`SPIN`] first; `None` once it is closed.
-fn next<T>(inbox: &Receiver<T>) -> Option<T> {
+/// Waits for the next item of `inbox`, polling for `spin` first; `None` once it is closed.
+fn next<T>(inbox: &Receiver<T>, spin: Duration) -> Option<T> {
     let start = Instant::now();
     loop {
         match inbox.try_recv() {
             Ok(item) => return Some(item),
             Err(TryRecvError::Disconnected) => return None,
-            Err(TryRecvError::Empty) if start.elapsed() < SPIN => std::thread::yield_now(),
+            Err(TryRecvError::Empty) if start.elapsed() < spin => std::thread::yield_now(),
             Err(TryRecvError::Empty) => return inbox.recv().ok(),
         }
     }
@@ -49,6 +49,8 @@ pub struct ChannelMesh<P: Peer> {
     to_caller: Receiver<ToCaller<P::Message, P::Report>>,
     host: Mutex<Host<P>>,
     threads: Vec<JoinHandle<()>>,
+    /// How long a waiting thread polls ([`super::spin_for`] the threads).
+    spin: Duration,
 }
 
 impl<P: Peer> ChannelMesh<P> {
@@ -57,6 +59,7 @@ impl<P: Peer> ChannelMesh<P> {
     pub fn new(peers: Vec<P>, threads: usize) -> std::io::Result<Self> {
         let count = peers.len();
         let t = threads.clamp(1, count.max(1));
+        let spin = super::spin_for(t);
         let (caller_tx, to_caller) = unbounded();
         let (senders, receivers): (Vec<_>, Vec<_>) =
             (1..t).map(|_| unbounded::<Envelope<P::Message>>()).unzip();
@@ -79,7 +82,7 @@ impl<P: Peer> ChannelMesh<P> {
                     .name(format!("sph2d-mesh-{}", slot + 1))
                     .spawn(move || {
                         let mut out = super::Outbox::default();
-                        while let Some(Envelope::Message(to, message)) = next(&inbox) {
+                        while let Some(Envelope::Message(to, message)) = next(&inbox, spin) {
                             // A peer that panicked takes no more messages.
                             let Some(peer) = mine[to / t].as_mut() else {
                                 continue;
@@ -106,6 +109,7 @@ impl<P: Peer> ChannelMesh<P> {
             peers: count,
             to_caller,
             host: Mutex::new(Host::new(hosted)),
+            spin,
             threads: handles,
         })
     }
@@ -167,7 +171,7 @@ impl<P: Peer> Mesh<P::Message, P::Report> for ChannelMesh<P> {
             let waited = start.elapsed();
             let arrived = match self.to_caller.try_recv() {
                 Ok(item) => item,
-                Err(TryRecvError::Empty) if waited < SPIN.min(timeout) => {
+                Err(TryRecvError::Empty) if waited < self.spin.min(timeout) => {
                     std::thread::yield_now();
                     continue;
                 }

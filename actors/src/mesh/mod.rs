@@ -32,6 +32,18 @@ use std::time::Duration;
 /// phase, and cost that step the wake-up (REPORT §11 measured both).
 pub const SPIN: Duration = Duration::from_millis(2);
 
+/// How long a mesh of `threads` threads polls: [`SPIN`] while each can have a core of its own, not
+/// at all past that, where a polling thread would take the core a working one needs (seven
+/// threads on two cores ran seven times slower polling).
+pub fn spin_for(threads: usize) -> Duration {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if threads <= cores {
+        SPIN
+    } else {
+        Duration::ZERO
+    }
+}
+
 /// One actor of a mesh.
 pub trait Peer: Send + Unpin + 'static {
     type Message: Send + 'static;

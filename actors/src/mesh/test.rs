@@ -85,3 +85,13 @@ fn dropping_a_mesh_joins_its_threads() {
     // Six peers on six threads: the caller's and five of the mesh's own.
     assert!(threads() + 5 <= with + 1, "the peer threads ended");
 }
+
+#[test]
+fn a_mesh_polls_only_while_each_thread_can_have_a_core() {
+    // Seven threads polling on two cores took the cores the working ones needed: the domain
+    // backends' identity test ran ten times slower. Past the cores, a waiting thread parks.
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    assert_eq!(super::spin_for(1), super::SPIN);
+    assert_eq!(super::spin_for(cores), super::SPIN);
+    assert_eq!(super::spin_for(cores + 1), std::time::Duration::ZERO);
+}
