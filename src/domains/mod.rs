@@ -235,10 +235,7 @@ impl From<DomainSeed> for Domain {
         domain.results.extend_from_slice(&domain.snapshot.particles);
         for side in [Side::Left, Side::Right] {
             let halo = domain.has(side).then(|| {
-                let column = match side {
-                    Side::Left => domain.columns.start - 1,
-                    Side::Right => domain.columns.end,
-                };
+                let column = domain.halo_column(side);
                 domain.particles_in(column..column + 1).collect()
             });
             domain.exchange[side as usize] = Some(halo.unwrap_or_default());
@@ -329,15 +326,21 @@ impl Domain {
     /// The local indices of the halo: the columns just outside the slab.
     fn halo(&self) -> Vec<Range<usize>> {
         let mut bands = Vec::new();
-        if self.has(Side::Left) {
-            let c = self.columns.start - 1;
-            bands.extend(self.bands(c..c + 1));
-        }
-        if self.has(Side::Right) {
-            let c = self.columns.end;
-            bands.extend(self.bands(c..c + 1));
+        for side in [Side::Left, Side::Right] {
+            if self.has(side) {
+                let c = self.halo_column(side);
+                bands.extend(self.bands(c..c + 1));
+            }
         }
         bands
+    }
+
+    /// The whole-grid column just outside the slab on `side` (which must have a neighbour).
+    fn halo_column(&self, side: Side) -> usize {
+        match side {
+            Side::Left => self.columns.start - 1,
+            Side::Right => self.columns.end,
+        }
     }
 
     /// Records a phase that began at `start`, when the run is traced.
@@ -431,10 +434,7 @@ impl Domain {
             let Some(values) = self.pressure[side as usize].take() else {
                 continue;
             };
-            let column = match side {
-                Side::Left => self.columns.start - 1,
-                Side::Right => self.columns.end,
-            };
+            let column = self.halo_column(side);
             let halo: Vec<usize> = self
                 .bands(column..column + 1)
                 .into_iter()
