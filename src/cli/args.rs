@@ -236,12 +236,12 @@ pub struct PlotFrontArgs {
 /// `sph2d bench`: every combination of the lists, on the dam break, repeated in interleaved order.
 #[derive(Debug, Args, Clone)]
 pub struct BenchArgs {
-    /// Backends to measure (comma-separated).
+    /// Backends to measure (comma-separated); the default includes `run`'s default backend.
     #[arg(
         long,
         value_enum,
         value_delimiter = ',',
-        default_value = "seq,rayon,actix,channels"
+        default_value = "seq,rayon,actix,channels,channels-domains"
     )]
     pub backends: Vec<BackendKind>,
 
