@@ -65,7 +65,7 @@ impl Boundary {
         }
         let mut grid = grid;
         let mut positions_m = Vec::with_capacity(points.len());
-        grid.sort(&points, |p| *p, |_| 0, |_, _| {}, &mut positions_m);
+        grid.sort(&[&points], |p| *p, |_| 0, |_, _| {}, &mut positions_m);
         Self {
             columns: Coordinates::of(&positions_m),
             positions_m,

@@ -3,11 +3,11 @@
 //! The grid's columns are cut into one slab per domain ([`partition`]), balanced by fluid
 //! particles. A domain keeps its particles between steps, and each step:
 //!
-//! 1. builds its local set: the particles it keeps (its last step's results, compacted in
-//!    place), those its neighbours sent (their particles now in its slab, and those in the
-//!    columns just outside it, its *halo*), and any the coordinator forwarded from farther away;
-//!    sorts them into a [window](crate::grid::Grid::window) of the grid (its slab and one column
-//!    each side), by cell and within a cell by id;
+//! 1. builds its local set: its last step's results, those its neighbours sent (their particles
+//!    now in its slab, and those in the columns just outside it, its *halo*), and any the
+//!    coordinator forwarded from farther away; sorts them, in one pass, into a
+//!    [window](crate::grid::Grid::window) of the grid (its slab and one column each side), by
+//!    cell and within a cell by id, leaving out its particles that moved out of the window;
 //! 2. runs the density phase on its own particles, row band by row band, and sends each neighbour
 //!    the new density and pressure of its particles in that neighbour's halo column;
 //! 3. once both neighbours' values are in, runs the forces phase on its own particles;
@@ -34,7 +34,6 @@ pub mod mpi;
 pub mod partition;
 
 use crate::backend::{BackendConfig, BackendError, BackendKind};
-use crate::buffer::make_room;
 use crate::diagnostics::{Diagnostics, Tally};
 use crate::grid::Grid;
 use crate::particle::Particle;
@@ -282,13 +281,6 @@ impl Domain {
             .copied()
     }
 
-    /// Whether this domain keeps a particle in whole-grid column `column`: it owns it, or holds
-    /// it in its halo (the columns just outside its slab: [`Partition::recipients`] names it
-    /// for exactly these).
-    fn keeps(&self, column: usize) -> bool {
-        (self.columns.start.saturating_sub(1)..=self.columns.end).contains(&column)
-    }
-
     /// Runs `phase` on the owned particles, band by band, writing each one's result at its own
     /// index of `out` (sized to the local set; the halo's entries are left as they were), and
     /// hands each band's results to `done` while they are in cache.
@@ -357,36 +349,19 @@ impl Domain {
         out: &mut Outbox<ToDomain, Report>,
     ) -> Result<StepContext, Report> {
         let start = Instant::now();
-        // The local set, built in the last step's results: the owned particles this domain
-        // keeps, moved down in place (each to an index at most its own), then what came in.
-        let mut local = std::mem::take(&mut self.results);
-        let grid = &self.snapshot.grid;
-        let mut kept = 0;
-        for i in self.bands(self.columns.clone()).into_iter().flatten() {
-            if self.keeps(grid.global_coords(local[i].position_m).0) {
-                // Most stay where they are: no write until the first one leaves.
-                if kept != i {
-                    local[kept] = local[i];
-                }
-                kept += 1;
-            }
-        }
-        local.truncate(kept);
-        let incoming = [&self.exchange[0], &self.exchange[1]]
+        // The local set: the owned particles of the last step's results that stay in the
+        // window (the slab and its halo columns), then what came in, sorted straight into the
+        // last snapshot's buffer; the results' buffer then takes the densities.
+        let owned = self.bands(self.columns.clone());
+        let sources: Vec<&[Particle]> = owned
             .into_iter()
-            .flatten()
-            .map(Vec::len)
-            .sum::<usize>()
-            + far.len();
-        make_room(&mut local, kept + incoming);
-        for slot in &mut self.exchange {
-            local.extend(slot.take().unwrap_or_default());
-        }
-        local.extend(far);
-        // Sorted into the last snapshot's buffer; the local set's buffer then takes the
-        // densities.
-        let mut next = std::mem::replace(&mut self.snapshot.particles, local);
-        self.snapshot.sort(&mut next, |_| {});
+            .map(|band| &self.results[band])
+            .chain(self.exchange.iter().flatten().map(Vec::as_slice))
+            .chain([far.as_slice()])
+            .collect();
+        self.snapshot.sort_from(&sources, |_| {});
+        self.exchange = [None, None];
+        let mut next = std::mem::take(&mut self.results);
         let ctx = StepContext { step, dt_s };
         // The owned particles' new densities, beside the halo as it came: the next snapshot.
         self.run(Phase::DensityPressure, ctx, &mut next, |_| {})?;
@@ -471,7 +446,8 @@ impl Domain {
                 if inside.contains(&column) {
                     continue;
                 }
-                // Kept here or not, the next step's compaction decides again by the same column.
+                // Kept here or not, the next step's sort decides again by the same column: it
+                // keeps what lies in the window, the columns `recipients` names this domain for.
                 for d in self.partition.recipients(column) {
                     match d {
                         d if d == self.index => {}

@@ -124,43 +124,63 @@ impl Grid {
         at(columns.start)..at(columns.end)
     }
 
-    /// Writes `src` into `dst` ordered by cell, and within a cell by `key`, and records where each
-    /// cell starts. `position` is called once per item, in order, and `placed(index, item)` once
-    /// per item with its index in `dst`, in `dst`'s order, so a caller can gather other per-item
+    /// Writes the items of `src` (one or more runs, read in order) that lie in this grid's
+    /// columns into `dst`, ordered by cell and within a cell by `key`, and records where each cell
+    /// starts. An item in another column of the whole grid is left out, so a window keeps only
+    /// its own columns (a whole grid keeps everything: it clamps outside positions into its edge
+    /// cells). `position` is called once per item, in order, and `placed(index, item)` once per
+    /// kept item with its index in `dst`, in `dst`'s order, so a caller can gather other per-item
     /// facts, or fill other arrays in the new order.
     pub fn sort<T: Copy>(
         &mut self,
-        src: &[T],
+        src: &[&[T]],
         mut position: impl FnMut(&T) -> Vec2,
         key: impl Fn(&T) -> u32,
         mut placed: impl FnMut(usize, &T),
         dst: &mut Vec<T>,
     ) {
+        const LEFT_OUT: u32 = u32::MAX;
         self.cell_of.clear();
-        crate::buffer::make_room(&mut self.cell_of, src.len());
+        crate::buffer::make_room(&mut self.cell_of, src.iter().map(|run| run.len()).sum());
         self.cell_start.iter_mut().for_each(|s| *s = 0);
-        for item in src {
-            let (x, y) = self.coords(position(item));
-            let cell = y * self.columns + x;
-            self.cell_of.push(cell as u32);
-            self.cell_start[cell + 1] += 1;
+        for run in src {
+            for item in *run {
+                let (x, y) = self.global_coords(position(item));
+                match x.checked_sub(self.first_column) {
+                    Some(x) if x < self.columns => {
+                        let cell = y * self.columns + x;
+                        self.cell_of.push(cell as u32);
+                        self.cell_start[cell + 1] += 1;
+                    }
+                    _ => self.cell_of.push(LEFT_OUT),
+                }
+            }
         }
         // `cell_start[c + 1]` becomes where cell `c` starts, and serves as its write cursor: once
         // its items are in, it is where the cell ends, which is where `c + 1` starts.
-        let mut start = 0;
+        let mut kept = 0;
         for count in &mut self.cell_start[1..] {
-            (*count, start) = (start, start + *count);
+            (*count, kept) = (kept, kept + *count);
         }
         dst.clear();
-        crate::buffer::make_room(dst, src.len());
+        let kept = kept as usize;
+        crate::buffer::make_room(dst, kept);
         let spare = dst.spare_capacity_mut();
-        for (item, &cell) in src.iter().zip(&self.cell_of) {
-            let slot = &mut self.cell_start[cell as usize + 1];
-            spare[*slot as usize].write(*item);
-            *slot += 1;
+        let mut cells = self.cell_of.as_slice();
+        for run in src {
+            let (these, rest) = cells.split_at(run.len());
+            cells = rest;
+            for (item, &cell) in run.iter().zip(these) {
+                if cell == LEFT_OUT {
+                    continue;
+                }
+                let slot = &mut self.cell_start[cell as usize + 1];
+                spare[*slot as usize].write(*item);
+                *slot += 1;
+            }
         }
-        // SAFETY: the cursors partition 0..src.len(), so every element up to len was written.
-        unsafe { dst.set_len(src.len()) };
+        // SAFETY: the cursors partition 0..kept, so every element up to kept was written.
+        unsafe { dst.set_len(kept) };
         // A cell holds a handful of items, mostly in order already (the last step's): an
         // insertion sort puts them in key order at about one comparison each, and `placed` sees
         // them while they are in cache.

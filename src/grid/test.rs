@@ -14,7 +14,7 @@ fn brute_force(positions: &[Vec2], p: Vec2) -> Vec<usize> {
 fn check(points: &[Vec2], min: Vec2, max: Vec2) {
     let mut grid = Grid::new(min, max, H);
     let mut sorted = Vec::new();
-    grid.sort(points, |p| *p, |_| 0, |_, _| {}, &mut sorted);
+    grid.sort(&[points], |p| *p, |_| 0, |_, _| {}, &mut sorted);
     let mut a = sorted.clone();
     let mut b = points.to_vec();
     a.sort_by(|p, q| p.to_array().partial_cmp(&q.to_array()).unwrap());
@@ -97,7 +97,7 @@ fn the_sort_orders_cells_then_keys_and_reports_where_it_put_each_item() {
     // Keyed by the reverse of the input order, so the key, not the input, must decide.
     let n = items.len();
     grid.sort(
-        &items,
+        &[&items],
         |it| it.0,
         |it| (n - it.1) as u32,
         |i, it| placed[i] = Some(it.1),
@@ -113,4 +113,60 @@ fn the_sort_orders_cells_then_keys_and_reports_where_it_put_each_item() {
             assert!(cell(w[0].0) < cell(w[1].0), "cells in row-major order");
         }
     }
+}
+
+#[test]
+fn a_window_sorts_in_its_own_columns_from_several_runs_and_leaves_out_the_rest() {
+    // Items carry their run and index; the window holds whole-grid columns 3..6 of 10.
+    let whole = Grid::new(Vec2::ZERO, Vec2::new(1.0, 0.5), H);
+    let mut window = whole.window(3, 3);
+    let runs: Vec<Vec<(Vec2, usize)>> = (0..3)
+        .map(|run| {
+            random_points(200, 11 + run as u64, Vec2::ZERO, Vec2::new(1.0, 0.5))
+                .into_iter()
+                .enumerate()
+                .map(|(i, p)| (p, run * 1000 + i))
+                .collect()
+        })
+        .collect();
+    let slices: Vec<&[(Vec2, usize)]> = runs.iter().map(Vec::as_slice).collect();
+    let mut sorted = Vec::new();
+    let mut seen = 0;
+    window.sort(
+        &slices,
+        |it| {
+            seen += 1;
+            it.0
+        },
+        |it| it.1 as u32,
+        |_, _| {},
+        &mut sorted,
+    );
+    assert_eq!(seen, 600, "every item's position is read once");
+    let inside = |it: &(Vec2, usize)| (3..6).contains(&whole.global_coords(it.0).0);
+    let mut expected: Vec<usize> = runs
+        .iter()
+        .flatten()
+        .filter(|it| inside(it))
+        .map(|it| it.1)
+        .collect();
+    let mut got: Vec<usize> = sorted.iter().map(|it| it.1).collect();
+    assert!(sorted.iter().all(inside), "nothing from outside the window");
+    expected.sort_unstable();
+    got.sort_unstable();
+    assert!(!expected.is_empty() && expected.len() < 600);
+    assert_eq!(got, expected, "everything inside it, once");
+    // Each row's band over the window's columns is the items of that row, in cell then key order.
+    let mut next = 0;
+    for row in 0..window.rows() {
+        let band = window.band(row, 3..6);
+        assert_eq!(band.start, next);
+        next = band.end;
+        for w in sorted[band].windows(2) {
+            let (c0, c1) = (whole.global_coords(w[0].0), whole.global_coords(w[1].0));
+            assert!(c0.1 == row && c1.1 == row);
+            assert!(c0.0 < c1.0 || (c0.0 == c1.0 && w[0].1 < w[1].1));
+        }
+    }
+    assert_eq!(next, sorted.len());
 }

@@ -92,20 +92,29 @@ impl Snapshot {
     /// which gets the old order's buffer), filling the position and velocity columns. `visit`
     /// sees every particle once, for facts gathered on the way. The order depends only on which
     /// particle is in which cell, never on the order before.
-    pub fn sort(&mut self, scratch: &mut Vec<Particle>, mut visit: impl FnMut(&Particle)) {
+    pub fn sort(&mut self, scratch: &mut Vec<Particle>, visit: impl FnMut(&Particle)) {
+        let old = std::mem::replace(&mut self.particles, std::mem::take(scratch));
+        self.sort_from(&[&old], visit);
+        *scratch = old;
+    }
+
+    /// Replaces the particles with those of `sources` that lie in the grid's columns (all of them
+    /// in a whole grid; a window leaves out the rest), sorted as [`Snapshot::sort`] does, in the
+    /// particles' own buffer.
+    pub fn sort_from(&mut self, sources: &[&[Particle]], mut visit: impl FnMut(&Particle)) {
         let columns = &mut self.columns;
-        columns.resize_motion(self.particles.len());
+        columns.resize_motion(sources.iter().map(|s| s.len()).sum());
         self.grid.sort(
-            &self.particles,
+            sources,
             |p| {
                 visit(p);
                 p.position_m
             },
             |p| p.id,
             |i, p| columns.set_motion(i, p),
-            scratch,
+            &mut self.particles,
         );
-        std::mem::swap(&mut self.particles, scratch);
+        columns.resize_motion(self.particles.len());
     }
 
     /// Copies positions and velocities into the columns.
