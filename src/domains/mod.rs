@@ -605,7 +605,7 @@ pub struct DomainStep {
 /// How often the coordinator looks at the balance, in steps.
 pub const REBALANCE_CHECK_STEPS: u64 = 100;
 /// The busiest domain may own this share more than the mean before the slabs are redrawn.
-pub const REBALANCE_IMBALANCE: f64 = 0.2;
+pub const REBALANCE_IMBALANCE: f64 = 0.05;
 
 /// The coordinator's side: the mesh of domains, and the K small values it combines each step.
 pub struct Domains {
