@@ -109,6 +109,9 @@ pub enum ToDomain {
     Gather,
     /// Send the coordinator the [`Tally`] of this domain's particles.
     Measure,
+    /// Send the coordinator how many of the particles this domain computed last are in each
+    /// column of the whole grid now.
+    Count,
     /// Test-only: make a phase fail.
     Fault(FaultInjection),
 }
@@ -135,6 +138,8 @@ pub enum Report {
         particles: Vec<Particle>,
     },
     Measured(Box<Tally>),
+    /// Per column of the whole grid, how many of the domain's particles are in it.
+    Counted(Vec<usize>),
     Failed {
         phase: Phase,
         failure: BackendError,
@@ -565,6 +570,17 @@ impl Peer for Domain {
                 out.report(Report::Measured(Box::new(tally)));
                 return;
             }
+            ToDomain::Count => {
+                let grid = &self.world.boundary.grid;
+                let mut per_column = vec![0; grid.all_columns()];
+                for band in self.bands(self.columns.clone()) {
+                    for p in &self.results[band] {
+                        per_column[grid.global_coords(p.position_m).0] += 1;
+                    }
+                }
+                out.report(Report::Counted(per_column));
+                return;
+            }
             ToDomain::Fault(fault) => {
                 Arc::make_mut(&mut self.world).fault = Some(fault);
                 return;
@@ -616,6 +632,7 @@ pub struct Domains {
     far: Vec<Vec<Particle>>,
     /// How many particles each domain owned in the last step.
     owned: Vec<usize>,
+    partition: Arc<Partition>,
     /// What a restart on new slabs needs (its boundary's grid is the whole grid).
     world: Arc<World>,
     config: BackendConfig,
@@ -711,6 +728,7 @@ impl Domains {
         Ok(Self {
             far: vec![Vec::new(); mesh.peers()],
             owned: vec![0; mesh.peers()],
+            partition,
             mesh,
             maxima: (v2_max, a2_max),
             world,
@@ -720,12 +738,27 @@ impl Domains {
         })
     }
 
-    /// Whether the busiest domain owns more than [`REBALANCE_IMBALANCE`] above the mean.
-    pub fn imbalanced(&self) -> bool {
+    /// Whether the busiest domain owned more than [`REBALANCE_IMBALANCE`] above the mean in the
+    /// last step and, by the columns the particles are in now (asked only then), new slabs would
+    /// relieve it ([`Partition::worth_redrawing`]).
+    pub fn imbalanced(&self) -> Result<bool, BackendError> {
         let total: usize = self.owned.iter().sum();
         let mean = total as f64 / self.owned.len().max(1) as f64;
         let busiest = self.owned.iter().copied().max().unwrap_or(0) as f64;
-        busiest > (1.0 + REBALANCE_IMBALANCE) * mean
+        if busiest <= (1.0 + REBALANCE_IMBALANCE) * mean {
+            return Ok(false);
+        }
+        let mut per_column = vec![0; self.world.boundary.grid.all_columns()];
+        for answer in self.ask_all(|| ToDomain::Count)? {
+            if let Report::Counted(counts) = answer {
+                for (total, n) in per_column.iter_mut().zip(counts) {
+                    *total += n;
+                }
+            }
+        }
+        Ok(self
+            .partition
+            .worth_redrawing(&per_column, REBALANCE_IMBALANCE))
     }
 
     /// Redraws the slabs for the particles where they are now: gathers them and starts the
@@ -764,7 +797,7 @@ impl Domains {
         if self.rebalancing
             && step > 0
             && step.is_multiple_of(REBALANCE_CHECK_STEPS)
-            && self.imbalanced()
+            && self.imbalanced().map_err(|e| (Phase::DensityPressure, e))?
         {
             self.rebalance().map_err(|e| (Phase::DensityPressure, e))?;
         }
@@ -813,7 +846,8 @@ impl Domains {
                     done += 1;
                 }
                 Ok(Report::Failed { phase, failure, .. }) => return Err((phase, failure)),
-                Ok(Report::Gathered { .. } | Report::Measured(_)) | Err(Silence::Timeout) => {}
+                Ok(Report::Gathered { .. } | Report::Measured(_) | Report::Counted(_))
+                | Err(Silence::Timeout) => {}
                 Err(s) => return Err((Phase::DensityPressure, lost(s))),
             }
         }

@@ -19,7 +19,8 @@ pub struct TooManyDomains {
 
 impl Partition {
     /// `domains` slabs of at least one column each, the boundaries placed so that each slab
-    /// holds about the same number of the particles counted per column in `per_column`.
+    /// holds about the same number of the particles counted per column in `per_column`: each
+    /// boundary on the side of a column nearer its share.
     pub fn balanced(per_column: &[usize], domains: usize) -> Result<Self, TooManyDomains> {
         let columns = per_column.len();
         if domains == 0 || domains > columns {
@@ -27,19 +28,23 @@ impl Partition {
         }
         let total: usize = per_column.iter().sum();
         let mut starts = vec![0];
+        // Particles in the columns before `c`; slab d - 1 is open and should end where `seen`
+        // reaches d/domains of the total (compared scaled by `domains`). It closes before column
+        // `c` once it holds that share, or when `seen` is nearer the share without `c` than with
+        // it, or when only one column is left for each slab still to come.
         let mut seen = 0;
         for (c, &n) in per_column.iter().enumerate() {
-            seen += n;
-            // Slab d - 1 is open; close it after this column once it holds its share, or when
-            // only one column is left for each slab still to come.
             let d = starts.len();
-            if d == domains {
-                break;
+            if d < domains && c > starts[d - 1] {
+                let target = total * d;
+                let (without, with) = (seen * domains, (seen + n) * domains);
+                let nearer_without =
+                    without < target && with > target && target - without < with - target;
+                if without >= target || nearer_without || columns - c == domains - d {
+                    starts.push(c);
+                }
             }
-            let columns_left = columns - (c + 1);
-            if seen * domains >= total * d || columns_left == domains - d {
-                starts.push(c + 1);
-            }
+            seen += n;
         }
         starts.push(columns);
         Ok(Self { starts })
@@ -47,6 +52,26 @@ impl Partition {
 
     pub fn domains(&self) -> usize {
         self.starts.len() - 1
+    }
+
+    /// The most particles of `per_column` one slab holds.
+    pub fn busiest(&self, per_column: &[usize]) -> usize {
+        (0..self.domains())
+            .map(|d| per_column[self.range(d)].iter().sum())
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// Whether new slabs are worth a restart for the particles counted per column in
+    /// `per_column`: these slabs' busiest holds more than `imbalance` (a share) above the mean,
+    /// and [`Partition::balanced`] slabs differ and hold fewer in their busiest. Columns too
+    /// coarse to do better leave the slabs as they are, however far from the mean.
+    pub fn worth_redrawing(&self, per_column: &[usize], imbalance: f64) -> bool {
+        let mean = per_column.iter().sum::<usize>() as f64 / self.domains() as f64;
+        let busiest = self.busiest(per_column);
+        busiest as f64 > (1.0 + imbalance) * mean
+            && Partition::balanced(per_column, self.domains())
+                .is_ok_and(|best| best != *self && best.busiest(per_column) < busiest)
     }
 
     /// The columns domain `d` owns.
@@ -99,6 +124,28 @@ mod test {
             .map(|d| per_column[four.range(d)].iter().sum())
             .collect();
         assert_eq!(held, [10, 10, 10, 10]);
+    }
+
+    #[test]
+    fn slabs_are_redrawn_only_when_new_ones_would_relieve_the_busiest() {
+        let per_column = [0, 10, 10, 10, 10, 0];
+        let even = Partition::balanced(&per_column, 2).unwrap(); // 0..3, 3..6: 20 and 20
+        assert_eq!(even.busiest(&per_column), 20);
+        assert!(!even.worth_redrawing(&per_column, 0.05), "balanced");
+        let moved = [0, 10, 10, 16, 10, 0]; // 20 against 26, mean 23: 13% above it
+        assert!(
+            !even.worth_redrawing(&moved, 0.05),
+            "no cut does better than 26 in one slab"
+        );
+        let drifted = [0, 0, 10, 10, 20, 10]; // 10 against 40
+        assert!(even.worth_redrawing(&drifted, 0.05));
+        assert!(
+            !even.worth_redrawing(&drifted, 0.7),
+            "within a 70% allowance"
+        );
+        let best = Partition::balanced(&drifted, 2).unwrap();
+        assert!(best.busiest(&drifted) < even.busiest(&drifted));
+        assert!(!best.worth_redrawing(&drifted, 0.05), "already the best");
     }
 
     #[test]
