@@ -571,14 +571,12 @@ impl Peer for Domain {
                 return;
             }
             ToDomain::Count => {
-                let grid = &self.world.boundary.grid;
-                let mut per_column = vec![0; grid.all_columns()];
-                for band in self.bands(self.columns.clone()) {
-                    for p in &self.results[band] {
-                        per_column[grid.global_coords(p.position_m).0] += 1;
-                    }
-                }
-                out.report(Report::Counted(per_column));
+                let owned = self.bands(self.columns.clone());
+                let particles = owned.into_iter().flat_map(|band| &self.results[band]);
+                out.report(Report::Counted(per_column(
+                    &self.world.boundary.grid,
+                    particles,
+                )));
                 return;
             }
             ToDomain::Fault(fault) => {
@@ -681,10 +679,7 @@ impl Domains {
         config: &BackendConfig,
     ) -> Result<Self, DomainsError> {
         let grid = &world.boundary.grid;
-        let mut per_column = vec![0; grid.all_columns()];
-        for p in &particles {
-            per_column[grid.global_coords(p.position_m).0] += 1;
-        }
+        let per_column = per_column(grid, &particles);
         let partition = Arc::new(Partition::balanced(&per_column, config.domains())?);
         let mut local: Vec<Vec<Particle>> = (0..partition.domains())
             .map(|d| {
@@ -923,6 +918,15 @@ impl Domains {
             let _ = self.mesh.send(d, ToDomain::Fault(fault));
         }
     }
+}
+
+/// How many of `particles` are in each column of the whole grid `grid`: what the slabs balance.
+fn per_column<'a>(grid: &Grid, particles: impl IntoIterator<Item = &'a Particle>) -> Vec<usize> {
+    let mut counts = vec![0; grid.all_columns()];
+    for p in particles {
+        counts[grid.global_coords(p.position_m).0] += 1;
+    }
+    counts
 }
 
 fn lost(silence: Silence) -> BackendError {
