@@ -77,7 +77,7 @@ fn phases(c: &mut Criterion) {
         let mut grid = world.boundary.grid.clone();
         let mut sorted = Vec::new();
         grid.sort(
-            &[sim.particles()],
+            &[sim.particles().unwrap()],
             |p| p.position_m,
             |p| p.id,
             |_, _| {},

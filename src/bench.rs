@@ -4,6 +4,7 @@
 use crate::backend::{BackendConfig, BackendKind, SnapshotMode};
 use crate::scenario::Setup;
 use crate::sim::Simulation;
+use crate::solver::Phase;
 use crate::stats::{StageCounters, WorkerCounters};
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -172,33 +173,33 @@ impl Row {
         let per_step = |x: f64| x / steps.max(1) as f64;
         let us = |d: Duration| us_per_step(d, steps);
         let (median, min, max) = self.stats();
-        let workers = c.density.workers.len().max(c.forces.workers.len());
-        // Per worker, both phases, joined by `;` (one CSV field for any worker count).
+        let workers = c.per_worker();
+        // Per worker, every part of the step, joined by `;` (one CSV field for any worker count).
         let per_worker = |f: &dyn Fn(&WorkerCounters) -> f64| {
-            (0..workers)
-                .map(|w| {
-                    let both = c.density.workers.get(w).map_or(0.0, f)
-                        + c.forces.workers.get(w).map_or(0.0, f);
-                    format!("{:.1}", per_step(both))
-                })
+            workers
+                .iter()
+                .map(|w| format!("{:.1}", per_step(f(w))))
                 .collect::<Vec<_>>()
                 .join(";")
         };
         let micros = |d: Duration| d.as_secs_f64() * 1e6;
         let [
-            grid,
+            sort,
             density,
             density_compute,
             density_gather,
             forces,
             forces_compute,
             forces_gather,
+            coordinator,
+            domain_step,
+            domain_step_compute,
         ] = stages(c).map(us);
         CsvRecord {
             backend: self.config.kind.name(),
             snapshot: self.config.snapshot.name(),
             workers: self.config.workers(),
-            batches: self.config.batches(),
+            batches: self.config.pieces(),
             particles: self.particles,
             steps: self.steps,
             steps_per_s_median: median,
@@ -206,16 +207,19 @@ impl Row {
             steps_per_s_max: max,
             particle_steps_per_s_median: median * self.particles as f64,
             peak_rss_bytes: self.peak_rss_bytes,
-            grid_us: grid,
+            sort_us: sort,
             density_us: density,
             density_compute_us: density_compute,
             density_gather_us: density_gather,
             forces_us: forces,
             forces_compute_us: forces_compute,
             forces_gather_us: forces_gather,
-            overhead_us: us(c.density.overhead() + c.forces.overhead()),
-            messages_per_step: per_step((c.density.messages() + c.forces.messages()) as f64),
-            message_bytes_per_step: per_step((c.density.bytes() + c.forces.bytes()) as f64),
+            coordinator_us: coordinator,
+            domain_step_us: domain_step,
+            domain_step_compute_us: domain_step_compute,
+            overhead_us: us(c.overhead()),
+            messages_per_step: per_step(c.messages() as f64),
+            message_bytes_per_step: per_step(c.bytes() as f64),
             worker_busy_us: per_worker(&|w| micros(w.busy)),
             worker_idle_us: per_worker(&|w| micros(w.idle)),
             worker_in_transit_us: per_worker(&|w| micros(w.in_transit)),
@@ -240,13 +244,19 @@ pub struct CsvRecord {
     pub steps_per_s_max: f64,
     pub particle_steps_per_s_median: f64,
     pub peak_rss_bytes: Option<u64>,
-    pub grid_us: f64,
+    /// The shared snapshot's sort (grid_us before the step became a program).
+    pub sort_us: f64,
     pub density_us: f64,
     pub density_compute_us: f64,
     pub density_gather_us: f64,
     pub forces_us: f64,
     pub forces_compute_us: f64,
     pub forces_gather_us: f64,
+    /// The domains' coordinator's own work.
+    pub coordinator_us: f64,
+    /// The domains' steps as the coordinator waited for them, and the busiest domain's compute.
+    pub domain_step_us: f64,
+    pub domain_step_compute_us: f64,
     pub overhead_us: f64,
     pub messages_per_step: f64,
     pub message_bytes_per_step: f64,
@@ -273,17 +283,25 @@ pub fn us_per_step(d: Duration, steps: u64) -> f64 {
     d.as_secs_f64() * 1e6 / steps.max(1) as f64
 }
 
-/// The stages of a step, as the CSV and the breakdown list them: grid+dt; density wall,
-/// compute, gather; forces wall, compute, gather.
-pub fn stages(c: &StageCounters) -> [Duration; 7] {
+/// The stages of a step, as the CSV and the breakdown list them: the shared snapshot's sort;
+/// density wall, compute, gather; forces wall, compute, gather; the domains' coordinator, their
+/// step's wall and compute (the busiest domain).
+pub fn stages(c: &StageCounters) -> [Duration; 10] {
+    let (density, forces) = (
+        c.phase(Phase::DensityPressure),
+        c.phase(Phase::ForcesIntegration),
+    );
     [
-        c.grid,
-        c.density.wall,
-        c.density.busy_max,
-        c.density.gather,
-        c.forces.wall,
-        c.forces.busy_max,
-        c.forces.gather,
+        c.sort,
+        density.wall,
+        density.busy_max,
+        density.gather,
+        forces.wall,
+        forces.busy_max,
+        forces.gather,
+        c.coordinator,
+        c.domain_steps.wall,
+        c.domain_steps.busy_max,
     ]
 }
 

@@ -2,8 +2,9 @@
 //! bit the same, on a sequential loop, rayon, actix actors, or plain-thread actors.
 //!
 //! Layout, one concept per module: [`kernel`] (smoothing kernels), [`grid`] (neighbour search),
-//! [`solver`] (the two phases of a step), [`boundary`] (walls), [`scenario`] (presets),
-//! [`backend`] (who computes which batch), [`sim`] (the step driver), [`diagnostics`],
+//! [`solver`] (the phases), [`program`] (a step as a program of phases), [`boundary`] (walls),
+//! [`scenario`] (presets), [`backend`] (who computes which batch), [`engine`] (who runs a
+//! program: a shared snapshot, or the [`domains`]), [`sim`] (the step driver), [`diagnostics`],
 //! [`stats`] (timing counters), [`io`] (files), [`cli`] (the `sph2d` command).
 
 pub mod backend;
@@ -14,12 +15,14 @@ pub mod cli;
 pub mod config;
 pub mod diagnostics;
 pub mod domains;
+pub mod engine;
 pub mod grid;
 pub mod io;
 pub mod kernel;
 pub mod lanes;
 pub mod particle;
 pub mod plot;
+pub mod program;
 pub mod render;
 pub mod runner;
 pub mod scenario;

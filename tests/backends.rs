@@ -22,7 +22,7 @@ fn final_state(config: &BackendConfig) -> (Vec<u8>, u64) {
         file.path(),
         sim.steps(),
         sim.time_s(),
-        &sim.particles_by_id(),
+        &sim.particles_by_id().unwrap(),
     )
     .unwrap();
     (

@@ -13,7 +13,7 @@ fn final_state(kind: ScenarioKind, config: &BackendConfig, steps: u64) -> Vec<sp
     for _ in 0..steps {
         sim.step().unwrap();
     }
-    sim.particles_by_id()
+    sim.particles_by_id().unwrap()
 }
 
 fn domains(kind: BackendKind, workers: usize) -> BackendConfig {
@@ -63,7 +63,7 @@ fn a_domain_per_column_and_empty_domains_still_agree() {
         reference.step().unwrap();
         narrow.step().unwrap();
     }
-    assert!(narrow.particles_by_id() == reference.particles_by_id());
+    assert!(narrow.particles_by_id().unwrap() == reference.particles_by_id().unwrap());
     // One more domain than columns is refused by name.
     let too_many = Simulation::new(
         &setup,
@@ -160,9 +160,15 @@ fn rebalancing_moves_the_slabs_and_changes_no_bit() {
         "the slabs were redrawn"
     );
     assert_eq!(off.domains_mut().unwrap().rebalances, 0);
-    let expected = reference.particles_by_id();
-    assert!(on.particles_by_id() == expected, "rebalanced run differs");
-    assert!(off.particles_by_id() == expected, "unbalanced run differs");
+    let expected = reference.particles_by_id().unwrap();
+    assert!(
+        on.particles_by_id().unwrap() == expected,
+        "rebalanced run differs"
+    );
+    assert!(
+        off.particles_by_id().unwrap() == expected,
+        "unbalanced run differs"
+    );
 }
 
 #[test]
@@ -213,7 +219,10 @@ fn the_domains_tallies_and_gathers_match_the_whole_snapshot_from_the_first_step_
             assert!(expected.kinetic_energy_j > 0.0 || step == 0);
             for sim in &runs {
                 assert_eq!(sim.diagnostics().unwrap(), expected, "step {step}");
-                assert!(sim.particles() == seq.particles(), "step {step}");
+                assert!(
+                    sim.particles().unwrap() == seq.particles().unwrap(),
+                    "step {step}"
+                );
                 // Measured on the gathered particles: the same bits as the tally.
                 assert_eq!(sim.diagnostics().unwrap(), expected, "step {step}");
             }

@@ -386,7 +386,7 @@ fn run_json_says_how_the_run_ended() {
         domains: None,
     };
     let mut runner = Runner::new(spec, backend, &[], false).unwrap();
-    let target = runner.sim.particles()[7].id;
+    let target = runner.sim.particles().unwrap()[7].id;
     runner.sim.inject_fault(FaultInjection {
         step: 3,
         phase: Phase::ForcesIntegration,

@@ -81,7 +81,7 @@ fn a_tank_at_rest_has_hydrostatic_pressure() {
         (row - 1.0).abs() < 0.1,
         "bottom row pressure / ρ0 g (H − y) = {row}"
     );
-    let d = sph2d::diagnostics::Diagnostics::measure(sim.particles(), sim.world());
+    let d = sph2d::diagnostics::Diagnostics::measure(sim.particles().unwrap(), sim.world());
     let wave_speed = (9.81 * depth).sqrt();
     assert!(
         max_speed_sum / n < 0.1 * wave_speed,
@@ -98,7 +98,7 @@ fn a_tank_at_rest_has_hydrostatic_pressure() {
     );
     assert_eq!(d.outside, 0);
     // The wall guard is a rare correction, not what holds the water.
-    let particle_steps = sim.steps() * sim.particles().len() as u64;
+    let particle_steps = sim.steps() * sim.particles().unwrap().len() as u64;
     assert!(
         (d.wall_contacts as f64) < 2e-3 * particle_steps as f64,
         "{} wall contacts in {particle_steps} particle-steps",
@@ -190,6 +190,7 @@ fn without_gravity_or_walls_momentum_is_conserved() {
     }
     let momentum = |sim: &Simulation| {
         sim.particles()
+            .unwrap()
             .iter()
             .fold(glam::DVec2::ZERO, |m, p| m + p.velocity_m_s.as_dvec2())
     };
@@ -223,7 +224,12 @@ fn particles_at_a_wall_see_a_full_kernel() {
     let mut sim = Simulation::new(&setup, &common::seq(), Some(1e-7)).unwrap();
     sim.step().unwrap();
     let top = setup.geometry.blocks[0].max_m.y - setup.world.support_m;
-    for p in sim.particles().iter().filter(|p| p.position_m.y < top) {
+    for p in sim
+        .particles()
+        .unwrap()
+        .iter()
+        .filter(|p| p.position_m.y < top)
+    {
         let error = (p.density_kg_m3 / 1000.0 - 1.0).abs();
         assert!(
             error < 0.01,

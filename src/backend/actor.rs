@@ -1,5 +1,5 @@
 use super::{
-    Backend, BackendConfig, BackendError, BackendKind, PhaseJob, PhaseTiming, SnapshotMode,
+    Backend, BackendError, BackendKind, BatchConfig, PhaseJob, PhaseTiming, SnapshotMode,
     batch_range,
 };
 use crate::particle::Particle;
@@ -20,7 +20,7 @@ pub struct ActorBackend {
 }
 
 impl ActorBackend {
-    pub fn new(config: &BackendConfig) -> std::io::Result<Self> {
+    pub fn new(config: &BatchConfig) -> std::io::Result<Self> {
         let work: WorkFn<Particle, PhaseJob, ParticleFault> =
             Arc::new(|job: &PhaseJob, batch: &mut Batch<Particle>| {
                 job.run(&mut batch.items, batch.first)
@@ -32,7 +32,7 @@ impl ActorBackend {
                 ..job.clone()
             }),
         };
-        let workers = config.workers();
+        let workers = config.workers;
         let pool: Box<dyn ForkJoin<Particle, PhaseJob, ParticleFault>> = match config.kind {
             BackendKind::Channels => Box::new(ChannelPool::new(workers, work, share)?),
             BackendKind::ActixSync => Box::new(ActixPool::with_placement(
@@ -46,7 +46,7 @@ impl ActorBackend {
         Ok(Self {
             pool,
             batches: Vec::new(),
-            count: config.batches(),
+            count: config.batches,
             snapshot: config.snapshot,
         })
     }

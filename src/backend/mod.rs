@@ -93,7 +93,8 @@ impl SnapshotMode {
 /// more batches than this only add overhead.
 pub const MAX_BATCHES: usize = 65_536;
 
-/// How a backend is set up.
+/// How a backend is set up, as the command line and the config file say it: either engine's
+/// settings ([`BackendConfig::engine`] tells which apply).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub struct BackendConfig {
     pub kind: BackendKind,
@@ -106,21 +107,63 @@ pub struct BackendConfig {
     pub domains: Option<usize>,
 }
 
+/// A batch backend: who computes the batches of one shared snapshot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BatchConfig {
+    pub kind: BackendKind,
+    pub workers: usize,
+    pub batches: usize,
+    pub snapshot: SnapshotMode,
+}
+
+/// A domain backend: `domains` slabs on `workers` threads (over MPI one rank each) of a mesh
+/// of `kind`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DomainConfig {
+    pub kind: BackendKind,
+    pub workers: usize,
+    pub domains: usize,
+}
+
+/// Which engine a backend runs on, with its settings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EngineConfig {
+    Batches(BatchConfig),
+    Domains(DomainConfig),
+}
+
 impl BackendConfig {
-    /// Batches per phase, or for the domain backends the domains (the pieces of a step).
-    pub fn batches(&self) -> usize {
+    /// The engine this backend runs on, with the settings that apply to it.
+    pub fn engine(&self) -> EngineConfig {
+        let workers = self.workers();
         match self.kind {
-            BackendKind::Seq => 1,
-            k if k.is_domains() => self.domains(),
-            _ => self.batches.unwrap_or(self.workers).max(1),
+            BackendKind::Mpi => EngineConfig::Domains(DomainConfig {
+                kind: self.kind,
+                workers,
+                domains: workers,
+            }),
+            k if k.is_domains() => EngineConfig::Domains(DomainConfig {
+                kind: k,
+                workers,
+                domains: self.domains.unwrap_or(workers).max(1),
+            }),
+            kind => EngineConfig::Batches(BatchConfig {
+                kind,
+                workers,
+                batches: match kind {
+                    BackendKind::Seq => 1,
+                    _ => self.batches.unwrap_or(workers).max(1),
+                },
+                snapshot: self.snapshot,
+            }),
         }
     }
 
-    /// Domain actors (one per worker unless `--domains` says otherwise; over MPI one per rank).
-    pub fn domains(&self) -> usize {
-        match self.kind {
-            BackendKind::Mpi => mpi_ranks(),
-            _ => self.domains.unwrap_or(self.workers()).max(1),
+    /// The pieces a step is cut into: batches per phase, or the domains.
+    pub fn pieces(&self) -> usize {
+        match self.engine() {
+            EngineConfig::Batches(b) => b.batches,
+            EngineConfig::Domains(d) => d.domains,
         }
     }
 
@@ -153,12 +196,14 @@ impl BackendConfig {
             threads: self.workers(),
         }
     }
+}
 
-    /// Starts the backend's threads (the domain backends start in [`crate::sim`]).
+impl BatchConfig {
+    /// Starts the backend's threads.
     pub fn start(&self) -> std::io::Result<Box<dyn Backend>> {
         Ok(match self.kind {
             BackendKind::Seq => Box::new(SequentialBackend),
-            BackendKind::Rayon => Box::new(RayonBackend::new(self.workers(), self.batches())?),
+            BackendKind::Rayon => Box::new(RayonBackend::new(self.workers, self.batches)?),
             _ => Box::new(ActorBackend::new(self)?),
         })
     }

@@ -193,7 +193,7 @@ fn table(rows: &[Row]) -> String {
     for r in rows {
         let (median, min, max) = r.stats();
         let c = &r.median.counters;
-        let overhead = us_per_step(c.density.overhead() + c.forces.overhead(), c.steps);
+        let overhead = us_per_step(c.overhead(), c.steps);
         let speedup =
             sequential(rows, r.particles).map_or("".into(), |seq| format!("{:.2}×", median / seq));
         let _ = writeln!(
@@ -202,7 +202,7 @@ fn table(rows: &[Row]) -> String {
             r.config.kind.name(),
             r.config.snapshot.name(),
             r.config.workers(),
-            r.config.batches(),
+            r.config.pieces(),
             r.particles,
             median,
             format!("({min:.1} – {max:.1})"),
@@ -222,33 +222,36 @@ fn breakdown(rows: &[Row]) -> String {
     );
     let _ = writeln!(
         s,
-        "{:<16} {:<5} {:>7} {:>9} {:>8} {:>9} {:>9} {:>8} {:>9} {:>9} {:>8}  per worker: busy/idle (of it in transit) µs, msgs, KiB per step",
+        "{:<16} {:<5} {:>7} {:>9} {:>8} {:>9} {:>9} {:>8} {:>9} {:>9} {:>8} {:>8} {:>9} {:>9}  per worker: busy/idle (of it in transit) µs, msgs, KiB per step",
         "backend",
         "snap",
         "workers",
         "particles",
-        "grid+dt",
+        "sort",
         "dens",
         "compute",
         "gather",
         "forces",
         "compute",
-        "gather"
+        "gather",
+        "coord",
+        "domains",
+        "compute"
     );
     for r in rows {
         let c = &r.median.counters;
         let n = c.steps;
-        let workers: Vec<String> = (0..c.density.workers.len())
+        let workers: Vec<String> = c
+            .per_worker()
+            .iter()
             .map(|w| {
-                let d = &c.density.workers[w];
-                let f = c.forces.workers.get(w).cloned().unwrap_or_default();
                 format!(
                     "{:.0}/{:.0} ({:.0}), {:.0}, {:.0}",
-                    us_per_step(d.busy + f.busy, n),
-                    us_per_step(d.idle + f.idle, n),
-                    us_per_step(d.in_transit + f.in_transit, n),
-                    (d.messages + f.messages) as f64 / n.max(1) as f64,
-                    (d.bytes + f.bytes) as f64 / 1024.0 / n.max(1) as f64
+                    us_per_step(w.busy, n),
+                    us_per_step(w.idle, n),
+                    us_per_step(w.in_transit, n),
+                    w.messages as f64 / n.max(1) as f64,
+                    w.bytes as f64 / 1024.0 / n.max(1) as f64
                 )
             })
             .collect();
@@ -261,7 +264,7 @@ fn breakdown(rows: &[Row]) -> String {
             r.particles,
             bench::stages(c)
                 .iter()
-                .zip([8, 9, 9, 8, 9, 9, 8])
+                .zip([8, 9, 9, 8, 9, 9, 8, 8, 9, 9])
                 .map(|(d, width)| format!("{:>width$.1}", us_per_step(*d, n)))
                 .collect::<Vec<_>>()
                 .join(" "),

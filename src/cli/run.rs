@@ -10,6 +10,7 @@ use crate::io::run_info::RunSummary;
 use crate::render::ColorBy;
 use crate::runner::{Ending, OutputSpec, ResumeChanges, RunError, RunSpec, Runner, Target};
 use crate::scenario::{Resolution, ScenarioKind, SetupError, memory};
+use crate::solver::Phase;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -356,11 +357,11 @@ fn progress_bar(quiet: bool) -> ProgressBar {
 fn print_summary(runner: &Runner, s: &RunSummary) {
     let (b, sim) = (&runner.backend, &runner.sim);
     let pieces = if b.kind == BackendKind::Mpi {
-        format!("{} ranks, a domain each", b.domains())
+        format!("{} ranks, a domain each", b.pieces())
     } else if b.kind.is_domains() {
-        format!("{} domains", b.domains())
+        format!("{} domains", b.pieces())
     } else {
-        format!("{} batches, {:?} snapshot", b.batches(), b.snapshot)
+        format!("{} batches, {:?} snapshot", b.pieces(), b.snapshot)
     };
     println!(
         "{} on {} ({} workers, {pieces}): {} fluid + {} boundary particles",
@@ -382,19 +383,18 @@ fn print_summary(runner: &Runner, s: &RunSummary) {
     let c = sim.counters();
     let per_step = |d: std::time::Duration| d.as_secs_f64() * 1e6 / c.steps.max(1) as f64;
     if b.kind.is_domains() {
-        // The domains' counters hold the whole step in the density phase (crate::sim).
         println!(
             "per step: coordinator {:.1} µs; the domains' step {:.1} µs ({:.1} µs computing on the critical path, {:.1} µs overhead)",
-            per_step(c.grid),
-            per_step(c.density.wall),
-            per_step(c.density.busy_max),
-            per_step(c.density.overhead()),
+            per_step(c.coordinator),
+            per_step(c.domain_steps.wall),
+            per_step(c.domain_steps.busy_max),
+            per_step(c.domain_steps.overhead()),
         );
         if let Some(domains) = runner.sim.domains() {
             println!("slabs redrawn {} times for balance", domains.rebalances);
         }
         let busy: Vec<f64> = c
-            .density
+            .domain_steps
             .workers
             .iter()
             .map(|w| w.busy.as_secs_f64())
@@ -409,15 +409,19 @@ fn print_summary(runner: &Runner, s: &RunSummary) {
         }
         return;
     }
+    let (density, forces) = (
+        c.phase(Phase::DensityPressure),
+        c.phase(Phase::ForcesIntegration),
+    );
     println!(
-        "per step: grid and dt {:.1} µs; density {:.1} µs ({:.1} µs computing on the critical path, {:.1} µs overhead); forces {:.1} µs ({:.1} µs computing, {:.1} µs overhead)",
-        per_step(c.grid),
-        per_step(c.density.wall),
-        per_step(c.density.busy_max),
-        per_step(c.density.overhead()),
-        per_step(c.forces.wall),
-        per_step(c.forces.busy_max),
-        per_step(c.forces.overhead()),
+        "per step: sort {:.1} µs; density {:.1} µs ({:.1} µs computing on the critical path, {:.1} µs overhead); forces {:.1} µs ({:.1} µs computing, {:.1} µs overhead)",
+        per_step(c.sort),
+        per_step(density.wall),
+        per_step(density.busy_max),
+        per_step(density.overhead()),
+        per_step(forces.wall),
+        per_step(forces.busy_max),
+        per_step(forces.overhead()),
     );
 }
 

@@ -107,7 +107,7 @@ impl RunInfo {
             boundary_particles: w.boundary.positions_m.len(),
             backend: backend.kind.name().into(),
             workers: backend.workers(),
-            batches: backend.batches(),
+            batches: backend.pieces(),
             snapshot: backend.snapshot,
             fixed_dt_s,
             memory_estimate_bytes: setup.memory.bytes(backend.memory_cost()) as u64,

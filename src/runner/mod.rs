@@ -216,6 +216,9 @@ pub enum RunError {
     /// Domains that cannot be cut or started as asked (too many, no MPI).
     #[error(transparent)]
     Domains(crate::domains::DomainsError),
+    /// The engine failed while an output asked for the particles: nothing is written from it.
+    #[error(transparent)]
+    Step(#[from] crate::sim::StepError),
     #[error("--checkpoint-every needs --out DIR: checkpoints go into DIR/checkpoints")]
     CheckpointsNeedOut,
     /// An output that cannot be written, found before the run starts.
@@ -275,7 +278,10 @@ impl RunError {
     pub fn is_refusal(&self) -> bool {
         match self {
             RunError::Domains(e) => e.is_refusal(),
-            _ => !matches!(self, RunError::Start { .. } | RunError::Write { .. }),
+            _ => !matches!(
+                self,
+                RunError::Start { .. } | RunError::Write { .. } | RunError::Step(_)
+            ),
         }
     }
 
@@ -544,7 +550,7 @@ impl Runner {
                 path,
                 self.sim.steps(),
                 self.sim.time_s(),
-                &self.sim.particles_by_id(),
+                &self.sim.particles_by_id()?,
             )
             .map_err(|source| RunError::Write {
                 path: path.clone(),

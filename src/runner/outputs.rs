@@ -442,7 +442,7 @@ impl Outputs {
         };
         let step = sim.steps();
         if o.frames.is_some() || self.gif.is_some() {
-            let picture = render::draw(sim.particles(), sim.world(), sim.time_s(), o.color);
+            let picture = render::draw(sim.particles()?, sim.world(), sim.time_s(), o.color);
             if let Some(dir) = &o.frames {
                 let path = particles::numbered(dir, "frame", step, "png");
                 render::write_png(&picture, &path).map_err(|e| failed(&path, e))?;
@@ -459,8 +459,11 @@ impl Outputs {
             }
         }
         // Both particle files list the particles in id order: sort once.
-        let by_id = (o.vtk.is_some() || o.csv_particles.is_some()).then(|| sim.particles_by_id());
-        let by_id = by_id.as_deref().unwrap_or_default();
+        let by_id = match o.vtk.is_some() || o.csv_particles.is_some() {
+            true => sim.particles_by_id()?,
+            false => Vec::new(),
+        };
+        let by_id = by_id.as_slice();
         if let Some(dir) = &o.vtk {
             let name = particles::numbered(dir, "particles", step, "vtp");
             particles::write_vtp(&name, by_id).map_err(|e| failed(&name, e))?;
@@ -495,7 +498,7 @@ impl Outputs {
             steps: sim.steps(),
             time_s: sim.time_s(),
             last_dt_s: sim.last_dt_s(),
-            particles: sim.particles().to_vec(),
+            particles: sim.particles()?.to_vec(),
         };
         checkpoint::write(&path, &c)
             .and_then(|()| checkpoint::prune(dir, sim.steps(), |p| is_checkpoint_of(p, &run_id)))

@@ -224,6 +224,14 @@ pub struct FaultInjection {
 pub enum FaultKind {
     Panic,
     NotANumber,
+    /// On the domain backends: domain `domain` stops answering from step `step` on.
+    Silent {
+        domain: usize,
+    },
+    /// On the domain backends: domain `domain` fails to send its particles from step `step` on.
+    FailGather {
+        domain: usize,
+    },
 }
 
 impl FaultInjection {
@@ -233,6 +241,7 @@ impl FaultInjection {
             match self.kind {
                 FaultKind::Panic => panic!("injected fault in particle {particle_id}"),
                 FaultKind::NotANumber => *value = f32::NAN,
+                FaultKind::Silent { .. } | FaultKind::FailGather { .. } => {}
             }
         }
     }

@@ -1,0 +1,782 @@
+//! One domain: a slab of columns, its particles, and the state machine that runs the program's
+//! segments on them as the coordinator's and the neighbours' messages come in.
+
+use super::partition::Partition;
+use super::per_column;
+use super::protocol::{Halo, Migrants, Report, Side, ToDomain};
+use super::trace::TraceSpan;
+use crate::backend::BackendError;
+use crate::diagnostics::Tally;
+use crate::grid::Grid;
+use crate::particle::Particle;
+use crate::program::{Cursor, Fields, Pass, Program, Reduction};
+use crate::solver::{FaultKind, Phase, Snapshot, StepContext, World};
+use crate::stats::WorkerCounters;
+use actors::mesh::{Outbox, Peer};
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+use std::ops::Range;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// What a transport sends to start a domain elsewhere.
+#[derive(Serialize, Deserialize)]
+pub struct DomainSeed {
+    index: usize,
+    partition: Arc<Partition>,
+    world: Arc<World>,
+    program: Arc<Program>,
+    /// The domain's window of the grid: its slab and a column each side.
+    window: Grid,
+    /// Its particles and its halo's.
+    local: Vec<Particle>,
+}
+
+impl DomainSeed {
+    /// Domain `index` of `partition` over the world's whole grid, holding `local`.
+    pub(super) fn new(
+        index: usize,
+        partition: Arc<Partition>,
+        world: Arc<World>,
+        program: Arc<Program>,
+        local: Vec<Particle>,
+    ) -> Self {
+        let columns = partition.range(index);
+        let first = columns.start.saturating_sub(1);
+        let window = world.boundary.grid.window(first, columns.end + 1 - first);
+        Self {
+            index,
+            partition,
+            world,
+            program,
+            window,
+            local,
+        }
+    }
+}
+
+/// A command of the coordinator's that has not run yet.
+enum Command {
+    Run {
+        step: u64,
+        dt_s: f32,
+        at: Cursor,
+        far: Vec<Particle>,
+    },
+    Redraw {
+        partition: Arc<Partition>,
+        far: Vec<Particle>,
+    },
+}
+
+/// A segment being run.
+struct Running {
+    passes: Vec<Pass>,
+    next: usize,
+    ctx: StepContext,
+    reduction: Reduction,
+    owned: usize,
+    far: Vec<(usize, Particle)>,
+}
+
+pub struct Domain {
+    index: usize,
+    partition: Arc<Partition>,
+    world: Arc<World>,
+    program: Arc<Program>,
+    columns: Range<usize>,
+    snapshot: Snapshot,
+    /// A pass's results, at the local indices: between steps, the owned particles' new values
+    /// at the indices of the owned bands of `snapshot` (which still holds them as sorted).
+    results: Vec<Particle>,
+    exchange: [Option<Migrants>; 2],
+    /// Halo values from each neighbour in the order they came: a neighbour runs at most one
+    /// pass ahead, so at most two wait.
+    halos: [VecDeque<Halo>; 2],
+    command: Option<Command>,
+    running: Option<Running>,
+    /// The step being run, and its publishes so far.
+    step: u64,
+    published: u32,
+    /// The last publish, whose halo values the next pass needs from the neighbours first.
+    awaiting: Option<(u32, Fields)>,
+    /// During a redraw: the new slabs once this domain has sent its particles, and what the
+    /// others sent (received in any order, before or after this domain began).
+    redrawing: Option<(Arc<Partition>, Vec<Particle>)>,
+    redistributed: Vec<Particle>,
+    redistributions: usize,
+    counters: WorkerCounters,
+    /// Whether to record [`TraceSpan`]s (the coordinator records a `--trace`; a domain on
+    /// another MPI rank has no recorder of its own, so it sends them).
+    trace: bool,
+    spans: Vec<TraceSpan>,
+    /// Test-only: this domain stopped answering.
+    silent: bool,
+    /// The phase it runs or ran last, for a panic's report.
+    phase: Phase,
+}
+
+impl From<DomainSeed> for Domain {
+    fn from(seed: DomainSeed) -> Self {
+        let DomainSeed {
+            index,
+            partition,
+            world,
+            program,
+            window,
+            local,
+        } = seed;
+        let columns = partition.range(index);
+        let mut domain = Self {
+            index,
+            partition,
+            world,
+            program,
+            columns,
+            snapshot: Snapshot::new(Vec::new(), window),
+            results: Vec::new(),
+            exchange: [None, None],
+            halos: [VecDeque::new(), VecDeque::new()],
+            command: None,
+            running: None,
+            step: 0,
+            published: 0,
+            awaiting: None,
+            redrawing: None,
+            redistributed: Vec::new(),
+            redistributions: 0,
+            counters: WorkerCounters::default(),
+            trace: false,
+            spans: Vec::new(),
+            silent: false,
+            phase: Phase::DensityPressure,
+        };
+        domain.hold(local);
+        domain
+    }
+}
+
+impl Domain {
+    /// Takes `local` (its particles and its halo's) as after a step: the owned particles' values
+    /// are in `results`, where the outputs read them, and the halo is where the next step takes
+    /// it from, as if the neighbours had sent it.
+    fn hold(&mut self, local: Vec<Particle>) {
+        self.snapshot.particles = local;
+        self.snapshot.sort(&mut self.results, |_| {});
+        self.results.clear();
+        self.results.extend_from_slice(&self.snapshot.particles);
+        for side in Side::BOTH {
+            let halo = self.has(side).then(|| {
+                let column = self.halo_column(side);
+                self.particles_in(column..column + 1).collect()
+            });
+            self.exchange[side as usize] = Some(Migrants {
+                after_step: None,
+                particles: halo.unwrap_or_default(),
+            });
+        }
+    }
+
+    fn has(&self, side: Side) -> bool {
+        match side {
+            Side::Left => self.index > 0,
+            Side::Right => self.index + 1 < self.partition.domains(),
+        }
+    }
+
+    fn neighbour(&self, side: Side) -> usize {
+        match side {
+            Side::Left => self.index - 1,
+            Side::Right => self.index + 1,
+        }
+    }
+
+    /// The local index ranges of the particles in whole-grid columns `columns`, row by row.
+    fn bands(&self, columns: Range<usize>) -> Vec<Range<usize>> {
+        (0..self.snapshot.grid.rows())
+            .map(|row| self.snapshot.grid.band(row, columns.clone()))
+            .filter(|r| !r.is_empty())
+            .collect()
+    }
+
+    /// The snapshot's particles in whole-grid columns `columns`, row by row.
+    fn particles_in(&self, columns: Range<usize>) -> impl Iterator<Item = Particle> + '_ {
+        self.bands(columns)
+            .into_iter()
+            .flat_map(|band| &self.snapshot.particles[band])
+            .copied()
+    }
+
+    /// The particles this domain computed last (its owned bands of `results`).
+    fn owned_results(&self) -> impl Iterator<Item = &Particle> {
+        self.bands(self.columns.clone())
+            .into_iter()
+            .flat_map(|band| &self.results[band])
+    }
+
+    /// The whole-grid column just outside the slab on `side` (which must have a neighbour).
+    fn halo_column(&self, side: Side) -> usize {
+        match side {
+            Side::Left => self.columns.start - 1,
+            Side::Right => self.columns.end,
+        }
+    }
+
+    /// The slab's own column on `side`: a neighbour's halo.
+    fn border_column(&self, side: Side) -> usize {
+        match side {
+            Side::Left => self.columns.start,
+            Side::Right => self.columns.end - 1,
+        }
+    }
+
+    fn failed(&self, phase: Phase, error: crate::solver::ParticleFault) -> Report {
+        Report::Failed {
+            phase,
+            failure: BackendError::Failed {
+                worker: self.index,
+                batch: self.index,
+                error,
+            },
+        }
+    }
+
+    /// A neighbour's message that is not the one the protocol expects.
+    fn lost(&self, phase: Phase, side: Side, what: &str) -> Report {
+        Report::Failed {
+            phase,
+            failure: BackendError::Lost {
+                worker: self.neighbour(side),
+                detail: format!("domain {}: {what}", self.index),
+            },
+        }
+    }
+
+    /// Whether the migrants of the step before are in from every neighbour there is.
+    fn migrants_in(&self) -> bool {
+        Side::BOTH
+            .into_iter()
+            .all(|s| !self.has(s) || self.exchange[s as usize].is_some())
+    }
+
+    /// The local set of step `step`: the owned particles of the last step's results that stay
+    /// in the window (the slab and its halo columns), then what came in, sorted in one pass
+    /// straight into the last snapshot's buffer.
+    fn sort(&mut self, step: u64, far: &[Particle]) -> Result<(), Report> {
+        for side in Side::BOTH {
+            if let Some(Migrants {
+                after_step: Some(after),
+                ..
+            }) = &self.exchange[side as usize]
+                && after + 1 != step
+            {
+                return Err(self.lost(
+                    Phase::DensityPressure,
+                    side,
+                    &format!("its migrants are of step {after}, not of the step before {step}"),
+                ));
+            }
+        }
+        let owned = self.bands(self.columns.clone());
+        let sources: Vec<&[Particle]> = owned
+            .into_iter()
+            .map(|band| &self.results[band])
+            .chain(
+                self.exchange
+                    .iter()
+                    .flatten()
+                    .map(|m| m.particles.as_slice()),
+            )
+            .chain([far])
+            .collect();
+        self.snapshot.sort_from(&sources, |_| {});
+        self.exchange = [None, None];
+        Ok(())
+    }
+
+    /// Whether the halo values of the next publish are in from every neighbour there is
+    /// (which publish they are is checked as they are applied).
+    fn halo_in(&self) -> bool {
+        Side::BOTH
+            .into_iter()
+            .all(|s| !self.has(s) || self.halos[s as usize].front().is_some())
+    }
+
+    /// Writes the neighbours' values of publish `publish` of `fields` into the halo.
+    fn apply_halo(&mut self, phase: Phase, publish: u32, fields: Fields) -> Result<(), Report> {
+        let width = fields.scalars();
+        for side in Side::BOTH {
+            if !self.has(side) {
+                continue;
+            }
+            let Some(halo) = self.halos[side as usize].pop_front() else {
+                continue;
+            };
+            if halo.step != self.step || halo.publish != publish {
+                return Err(self.lost(
+                    phase,
+                    side,
+                    &format!(
+                        "its halo values are of step {} publish {}, not of step {} publish {publish}",
+                        halo.step, halo.publish, self.step
+                    ),
+                ));
+            }
+            let column = self.halo_column(side);
+            let halo_indices: Vec<usize> = self
+                .bands(column..column + 1)
+                .into_iter()
+                .flatten()
+                .collect();
+            if halo_indices.len() != halo.ids.len() || halo.values.len() != width * halo.ids.len() {
+                return Err(self.lost(phase, side, "its halo values do not match its halo"));
+            }
+            for ((i, id), values) in halo_indices
+                .into_iter()
+                .zip(halo.ids)
+                .zip(halo.values.chunks_exact(width.max(1)))
+            {
+                let p = &mut self.snapshot.particles[i];
+                if p.id != id {
+                    return Err(self.lost(phase, side, "its halo values are for other particles"));
+                }
+                fields.set(p, values);
+            }
+        }
+        fields.refresh(&mut self.snapshot);
+        Ok(())
+    }
+
+    /// Runs `phase` on the owned particles, band by band, writing each one's result at its own
+    /// index of `out` (sized to the local set; the halo's entries are left as they were), and
+    /// hands each band's results to `done` while they are in cache.
+    fn run(
+        &self,
+        phase: Phase,
+        ctx: StepContext,
+        out: &mut Vec<Particle>,
+        mut done: impl FnMut(&[Particle]),
+    ) -> Result<(), Report> {
+        out.resize(self.snapshot.particles.len(), Particle::default());
+        for band in self.bands(self.columns.clone()) {
+            let first = band.start;
+            crate::solver::run_phase(
+                phase,
+                &mut out[band.clone()],
+                first,
+                &self.snapshot,
+                &self.world,
+                ctx,
+            )
+            .map_err(|error| self.failed(phase, error))?;
+            done(&out[band]);
+        }
+        Ok(())
+    }
+
+    /// A pass whose results the next pass reads: they become the snapshot, beside the halo as
+    /// it was, and the published fields of the border columns go to the neighbours.
+    fn pass(
+        &mut self,
+        pass: Pass,
+        running: &mut Running,
+        out: &mut Outbox<ToDomain, Report>,
+    ) -> Result<(), Report> {
+        let mut next = std::mem::take(&mut self.results);
+        let (world, reduction) = (&self.world, &mut running.reduction);
+        self.run(pass.phase, running.ctx, &mut next, |band| {
+            pass.reduce.add(band, world, reduction)
+        })?;
+        for side in Side::BOTH {
+            if self.has(side) {
+                let c = self.halo_column(side);
+                for band in self.bands(c..c + 1) {
+                    next[band.clone()].copy_from_slice(&self.snapshot.particles[band]);
+                }
+            }
+        }
+        std::mem::swap(&mut self.snapshot.particles, &mut next);
+        self.results = next;
+        if pass.publishes == Fields::NONE {
+            return Ok(());
+        }
+        let publish = self.published;
+        self.published += 1;
+        let width = pass.publishes.scalars();
+        for side in Side::BOTH {
+            if !self.has(side) {
+                continue;
+            }
+            let column = self.border_column(side);
+            let indices: Vec<usize> = self
+                .bands(column..column + 1)
+                .into_iter()
+                .flatten()
+                .collect();
+            let mut halo = Halo {
+                step: self.step,
+                publish,
+                ids: Vec::with_capacity(indices.len()),
+                values: Vec::with_capacity(indices.len() * width),
+            };
+            for i in indices {
+                let p = &self.snapshot.particles[i];
+                halo.ids.push(p.id);
+                pass.publishes.values(p, &mut halo.values);
+            }
+            self.counters.messages += 1;
+            self.counters.bytes += (halo.ids.len() * (4 + 4 * width)) as u64;
+            out.send(self.neighbour(side), ToDomain::Halo(side.opposite(), halo));
+        }
+        self.awaiting = Some((publish, pass.publishes));
+        Ok(())
+    }
+
+    /// The step's last pass, which moves the particles: its results stay in `results`, and each
+    /// particle goes to every domain that needs it next step, by its new column.
+    fn motion_pass(
+        &mut self,
+        pass: Pass,
+        running: &mut Running,
+        out: &mut Outbox<ToDomain, Report>,
+    ) -> Result<(), Report> {
+        let mut results = std::mem::take(&mut self.results);
+        let grid = &self.snapshot.grid;
+        // Most stay well inside the slab, needed here only.
+        let inside = self.columns.start + 1..self.columns.end.saturating_sub(1);
+        let mut sends: [Vec<Particle>; 2] = [Vec::new(), Vec::new()];
+        let (world, partition, index) = (&self.world, &self.partition, self.index);
+        let ctx = running.ctx;
+        let Running { reduction, far, .. } = running;
+        let outcome = self.run(pass.phase, ctx, &mut results, |band| {
+            pass.reduce.add(band, world, reduction);
+            for p in band {
+                let column = grid.global_coords(p.position_m).0;
+                if inside.contains(&column) {
+                    continue;
+                }
+                // Kept here or not, the next step's sort decides again by the same column: it
+                // keeps what lies in the window, the columns `recipients` names this domain for.
+                for d in partition.recipients(column) {
+                    match d {
+                        d if d == index => {}
+                        d if d + 1 == index => sends[Side::Left as usize].push(*p),
+                        d if d == index + 1 => sends[Side::Right as usize].push(*p),
+                        d => far.push((d, *p)),
+                    }
+                }
+            }
+        });
+        self.results = results;
+        outcome?;
+        for side in Side::BOTH {
+            if self.has(side) {
+                let particles = std::mem::take(&mut sends[side as usize]);
+                self.counters.messages += 1;
+                self.counters.bytes += (particles.len() * std::mem::size_of::<Particle>()) as u64;
+                out.send(
+                    self.neighbour(side),
+                    ToDomain::Exchange(
+                        side.opposite(),
+                        Migrants {
+                            after_step: Some(self.step),
+                            particles,
+                        },
+                    ),
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// Starts the coordinator's command if what it needs is in; false if it must wait.
+    fn start(&mut self, out: &mut Outbox<ToDomain, Report>) -> Result<bool, Report> {
+        let Some(command) = self.command.take() else {
+            return Ok(false);
+        };
+        let starts_step = match &command {
+            Command::Run { at, .. } => at.is_start(),
+            Command::Redraw { .. } => true,
+        };
+        if starts_step && !self.migrants_in() {
+            self.command = Some(command);
+            return Ok(false);
+        }
+        match command {
+            Command::Run {
+                step,
+                dt_s,
+                at,
+                far,
+            } => {
+                let start = Instant::now();
+                if at.is_start() {
+                    self.step = step;
+                    self.published = 0;
+                    self.awaiting = None;
+                    self.sort(step, &far)?;
+                } else if step != self.step {
+                    return Err(Report::Failed {
+                        phase: Phase::DensityPressure,
+                        failure: BackendError::Lost {
+                            worker: 0,
+                            detail: format!(
+                                "domain {}: told to go on with step {step} inside step {}",
+                                self.index, self.step
+                            ),
+                        },
+                    });
+                }
+                self.counters.busy += start.elapsed();
+                let owned = self
+                    .bands(self.columns.clone())
+                    .iter()
+                    .map(|b| b.len())
+                    .sum();
+                self.running = Some(Running {
+                    passes: self.program.segment(at),
+                    next: 0,
+                    ctx: StepContext { step, dt_s },
+                    reduction: Reduction::default(),
+                    owned,
+                    far: Vec::new(),
+                });
+            }
+            Command::Redraw { partition, far } => self.redraw(partition, &far, out),
+        }
+        Ok(true)
+    }
+
+    /// Runs the segment's passes while the halos they need are in; reports when all have run.
+    fn run_passes(&mut self, out: &mut Outbox<ToDomain, Report>) -> Result<bool, Report> {
+        let Some(mut running) = self.running.take() else {
+            return Ok(false);
+        };
+        while let Some(&pass) = running.passes.get(running.next) {
+            if let Some((publish, fields)) = self.awaiting {
+                if !self.halo_in() {
+                    self.running = Some(running);
+                    return Ok(false);
+                }
+                self.apply_halo(pass.phase, publish, fields)?;
+                self.awaiting = None;
+            }
+            let start = Instant::now();
+            self.phase = pass.phase;
+            if pass.publishes.contains(Fields::MOTION) {
+                self.motion_pass(pass, &mut running, out)?;
+            } else {
+                self.pass(pass, &mut running, out)?;
+            }
+            self.counters.busy += start.elapsed();
+            if self.trace {
+                self.spans.push(TraceSpan::since(pass.phase, start));
+            }
+            running.next += 1;
+        }
+        self.counters.messages += 1;
+        out.report(Report::Done {
+            domain: self.index,
+            owned: running.owned,
+            reduction: running.reduction,
+            far: running.far,
+            counters: Box::new(std::mem::take(&mut self.counters)),
+            spans: std::mem::take(&mut self.spans),
+        });
+        Ok(true)
+    }
+
+    /// Sends each domain the particles this one owns that it holds on `partition`'s slabs.
+    fn redraw(
+        &mut self,
+        partition: Arc<Partition>,
+        far: &[Particle],
+        out: &mut Outbox<ToDomain, Report>,
+    ) {
+        let grid = &self.world.boundary.grid;
+        let mut to: Vec<Vec<Particle>> = vec![Vec::new(); partition.domains()];
+        let owned = self
+            .owned_results()
+            .chain(
+                self.exchange
+                    .iter()
+                    .flatten()
+                    .flat_map(|m| m.particles.iter()),
+            )
+            .chain(far);
+        for p in owned {
+            let column = grid.global_coords(p.position_m).0;
+            // Each particle has one owner on the old slabs, which sends it on.
+            if self.columns.contains(&column) {
+                for d in partition.recipients(column) {
+                    to[d].push(*p);
+                }
+            }
+        }
+        self.exchange = [None, None];
+        let mine = std::mem::take(&mut to[self.index]);
+        for (d, particles) in to.into_iter().enumerate() {
+            if d != self.index {
+                self.counters.messages += 1;
+                self.counters.bytes += (particles.len() * std::mem::size_of::<Particle>()) as u64;
+                out.send(
+                    d,
+                    ToDomain::Redistribute {
+                        from: self.index,
+                        particles,
+                    },
+                );
+            }
+        }
+        self.redistributed.extend(mine);
+        self.redrawing = Some((partition, Vec::new()));
+    }
+
+    /// Takes the new slabs once every other domain has sent its part.
+    fn finish_redraw(&mut self, out: &mut Outbox<ToDomain, Report>) -> bool {
+        let Some((partition, _)) = &self.redrawing else {
+            return false;
+        };
+        if self.redistributions + 1 < partition.domains() {
+            return false;
+        }
+        let partition = partition.clone();
+        let seed = DomainSeed::new(
+            self.index,
+            partition,
+            self.world.clone(),
+            self.program.clone(),
+            std::mem::take(&mut self.redistributed),
+        );
+        self.columns = seed.partition.range(self.index);
+        self.partition = seed.partition;
+        self.snapshot = Snapshot::new(Vec::new(), seed.window);
+        self.hold(seed.local);
+        self.redrawing = None;
+        self.redistributions = 0;
+        out.report(Report::Redrawn { domain: self.index });
+        true
+    }
+
+    /// Runs whatever the messages in so far allow.
+    fn advance(&mut self, out: &mut Outbox<ToDomain, Report>) -> Result<(), Report> {
+        loop {
+            let progressed = self.finish_redraw(out)
+                || (self.running.is_none() && self.redrawing.is_none() && self.start(out)?)
+                || self.run_passes(out)?;
+            if !progressed {
+                return Ok(());
+            }
+        }
+    }
+}
+
+impl Peer for Domain {
+    type Message = ToDomain;
+    type Report = Report;
+
+    fn handle(&mut self, message: ToDomain, out: &mut Outbox<ToDomain, Report>) {
+        if self.silent {
+            return;
+        }
+        match message {
+            ToDomain::Run {
+                step,
+                dt_s,
+                at,
+                far,
+                trace,
+            } => {
+                if let Some(fault) = self.world.fault
+                    && fault.kind == (FaultKind::Silent { domain: self.index })
+                    && step >= fault.step
+                {
+                    self.silent = true;
+                    return;
+                }
+                self.command = Some(Command::Run {
+                    step,
+                    dt_s,
+                    at,
+                    far,
+                });
+                self.trace = trace;
+            }
+            ToDomain::Exchange(side, migrants) => self.exchange[side as usize] = Some(migrants),
+            ToDomain::Halo(side, halo) => self.halos[side as usize].push_back(halo),
+            ToDomain::Redraw { partition, far } => {
+                self.command = Some(Command::Redraw { partition, far })
+            }
+            ToDomain::Redistribute { particles, .. } => {
+                self.redistributed.extend(particles);
+                self.redistributions += 1;
+            }
+            ToDomain::Gather => {
+                if let Some(fault) = self.world.fault
+                    && fault.kind == (FaultKind::FailGather { domain: self.index })
+                    && self.step >= fault.step
+                {
+                    out.report(Report::Failed {
+                        phase: Phase::ForcesIntegration,
+                        failure: BackendError::Lost {
+                            worker: self.index,
+                            detail: "its particles could not be gathered (injected)".into(),
+                        },
+                    });
+                    return;
+                }
+                let grid = &self.snapshot.grid;
+                let rows: Vec<Range<usize>> = (0..grid.rows())
+                    .map(|row| grid.band(row, self.columns.clone()))
+                    .collect();
+                let mut particles = Vec::with_capacity(rows.iter().map(|r| r.len()).sum());
+                for band in &rows {
+                    particles.extend_from_slice(&self.results[band.clone()]);
+                }
+                out.report(Report::Gathered {
+                    domain: self.index,
+                    per_row: rows.iter().map(|r| r.len() as u32).collect(),
+                    particles,
+                });
+                return;
+            }
+            ToDomain::Measure => {
+                let mut tally = Tally::default();
+                for p in self.owned_results() {
+                    tally.add(p, &self.world);
+                }
+                out.report(Report::Measured {
+                    domain: self.index,
+                    tally: Box::new(tally),
+                });
+                return;
+            }
+            ToDomain::Count => {
+                out.report(Report::Counted {
+                    domain: self.index,
+                    per_column: per_column(&self.world.boundary.grid, self.owned_results()),
+                });
+                return;
+            }
+            ToDomain::Fault(fault) => {
+                Arc::make_mut(&mut self.world).fault = Some(fault);
+                return;
+            }
+        }
+        if let Err(report) = self.advance(out) {
+            out.to_peers.clear();
+            out.report(report);
+        }
+    }
+
+    fn panicked(&self, message: String) -> Report {
+        Report::Failed {
+            phase: self.phase,
+            failure: BackendError::Panicked {
+                worker: self.index,
+                batch: self.index,
+                message,
+            },
+        }
+    }
+}

@@ -1,0 +1,355 @@
+//! A step as a program of phases, written once and run by every engine (see `README.md` here).
+//!
+//! A [`Program`] is a list of [`Stage`]s: a [`Pass`] runs one phase of [`crate::solver`] on
+//! every particle, reading its neighbours' values from the previous pass and writing each
+//! particle's own; it names the fields it [publishes](Fields) (what the next pass reads from
+//! neighbours) and what it [reduces](Reduce) (an exact, order-free partial per worker, combined
+//! into one [`Reduction`]). A [`Stage::Loop`] repeats its passes between a minimum and a maximum
+//! number of iterations until its [`Until`] holds on the iteration's reduction.
+//!
+//! Engines do not interpret the program: they run [segments](Program::segment), the passes from
+//! a [`Cursor`] up to the next point where a global decision is taken (the end of a loop's
+//! iteration, or of the step), and return the combined reduction; [`Program::next`] takes the
+//! decision. So every engine runs the same passes in the same order and decides on the same bits.
+
+#[cfg(test)]
+mod test;
+
+use crate::diagnostics::ExactSum;
+use crate::particle::Particle;
+use crate::solver::{Phase, World};
+use serde::{Deserialize, Serialize};
+
+/// A set of particle fields a pass writes that the next pass reads from neighbours.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Fields(u8);
+
+impl Fields {
+    pub const NONE: Fields = Fields(0);
+    pub const DENSITY: Fields = Fields(1);
+    pub const PRESSURE: Fields = Fields(2);
+    /// Position, velocity and acceleration: the particles move. Only the last pass of a step may
+    /// publish it; engines then re-sort (the shared snapshot) or migrate (the domains).
+    pub const MOTION: Fields = Fields(4);
+
+    /// The scalar fields, in the order [`Fields::values`] lists them.
+    const SCALARS: [(Fields, fn(&Particle) -> f32, fn(&mut Particle, f32)); 2] = [
+        (
+            Fields::DENSITY,
+            |p| p.density_kg_m3,
+            |p, v| p.density_kg_m3 = v,
+        ),
+        (
+            Fields::PRESSURE,
+            |p| p.pressure_pa,
+            |p, v| p.pressure_pa = v,
+        ),
+    ];
+
+    pub const fn union(self, other: Fields) -> Fields {
+        Fields(self.0 | other.0)
+    }
+
+    pub const fn contains(self, other: Fields) -> bool {
+        self.0 & other.0 == other.0
+    }
+
+    pub const fn intersects(self, other: Fields) -> bool {
+        self.0 & other.0 != 0
+    }
+
+    /// How many scalar values one particle of these fields takes (motion is not sent as values).
+    pub fn scalars(self) -> usize {
+        Self::SCALARS
+            .iter()
+            .filter(|(f, _, _)| self.contains(*f))
+            .count()
+    }
+
+    /// Appends `p`'s values of these scalar fields to `out`.
+    pub fn values(self, p: &Particle, out: &mut Vec<f32>) {
+        for (f, get, _) in Self::SCALARS {
+            if self.contains(f) {
+                out.push(get(p));
+            }
+        }
+    }
+
+    /// Writes `values` (as [`Fields::values`] listed them) into `p`.
+    pub fn set(self, p: &mut Particle, values: &[f32]) {
+        let mut next = values.iter();
+        for (f, _, set) in Self::SCALARS {
+            if self.contains(f)
+                && let Some(&v) = next.next()
+            {
+                set(p, v);
+            }
+        }
+    }
+}
+
+/// What a pass tallies of the particles it wrote.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Reduce {
+    Nothing,
+    /// The largest speed² and acceleration²: the next time step's limits.
+    Motion,
+    /// The sum of the compression `max(ρ/ρ0 − 1, 0)`, and the count: its mean.
+    Compression,
+}
+
+impl Reduce {
+    /// Adds `particles` (written by the pass) to `into`.
+    #[inline]
+    pub fn add(self, particles: &[Particle], world: &World, into: &mut Reduction) {
+        match self {
+            Reduce::Nothing => {}
+            Reduce::Motion => {
+                for p in particles {
+                    into.speed2_max = into.speed2_max.max(p.velocity_m_s.length_squared());
+                    into.acceleration2_max = into
+                        .acceleration2_max
+                        .max(p.acceleration_m_s2.length_squared());
+                }
+            }
+            Reduce::Compression => {
+                let rho0 = world.rest_density_kg_m3();
+                for p in particles {
+                    into.error_sum
+                        .add((p.density_kg_m3 / rho0 - 1.0).max(0.0) as f64);
+                }
+                into.count += particles.len() as u64;
+            }
+        }
+    }
+}
+
+/// The combined tallies of a segment: maxima and exact sums, so any split of the particles
+/// merges, in any order, to the same bits.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Reduction {
+    pub speed2_max: f32,
+    pub acceleration2_max: f32,
+    pub error_sum: ExactSum,
+    pub count: u64,
+}
+
+impl Reduction {
+    pub fn merge(&mut self, other: &Reduction) {
+        self.speed2_max = self.speed2_max.max(other.speed2_max);
+        self.acceleration2_max = self.acceleration2_max.max(other.acceleration2_max);
+        self.error_sum.merge(other.error_sum);
+        self.count += other.count;
+    }
+
+    /// The mean of the summed error (0 over no particles).
+    pub fn mean_error(&self) -> f64 {
+        if self.count == 0 {
+            0.0
+        } else {
+            self.error_sum.value() / self.count as f64
+        }
+    }
+
+    /// The largest speed and acceleration, for the time step.
+    pub fn maxima(&self) -> (f32, f32) {
+        (self.speed2_max.sqrt(), self.acceleration2_max.sqrt())
+    }
+}
+
+/// One neighbour pass.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Pass {
+    pub phase: Phase,
+    pub publishes: Fields,
+    pub reduce: Reduce,
+}
+
+/// When a loop has converged, decided on its iteration's [`Reduction`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Until {
+    /// Never: the loop runs its maximum.
+    Never,
+    /// The reduction's mean error is at most this.
+    MeanErrorAtMost(f64),
+}
+
+impl Until {
+    pub fn holds(self, r: &Reduction) -> bool {
+        match self {
+            Until::Never => false,
+            Until::MeanErrorAtMost(limit) => r.mean_error() <= limit,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Stage {
+    Pass(Pass),
+    /// `body` once per iteration, at least `min` and at most `max` times, until `until` holds.
+    Loop {
+        body: Vec<Pass>,
+        min: u32,
+        max: u32,
+        until: Until,
+    },
+}
+
+/// Where in a step a segment starts: a stage and, inside a loop, its iteration.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Cursor {
+    pub stage: u32,
+    pub iteration: u32,
+}
+
+impl Cursor {
+    /// The start of a step: engines sort (or migrate) before its first pass.
+    pub const START: Cursor = Cursor {
+        stage: 0,
+        iteration: 0,
+    };
+
+    pub fn is_start(self) -> bool {
+        self == Self::START
+    }
+}
+
+/// What follows a segment.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Next {
+    Segment(Cursor),
+    EndOfStep,
+}
+
+/// Why a list of stages is not a program.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum InvalidProgram {
+    #[error("a program needs at least one pass")]
+    Empty,
+    #[error("only the last pass of a step may move the particles (stage {0})")]
+    MotionNotLast(usize),
+    #[error("the last pass of a step must move the particles")]
+    NoMotion,
+    #[error("loop at stage {0}: needs a body and 1 <= min <= max")]
+    Loop(usize),
+}
+
+/// The stages of a step, checked (see the module's docs).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Program {
+    stages: Vec<Stage>,
+}
+
+impl Program {
+    /// Checks that `stages` end with the one pass that moves the particles, and that every loop
+    /// can run.
+    pub fn new(stages: Vec<Stage>) -> Result<Self, InvalidProgram> {
+        let last = stages.len().checked_sub(1).ok_or(InvalidProgram::Empty)?;
+        for (i, stage) in stages.iter().enumerate() {
+            let passes: &[Pass] = match stage {
+                Stage::Pass(p) => std::slice::from_ref(p),
+                Stage::Loop { body, min, max, .. } => {
+                    if body.is_empty() || *min == 0 || min > max {
+                        return Err(InvalidProgram::Loop(i));
+                    }
+                    body
+                }
+            };
+            for p in passes {
+                let final_pass = i == last && matches!(stage, Stage::Pass(_));
+                if p.publishes.contains(Fields::MOTION) != final_pass {
+                    return Err(if final_pass {
+                        InvalidProgram::NoMotion
+                    } else {
+                        InvalidProgram::MotionNotLast(i)
+                    });
+                }
+            }
+        }
+        Ok(Self { stages })
+    }
+
+    /// Weakly compressible SPH: density and pressure, then forces and integration.
+    pub fn wcsph() -> Self {
+        Self::new(vec![
+            Stage::Pass(Pass {
+                phase: Phase::DensityPressure,
+                publishes: Fields::DENSITY.union(Fields::PRESSURE),
+                reduce: Reduce::Nothing,
+            }),
+            Stage::Pass(Pass {
+                phase: Phase::ForcesIntegration,
+                publishes: Fields::MOTION,
+                reduce: Reduce::Motion,
+            }),
+        ])
+        .expect("a valid program")
+    }
+
+    pub fn stages(&self) -> &[Stage] {
+        &self.stages
+    }
+
+    /// The passes from `at` up to the next decision: to the end of the first loop iteration on
+    /// the way, or of the step.
+    pub fn segment(&self, at: Cursor) -> Vec<Pass> {
+        let mut passes = Vec::new();
+        for stage in &self.stages[at.stage as usize..] {
+            match stage {
+                Stage::Pass(p) => passes.push(*p),
+                Stage::Loop { body, .. } => {
+                    passes.extend_from_slice(body);
+                    break;
+                }
+            }
+        }
+        passes
+    }
+
+    /// The decision after the segment from `at`, on its combined reduction.
+    pub fn next(&self, at: Cursor, reduction: &Reduction) -> Next {
+        let loop_at = self.stages[at.stage as usize..]
+            .iter()
+            .position(|s| matches!(s, Stage::Loop { .. }))
+            .map(|i| i + at.stage as usize);
+        let Some(stage) = loop_at else {
+            return Next::EndOfStep;
+        };
+        let Stage::Loop {
+            min, max, until, ..
+        } = &self.stages[stage]
+        else {
+            unreachable!("found as a loop")
+        };
+        // The iteration that just ran: `at`'s own when the segment began in this loop.
+        let iteration = if at.stage as usize == stage {
+            at.iteration
+        } else {
+            0
+        };
+        let done = iteration + 1;
+        let again = done < *min || (done < *max && !until.holds(reduction));
+        Next::Segment(Cursor {
+            stage: if again { stage } else { stage + 1 } as u32,
+            iteration: if again { done } else { 0 },
+        })
+    }
+
+    /// The reduction the step's last pass makes: what the next step is decided on (its dt).
+    pub fn final_reduce(&self) -> Reduce {
+        match self.stages.last() {
+            Some(Stage::Pass(p)) => p.reduce,
+            _ => Reduce::Nothing,
+        }
+    }
+}
+
+impl Fields {
+    /// Refreshes the snapshot's columns that derive from these fields, once a pass's results,
+    /// holding them, are the snapshot's particles.
+    pub fn refresh(self, snapshot: &mut crate::solver::Snapshot) {
+        if self.intersects(Fields::DENSITY.union(Fields::PRESSURE)) {
+            snapshot.refresh_pressure();
+        }
+    }
+}
