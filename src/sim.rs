@@ -75,8 +75,19 @@ impl Simulation {
         fixed_dt_s: Option<f32>,
         particles: Vec<Particle>,
     ) -> Result<Self, StartError> {
+        Self::with_program(setup, config, fixed_dt_s, particles, Program::wcsph())
+    }
+
+    /// Starts as [`Self::start`] does, each step running `program`: for tests of the engines.
+    #[doc(hidden)]
+    pub fn with_program(
+        setup: &Setup,
+        config: &BackendConfig,
+        fixed_dt_s: Option<f32>,
+        particles: Vec<Particle>,
+        program: Program,
+    ) -> Result<Self, StartError> {
         let world = Arc::new(setup.world.clone());
-        let program = Program::wcsph();
         let fluid_particles = particles.len();
         // What the last step would have left: the particles as they are.
         let mut reduction = Reduction::default();
@@ -143,6 +154,7 @@ impl Simulation {
                 .engine
                 .run_segment(&self.program, at, ctx, &mut self.counters)
                 .map_err(|f| self.failed(f))?;
+            self.counters.segments += 1;
             match self.program.next(at, &reduction) {
                 Next::Segment(next) => at = next,
                 Next::EndOfStep => {

@@ -80,6 +80,9 @@ impl PhaseCounters {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct StageCounters {
     pub steps: u64,
+    /// Segments of the step's program run ([`crate::program::Program::segment`]): one a step
+    /// without loops, one more for each loop iteration.
+    pub segments: u64,
     /// The shared snapshot's sort into the grid's cells, at the start of each step.
     pub sort: Duration,
     /// The shared snapshot's passes over the run, by phase, in the order they first ran.

@@ -6,6 +6,7 @@ use sph2d::backend::{BackendConfig, BackendKind, SnapshotMode};
 use sph2d::scenario::ScenarioKind;
 use sph2d::sim::Simulation;
 use std::process::Command;
+use std::time::{Duration, Instant};
 
 fn final_state(kind: ScenarioKind, config: &BackendConfig, steps: u64) -> Vec<sph2d::Particle> {
     let setup = common::setup(kind, 1500);
@@ -232,4 +233,268 @@ fn the_domains_tallies_and_gathers_match_the_whole_snapshot_from_the_first_step_
             sim.step().unwrap();
         }
     }
+}
+
+fn domains_on(kind: BackendKind, workers: usize, domains: usize) -> BackendConfig {
+    BackendConfig {
+        domains: Some(domains),
+        ..self::domains(kind, workers)
+    }
+}
+
+#[test]
+fn more_domains_than_threads_give_the_same_bits() {
+    let setup = common::setup(ScenarioKind::DamBreak, 1500);
+    let columns = setup.world.boundary.grid.all_columns();
+    let reference = final_state(ScenarioKind::DamBreak, &common::seq(), 200);
+    for kind in [BackendKind::ChannelsDomains, BackendKind::ActixDomains] {
+        for domains in [5, columns] {
+            let got = final_state(ScenarioKind::DamBreak, &domains_on(kind, 2, domains), 200);
+            assert!(
+                got == reference,
+                "{kind:?}: {domains} domains on 2 threads differ"
+            );
+        }
+    }
+}
+
+/// Every particle's saved record, in id order: the bytes `--save-state` writes.
+fn records(sim: &Simulation) -> Vec<u8> {
+    sim.particles_by_id()
+        .unwrap()
+        .iter()
+        .flat_map(sph2d::io::state::encode)
+        .collect()
+}
+
+#[test]
+fn a_long_run_with_heavy_slab_crossing_gives_the_same_bytes_redrawn_on_the_live_mesh() {
+    // 2,400 steps of the dam break: the front runs across the tank and particles cross every
+    // slab boundary many times; the slabs are redrawn as the column spreads.
+    let setup = common::setup(ScenarioKind::DamBreak, 600);
+    let mut reference = Simulation::new(&setup, &common::seq(), None).unwrap();
+    let mut runs: Vec<(String, Simulation)> = [
+        (BackendKind::ChannelsDomains, 2),
+        (BackendKind::ChannelsDomains, 3),
+        (BackendKind::ChannelsDomains, 7),
+        (BackendKind::ActixDomains, 3),
+    ]
+    .into_iter()
+    .map(|(kind, d)| {
+        let sim = Simulation::new(&setup, &domains_on(kind, 2, d), None).unwrap();
+        (format!("{kind:?} on {d} domains"), sim)
+    })
+    .collect();
+    let front = |sim: &Simulation| sim.diagnostics().unwrap().front_x_m;
+    let start_front = front(&reference);
+    let mut first_slabs: Vec<_> = runs
+        .iter()
+        .map(|(_, s)| s.domains().unwrap().partition().clone())
+        .collect();
+    for _ in 0..2400 {
+        reference.step().unwrap();
+        for (_, sim) in &mut runs {
+            sim.step().unwrap();
+        }
+    }
+    let width = setup.world.boundary.grid.all_columns() as f32;
+    assert!(
+        front(&reference) > 2.0 * start_front,
+        "the front moved: {} -> {} m (of {width} columns)",
+        start_front,
+        front(&reference)
+    );
+    let expected = records(&reference);
+    for ((name, sim), first) in runs.iter().zip(&mut first_slabs) {
+        let domains = sim.domains().unwrap();
+        assert!(domains.rebalances > 0, "{name}: never redrawn");
+        assert_ne!(domains.partition(), first, "{name}: the slabs moved");
+        assert!(records(sim) == expected, "{name} differs from seq");
+    }
+}
+
+#[test]
+fn rebalancing_on_actix_domains_changes_no_bit() {
+    let setup = common::setup(ScenarioKind::DamBreak, 1200);
+    let mut reference = Simulation::new(&setup, &common::seq(), None).unwrap();
+    let mut on = Simulation::new(&setup, &domains(BackendKind::ActixDomains, 3), None).unwrap();
+    for _ in 0..1500 {
+        reference.step().unwrap();
+        on.step().unwrap();
+    }
+    assert!(
+        on.domains().unwrap().rebalances > 0,
+        "the slabs were redrawn"
+    );
+    assert!(
+        records(&on) == records(&reference),
+        "rebalanced run differs"
+    );
+}
+
+#[test]
+fn a_looping_program_runs_the_same_iterations_and_bits_on_every_engine() {
+    use sph2d::program::{Fields, Pass, Program, Reduce, Stage, Until};
+    use sph2d::solver::Phase;
+    // The density pass repeated: it reads only positions, so the loop changes no bit of the
+    // step, but each iteration is a halo refresh and a global reduction on the domains.
+    let density = Pass {
+        phase: Phase::DensityPressure,
+        publishes: Fields::DENSITY.union(Fields::PRESSURE),
+        reduce: Reduce::Compression,
+    };
+    let motion = Program::wcsph().stages()[1].clone();
+    let program = |until| {
+        Program::new(vec![
+            Stage::Loop {
+                body: vec![density, density],
+                min: 2,
+                max: 4,
+                until,
+            },
+            motion.clone(),
+        ])
+        .unwrap()
+    };
+    let setup = common::setup(ScenarioKind::DamBreak, 1000);
+    let wcsph = {
+        let mut sim = Simulation::new(&setup, &common::seq(), None).unwrap();
+        for _ in 0..50 {
+            sim.step().unwrap();
+        }
+        records(&sim)
+    };
+    for (until, iterations) in [(Until::Never, 4), (Until::MeanErrorAtMost(1.0), 2)] {
+        for config in [
+            common::seq(),
+            domains(BackendKind::Rayon, 2),
+            domains(BackendKind::ChannelsDomains, 3),
+            domains_on(BackendKind::ActixDomains, 2, 5),
+        ] {
+            let mut sim = Simulation::with_program(
+                &setup,
+                &config,
+                None,
+                setup.particles.clone(),
+                program(until),
+            )
+            .unwrap();
+            for _ in 0..50 {
+                sim.step().unwrap();
+            }
+            assert_eq!(
+                sim.counters().segments,
+                50 * (iterations + 1),
+                "{config:?} {until:?}"
+            );
+            assert!(records(&sim) == wcsph, "{config:?} {until:?}");
+        }
+    }
+}
+
+#[test]
+fn a_domain_that_stops_answering_fails_the_run_within_the_deadline_naming_it() {
+    use sph2d::solver::{FaultInjection, FaultKind, Phase};
+    let setup = common::setup(ScenarioKind::DamBreak, 800);
+    for kind in [BackendKind::ChannelsDomains, BackendKind::ActixDomains] {
+        let mut sim = Simulation::new(&setup, &domains(kind, 3), None).unwrap();
+        let domains = sim.domains_mut().unwrap();
+        domains.deadline.floor = Duration::from_millis(300);
+        sim.inject_fault(FaultInjection {
+            step: 4,
+            phase: Phase::DensityPressure,
+            particle_id: 0,
+            kind: FaultKind::Silent { domain: 1 },
+        });
+        let start = Instant::now();
+        let err = (0..10)
+            .find_map(|_| sim.step().err())
+            .expect("the silent domain stops the run");
+        assert!(
+            start.elapsed() < Duration::from_secs(3),
+            "{kind:?} took {:?}",
+            start.elapsed()
+        );
+        let message = err.to_string();
+        assert_eq!(err.step, 4, "{message}");
+        for part in [
+            "step 4",
+            "worker 1",
+            "domain 1 gave no answer",
+            "density+pressure",
+        ] {
+            assert!(
+                message.contains(part),
+                "{kind:?}: {part:?} missing from {message}"
+            );
+        }
+        drop(sim); // and every thread is joined
+    }
+}
+
+#[test]
+fn a_gather_that_fails_fails_the_run_and_leaves_the_checkpoints_before_it() {
+    use sph2d::runner::{Ending, OutputSpec, RunError, RunSpec, Runner, Target};
+    use sph2d::scenario::Resolution;
+    use sph2d::solver::{FaultInjection, FaultKind, Phase};
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("o");
+    let kind = ScenarioKind::DamBreak;
+    let spec = RunSpec {
+        scenario: kind,
+        geometry: kind.geometry(),
+        physics: kind.physics(),
+        resolution: Resolution::Particles(300),
+        target: Target::Steps(600),
+        fixed_dt_s: None,
+        outputs: OutputSpec {
+            out: Some(out.clone()),
+            every_s: 0.01,
+            checkpoint_every_s: Some(0.002),
+            ..OutputSpec::default()
+        },
+    };
+    let mut runner =
+        Runner::new(spec, domains(BackendKind::ChannelsDomains, 2), &[], false).unwrap();
+    runner.sim.inject_fault(FaultInjection {
+        step: 300,
+        phase: Phase::ForcesIntegration,
+        particle_id: 0,
+        kind: FaultKind::FailGather { domain: 1 },
+    });
+    let particles = runner.sim.fluid_particles();
+    let checkpoints = |dir: &std::path::Path| -> Vec<std::path::PathBuf> {
+        let mut all: Vec<_> = std::fs::read_dir(dir.join("checkpoints"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        all.sort();
+        all
+    };
+    let result = runner.run(&|| None, &mut |_, _| {});
+    let error = match result {
+        Err(RunError::Step(e)) => e.to_string(),
+        Ok((Ending::Failed(e), _)) => e.to_string(),
+        other => panic!("the run went on: {:?}", other.map(|(e, _)| e)),
+    };
+    assert!(
+        error.contains("worker 1") && error.contains("could not be gathered"),
+        "{error}"
+    );
+    let saved = checkpoints(&out);
+    assert!(
+        !saved.is_empty(),
+        "the checkpoints before the failure are kept"
+    );
+    for path in &saved {
+        let c = sph2d::io::checkpoint::read::<sph2d::runner::CheckpointHeader>(path).unwrap();
+        assert!(
+            c.steps < 300 && c.particles.len() == particles,
+            "{path:?}: {} steps",
+            c.steps
+        );
+    }
+    let info: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(info["status"], "failed");
 }

@@ -44,6 +44,7 @@ fn a_tank_at_rest_has_hydrostatic_pressure() {
         max_speed_peak = max_speed_peak.max(d.max_speed_m_s);
         let mut speeds: Vec<f32> = sim
             .particles()
+            .unwrap()
             .iter()
             .map(|p| p.velocity_m_s.length())
             .collect();
@@ -51,6 +52,7 @@ fn a_tank_at_rest_has_hydrostatic_pressure() {
         p99_peak = p99_peak.max(speeds[speeds.len() * 99 / 100]);
         let bulk: Vec<(f64, f64)> = sim
             .particles()
+            .unwrap()
             .iter()
             .map(|p| (p.position_m.y as f64, p.pressure_pa as f64))
             .filter(|&(y, _)| y > h && y < depth - h)
@@ -60,6 +62,7 @@ fn a_tank_at_rest_has_hydrostatic_pressure() {
         slope_sum += -slope / rho_g;
         let bottom: Vec<_> = sim
             .particles()
+            .unwrap()
             .iter()
             .filter(|p| p.position_m.y < dx)
             .collect();
@@ -198,6 +201,7 @@ fn without_gravity_or_walls_momentum_is_conserved() {
     let before = momentum(&sim);
     let scale: f64 = sim
         .particles()
+        .unwrap()
         .iter()
         .map(|p| p.velocity_m_s.length() as f64)
         .sum();
@@ -210,6 +214,7 @@ fn without_gravity_or_walls_momentum_is_conserved() {
     // The forces were not trivially zero: the particles did accelerate.
     let max_acc = sim
         .particles()
+        .unwrap()
         .iter()
         .map(|p| p.acceleration_m_s2.length())
         .fold(0.0, f32::max);

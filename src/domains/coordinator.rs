@@ -151,24 +151,52 @@ impl Domains {
             match self.mesh.recv(LIVENESS_CHECK) {
                 Ok(report) => return Ok(report),
                 Err(Silence::Timeout) if started.elapsed() < patience => {}
-                Err(Silence::Timeout) => {
-                    let silent: Vec<String> = waiting
-                        .iter()
-                        .enumerate()
-                        .filter(|(_, w)| **w)
-                        .map(|(d, _)| d.to_string())
-                        .collect();
-                    return Err(BackendError::Lost {
-                        worker: waiting.iter().position(|w| *w).unwrap_or(0),
-                        detail: format!(
-                            "domain {} gave no answer within {:.2} s to {what}",
-                            silent.join(", domain "),
-                            patience.as_secs_f64()
-                        ),
-                    });
-                }
+                Err(Silence::Timeout) => return Err(self.late(waiting, what, patience)),
                 Err(s) => return Err(lost(s)),
             }
+        }
+    }
+
+    /// The failure for domains of `waiting` that gave no answer to `what` within `patience`: each
+    /// is asked what it is doing, and the first that does not answer that either is named as
+    /// the one that is stuck, beside what the others wait for.
+    fn late(&self, waiting: &[bool], what: &str, patience: Duration) -> BackendError {
+        let late: Vec<usize> = (0..waiting.len()).filter(|&d| waiting[d]).collect();
+        let mut doing: Vec<Option<String>> = vec![None; waiting.len()];
+        for &d in &late {
+            let _ = self.mesh.send(d, ToDomain::Status);
+        }
+        let asked = Instant::now();
+        while asked.elapsed() < LIVENESS_CHECK * 4 && late.iter().any(|&d| doing[d].is_none()) {
+            if let Ok(Report::Status { domain, doing: d }) = self.mesh.recv(LIVENESS_CHECK) {
+                doing[domain] = Some(d);
+            }
+        }
+        let stuck = late
+            .iter()
+            .copied()
+            .find(|&d| doing[d].is_none())
+            .unwrap_or(late.first().copied().unwrap_or(0));
+        let others: Vec<String> = late
+            .iter()
+            .filter_map(|&d| doing[d].as_ref().map(|s| format!("domain {d} is {s}")))
+            .collect();
+        BackendError::Lost {
+            worker: stuck,
+            detail: format!(
+                "domain {stuck} gave no answer within {:.2} s to {what}{}{}",
+                patience.as_secs_f64(),
+                if doing[stuck].is_none() {
+                    ", nor to the question what it is doing"
+                } else {
+                    ""
+                },
+                if others.is_empty() {
+                    String::new()
+                } else {
+                    format!("; {}", others.join("; "))
+                }
+            ),
         }
     }
 
@@ -303,7 +331,8 @@ fn answer_of(report: &Report) -> Option<usize> {
         | Report::Redrawn { domain }
         | Report::Gathered { domain, .. }
         | Report::Measured { domain, .. }
-        | Report::Counted { domain, .. } => Some(*domain),
+        | Report::Counted { domain, .. }
+        | Report::Status { domain, .. } => Some(*domain),
         Report::Failed { .. } => None,
     }
 }

@@ -658,6 +658,43 @@ impl Domain {
         true
     }
 
+    /// What this domain is doing or waiting for, in words.
+    fn doing(&self) -> String {
+        let missing = |in_: &dyn Fn(Side) -> bool| -> String {
+            Side::BOTH
+                .into_iter()
+                .filter(|&s| self.has(s) && !in_(s))
+                .map(|s| format!("domain {}", self.neighbour(s)))
+                .collect::<Vec<_>>()
+                .join(" and ")
+        };
+        let step = self.step;
+        if let Some((partition, _)) = &self.redrawing {
+            return format!(
+                "redrawing its slab, {} of {} domains' particles in",
+                self.redistributions + 1,
+                partition.domains()
+            );
+        }
+        if let Some(running) = &self.running {
+            let phase = running.passes.get(running.next).map(|p| p.phase);
+            return match (self.awaiting, phase) {
+                (Some((publish, _)), Some(phase)) => format!(
+                    "in step {step}, before its {phase} pass, waiting for publish {publish}'s halo values from {}",
+                    missing(&|s| !self.halos[s as usize].is_empty())
+                ),
+                _ => format!("running step {step}"),
+            };
+        }
+        if self.command.is_some() {
+            return format!(
+                "waiting for the migrants of step {step} from {}",
+                missing(&|s| self.exchange[s as usize].is_some())
+            );
+        }
+        format!("idle after step {step}")
+    }
+
     /// Runs whatever the messages in so far allow.
     fn advance(&mut self, out: &mut Outbox<ToDomain, Report>) -> Result<(), Report> {
         loop {
@@ -755,6 +792,13 @@ impl Peer for Domain {
                 out.report(Report::Counted {
                     domain: self.index,
                     per_column: per_column(&self.world.boundary.grid, self.owned_results()),
+                });
+                return;
+            }
+            ToDomain::Status => {
+                out.report(Report::Status {
+                    domain: self.index,
+                    doing: self.doing(),
                 });
                 return;
             }

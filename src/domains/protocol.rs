@@ -86,6 +86,8 @@ pub enum ToDomain {
     /// Send the coordinator how many of the particles this domain computed last are in each
     /// column of the whole grid now.
     Count,
+    /// Say what it is doing (asked of a domain that is late).
+    Status,
     /// Test-only: make a phase fail.
     Fault(FaultInjection),
 }
@@ -124,6 +126,11 @@ pub enum Report {
     Counted {
         domain: usize,
         per_column: Vec<usize>,
+    },
+    /// What the domain is doing, in words.
+    Status {
+        domain: usize,
+        doing: String,
     },
     Failed {
         phase: Phase,
