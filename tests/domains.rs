@@ -434,7 +434,7 @@ fn a_domain_that_stops_answering_fails_the_run_within_the_deadline_naming_it() {
 
 #[test]
 fn a_gather_that_fails_fails_the_run_and_leaves_the_checkpoints_before_it() {
-    use sph2d::runner::{Ending, OutputSpec, RunError, RunSpec, Runner, Target};
+    use sph2d::runner::{OutputSpec, RunError, RunSpec, Runner, Target};
     use sph2d::scenario::Resolution;
     use sph2d::solver::{FaultInjection, FaultKind, Phase};
     let d = tempfile::tempdir().unwrap();
@@ -472,9 +472,9 @@ fn a_gather_that_fails_fails_the_run_and_leaves_the_checkpoints_before_it() {
         all
     };
     let result = runner.run(&|| None, &mut |_, _| {});
+    // A failure of the run, not a refusal of bad input: the command line exits 1 on it.
     let error = match result {
-        Err(RunError::Step(e)) => e.to_string(),
-        Ok((Ending::Failed(e), _)) => e.to_string(),
+        Err(e @ RunError::Step(_)) if !e.is_refusal() => e.to_string(),
         other => panic!("the run went on: {:?}", other.map(|(e, _)| e)),
     };
     assert!(

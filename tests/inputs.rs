@@ -189,3 +189,36 @@ fn the_mpi_backend_in_a_build_without_mpi_says_how_to_build_it() {
         refused(command, "--features mpi");
     }
 }
+
+#[test]
+fn a_deadline_for_silent_domains_must_be_positive_and_finite() {
+    for bad in ["0", "inf", "1e9"] {
+        refused(
+            &["run", "--stall-after", bad, "--steps", "1", "-q"],
+            "--stall-after = ",
+        );
+    }
+    let d = tempfile::tempdir().unwrap();
+    let config = d.path().join("stall.toml");
+    std::fs::write(&config, "[backend]\nstall_after_s = 0\n").unwrap();
+    refused(
+        &["run", "--config", config.to_str().unwrap(), "-q"],
+        "stall.toml:2: backend.stall_after_s",
+    );
+    // A valid one is taken, on a domain backend or not.
+    for backend in ["channels-domains", "seq"] {
+        let o = sph2d(&[
+            "run",
+            "--stall-after",
+            "5",
+            "--backend",
+            backend,
+            "--particles",
+            "200",
+            "--steps",
+            "3",
+            "-q",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+}

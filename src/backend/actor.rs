@@ -3,6 +3,7 @@ use super::{
     batch_range,
 };
 use crate::particle::Particle;
+use crate::program::Reduction;
 use crate::solver::{Columns, ParticleFault, Snapshot};
 use crate::stats::WorkerCounters;
 use actors::{ActixPool, Batch, ChannelPool, ForkJoin, Placement, ShareFn, WorkFn};
@@ -23,7 +24,7 @@ impl ActorBackend {
     pub fn new(config: &BatchConfig) -> std::io::Result<Self> {
         let work: WorkFn<Particle, PhaseJob, ParticleFault> =
             Arc::new(|job: &PhaseJob, batch: &mut Batch<Particle>| {
-                job.run(&mut batch.items, batch.first)
+                job.compute(&mut batch.items, batch.first)
             });
         let share: ShareFn<PhaseJob> = match config.snapshot {
             SnapshotMode::Arc => Arc::new(PhaseJob::clone),
@@ -75,13 +76,17 @@ impl Backend for ActorBackend {
         &mut self,
         job: PhaseJob,
         out: &mut Vec<Particle>,
-    ) -> Result<PhaseTiming, BackendError> {
+    ) -> Result<(PhaseTiming, Reduction), BackendError> {
         let n = job.snapshot.particles.len();
+        let (reduce, world) = (job.reduce, Arc::clone(&job.world));
         let batches = self.take_batches(n);
         let gathered = self.pool.scatter_gather(batches, job)?;
         let start = Instant::now();
         out.resize(n, Particle::default());
+        // Tallied as each batch is copied in: a worker's reply carries only its batch.
+        let mut reduction = Reduction::default();
         for batch in &gathered.batches {
+            reduce.add(&batch.items, &world, &mut reduction);
             out[batch.first..batch.first + batch.items.len()].copy_from_slice(&batch.items);
         }
         let gather = start.elapsed();
@@ -102,6 +107,6 @@ impl Backend for ActorBackend {
             w.bytes += 2 * batch.items.len() as u64 * item + shared;
         }
         self.batches = gathered.batches;
-        Ok(PhaseTiming { workers, gather })
+        Ok((PhaseTiming { workers, gather }, reduction))
     }
 }

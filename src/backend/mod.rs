@@ -10,6 +10,7 @@ pub use rayon_pool::RayonBackend;
 pub use sequential::SequentialBackend;
 
 use crate::particle::Particle;
+use crate::program::{Reduce, Reduction};
 use crate::solver::{Columns, ParticleFault, Phase, Snapshot, StepContext, World};
 pub use crate::stats::PhaseTiming;
 use serde::{Deserialize, Serialize};
@@ -221,14 +222,25 @@ pub fn mpi_ranks() -> usize {
 #[derive(Clone, Debug)]
 pub struct PhaseJob {
     pub phase: Phase,
+    /// What the pass tallies of the particles it writes.
+    pub reduce: Reduce,
     pub ctx: StepContext,
     pub snapshot: Arc<Snapshot>,
     pub world: Arc<World>,
 }
 
 impl PhaseJob {
-    /// Runs the phase on `out`, the particles `first..first + out.len()`.
-    pub fn run(&self, out: &mut [Particle], first: usize) -> Result<(), ParticleFault> {
+    /// Runs the phase on `out`, the particles `first..first + out.len()`, and tallies them
+    /// while they are in cache.
+    pub fn run(&self, out: &mut [Particle], first: usize) -> Result<Reduction, ParticleFault> {
+        self.compute(out, first)?;
+        let mut reduction = Reduction::default();
+        self.reduce.add(out, &self.world, &mut reduction);
+        Ok(reduction)
+    }
+
+    /// Runs the phase on `out` only.
+    pub fn compute(&self, out: &mut [Particle], first: usize) -> Result<(), ParticleFault> {
         let step = self.ctx.step;
         let _span = match self.phase {
             Phase::DensityPressure => tracing::info_span!("density+pressure", step, first),
@@ -251,12 +263,13 @@ impl PhaseJob {
 pub type BackendError = actors::Failure<ParticleFault>;
 
 pub trait Backend: Send {
-    /// Runs `job` for every particle of its snapshot, writing all of `out` (resized to fit).
+    /// Runs `job` for every particle of its snapshot, writing all of `out` (resized to fit), and
+    /// returns the batches' tallies merged.
     fn run_phase(
         &mut self,
         job: PhaseJob,
         out: &mut Vec<Particle>,
-    ) -> Result<PhaseTiming, BackendError>;
+    ) -> Result<(PhaseTiming, Reduction), BackendError>;
 }
 
 /// `first..end` of batch `index` when `n` items are cut into `count` batches.

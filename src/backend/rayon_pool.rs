@@ -1,5 +1,6 @@
 use super::{Backend, BackendError, PhaseJob, PhaseTiming, batch_range};
 use crate::particle::Particle;
+use crate::program::Reduction;
 use crate::stats::WorkerCounters;
 use rayon::prelude::*;
 use std::time::Instant;
@@ -26,7 +27,7 @@ impl Backend for RayonBackend {
         &mut self,
         job: PhaseJob,
         out: &mut Vec<Particle>,
-    ) -> Result<PhaseTiming, BackendError> {
+    ) -> Result<(PhaseTiming, Reduction), BackendError> {
         let n = job.snapshot.particles.len();
         out.resize(n, Particle::default());
         let count = self.batches;
@@ -48,7 +49,7 @@ impl Backend for RayonBackend {
                     let first = batch_range(n, count, index).start;
                     // Caught here, not on the caller, so the error can name the worker.
                     match actors::catch_panic(|| job.run(piece, first)) {
-                        Ok(Ok(())) => Ok((worker, start.elapsed())),
+                        Ok(Ok(reduction)) => Ok((worker, start.elapsed(), reduction)),
                         Ok(Err(error)) => Err(BackendError::Failed {
                             worker,
                             batch: index,
@@ -64,12 +65,15 @@ impl Backend for RayonBackend {
                 .collect::<Result<Vec<_>, _>>()
         })?;
         let mut timings = vec![WorkerCounters::default(); workers];
-        for (worker, time) in done {
+        let mut reduction = Reduction::default();
+        for (worker, time, part) in done {
             timings[worker.min(workers - 1)].busy += time;
+            reduction.merge(&part);
         }
-        Ok(PhaseTiming {
+        let timing = PhaseTiming {
             workers: timings,
             ..PhaseTiming::default()
-        })
+        };
+        Ok((timing, reduction))
     }
 }

@@ -1,5 +1,6 @@
 use super::{Backend, BackendError, PhaseJob, PhaseTiming};
 use crate::particle::Particle;
+use crate::program::Reduction;
 use crate::stats::WorkerCounters;
 use std::time::Instant;
 
@@ -11,20 +12,21 @@ impl Backend for SequentialBackend {
         &mut self,
         job: PhaseJob,
         out: &mut Vec<Particle>,
-    ) -> Result<PhaseTiming, BackendError> {
+    ) -> Result<(PhaseTiming, Reduction), BackendError> {
         out.resize(job.snapshot.particles.len(), Particle::default());
         let start = Instant::now();
-        job.run(out, 0).map_err(|error| BackendError::Failed {
+        let reduction = job.run(out, 0).map_err(|error| BackendError::Failed {
             worker: 0,
             batch: 0,
             error,
         })?;
-        Ok(PhaseTiming {
+        let timing = PhaseTiming {
             workers: vec![WorkerCounters {
                 busy: start.elapsed(),
                 ..WorkerCounters::default()
             }],
             ..PhaseTiming::default()
-        })
+        };
+        Ok((timing, reduction))
     }
 }

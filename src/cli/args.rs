@@ -151,6 +151,12 @@ pub struct BackendArgs {
     /// worker].
     #[arg(long)]
     pub domains: Option<usize>,
+
+    /// On the domain backends, how long the coordinator waits for a domain that gives no answer
+    /// before the run fails naming it: at least this, or 100 times the mean step so far if that
+    /// is longer [default: 30].
+    #[arg(long, value_name = "SECONDS")]
+    pub stall_after: Option<f64>,
 }
 
 /// `sph2d resume`: continue a run from a checkpoint, with the same outputs.

@@ -40,6 +40,22 @@ fn target(steps: Option<u64>, until: Option<f64>) -> Result<Option<Target>, CliE
     })
 }
 
+/// How long the domains' coordinator waits for a silent domain, when told.
+fn stall_after(args: &BackendArgs, file: &Settings) -> Result<Option<Duration>, CliError> {
+    let seconds = match args.stall_after {
+        Some(s) => Some(option_f64("--stall-after", s, limits::STALL_AFTER)?),
+        None => file.stall_after_s,
+    };
+    Ok(seconds.map(Duration::from_secs_f64))
+}
+
+/// Gives the domains' coordinator its deadline, if one was set and the backend has domains.
+fn set_stall(runner: &mut Runner, stall: Option<Duration>) {
+    if let (Some(floor), Some(domains)) = (stall, runner.sim.domains_mut()) {
+        domains.deadline.floor = floor;
+    }
+}
+
 fn backend(args: &BackendArgs, file: &Settings) -> Result<BackendConfig, CliError> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let workers = args.workers.or(file.workers).unwrap_or(cores);
@@ -259,8 +275,10 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
         .map(|c| ("--config", c.clone()))
         .collect();
     let trace_path = spec.outputs.trace.clone();
-    let runner = Runner::new(spec, backend, &inputs, args.overwrite)
+    let stall = stall_after(&args.backend, &file)?;
+    let mut runner = Runner::new(spec, backend, &inputs, args.overwrite)
         .map_err(|e| located(e, &file, args, &from_file))?;
+    set_stall(&mut runner, stall);
     let trace = match &trace_path {
         Some(path) => {
             Some(
@@ -290,10 +308,10 @@ pub fn resume(args: &ResumeArgs) -> Result<(), CliError> {
         save_state: args.save_state.as_deref().map(absolute),
         overwrite: args.overwrite,
     };
-    drive(
-        Runner::resume(&args.checkpoint, backend, changes)?,
-        args.quiet,
-    )
+    let stall = stall_after(&args.backend, &Settings::default())?;
+    let mut runner = Runner::resume(&args.checkpoint, backend, changes)?;
+    set_stall(&mut runner, stall);
+    drive(runner, args.quiet)
 }
 
 /// Runs to the end with a progress bar; reports, and maps the ending to an exit status.

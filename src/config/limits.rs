@@ -106,6 +106,7 @@ pub const DT: Limit = Limit::new("scenario.dt_s", 0.0, 1.0, true);
 pub const TANK_WIDTH: Limit = Limit::new("geometry.tank_width_m", 0.0, 1e3, true);
 pub const TANK_HEIGHT: Limit = Limit::new("geometry.tank_height_m", 0.0, 1e3, true);
 pub const EVERY: Limit = Limit::new("output.every_s", 0.0, 1e6, true);
+pub const STALL_AFTER: Limit = Limit::new("backend.stall_after_s", 0.0, 86_400.0, true);
 pub const CHECKPOINT_EVERY: Limit = Limit::new("output.checkpoint_every_s", 0.0, 1e6, true);
 
 /// The most steps a fixed time step may take to reach `until_s`: more is a run that would not

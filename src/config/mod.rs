@@ -80,6 +80,7 @@ pub struct BackendSection {
     pub batches: Option<Spanned<i64>>,
     pub snapshot: Option<SnapshotMode>,
     pub domains: Option<Spanned<i64>>,
+    pub stall_after_s: Option<Spanned<f64>>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -163,6 +164,7 @@ pub struct Settings {
     pub batches: Option<usize>,
     pub snapshot: Option<SnapshotMode>,
     pub domains: Option<usize>,
+    pub stall_after_s: Option<f64>,
     pub output: OutputPaths,
     pub every_s: Option<f64>,
     pub checkpoint_every_s: Option<f64>,
@@ -426,6 +428,7 @@ pub fn parse(text: &str, file: &str) -> Result<Settings, ConfigError> {
         snapshot: config.backend.snapshot,
         domains: int("backend.domains", &config.backend.domains, 1..=1_000_000)?
             .map(|d| d as usize),
+        stall_after_s: float(limits::STALL_AFTER, &config.backend.stall_after_s)?,
         output: OutputPaths {
             out: path("output.out", &o.out),
             save_state: path("output.save_state", &o.save_state),
@@ -497,6 +500,7 @@ workers = 2                # in [1, 1024]
 # batches = 2              # batches per phase, in [1, 65536]; default: one per worker
 snapshot = "arc"           # arc | copy
 # domains = 2              # domain actors of the domain backends; default: one per worker
+# stall_after_s = 30       # the domain backends fail a run whose domain is silent this long, > 0
 
 [output]
 # out = "out"                    # run.json and series.csv

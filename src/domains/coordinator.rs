@@ -145,13 +145,18 @@ impl Domains {
 
     /// The next report; past the deadline a failure that names the first domain of `waiting`
     /// (those not yet answered) still silent, and `what` they were asked.
-    fn recv(&self, started: Instant, waiting: &[bool], what: &str) -> Result<Report, BackendError> {
+    fn recv(
+        &self,
+        started: Instant,
+        waiting: &[bool],
+        what: &dyn Fn() -> String,
+    ) -> Result<Report, BackendError> {
         let patience = self.patience();
         loop {
             match self.mesh.recv(LIVENESS_CHECK) {
                 Ok(report) => return Ok(report),
                 Err(Silence::Timeout) if started.elapsed() < patience => {}
-                Err(Silence::Timeout) => return Err(self.late(waiting, what, patience)),
+                Err(Silence::Timeout) => return Err(self.late(waiting, &what(), patience)),
                 Err(s) => return Err(lost(s)),
             }
         }
@@ -262,7 +267,7 @@ impl Domains {
         let mut waiting = vec![true; k];
         let mut answers = Vec::with_capacity(k);
         while answers.len() < k {
-            match self.recv(started, &waiting, what)? {
+            match self.recv(started, &waiting, &|| what.to_string())? {
                 Report::Failed { failure, .. } => return Err(failure),
                 answer if wanted(&answer) => {
                     if let Some(d) = answer_of(&answer) {
@@ -381,14 +386,17 @@ impl Engine for Domains {
                 .send(d, run)
                 .map_err(|s| self.failure(first_phase, lost(s)))?;
         }
-        let phases: Vec<String> = passes.iter().map(|p| p.phase.to_string()).collect();
-        let what = format!(
-            "step {} (passes {} from stage {} iteration {})",
-            ctx.step,
-            phases.join(", "),
-            at.stage,
-            at.iteration
-        );
+        // Said only if a domain is late.
+        let what = || {
+            let phases: Vec<String> = passes.iter().map(|p| p.phase.to_string()).collect();
+            format!(
+                "step {} (passes {} from stage {} iteration {})",
+                ctx.step,
+                phases.join(", "),
+                at.stage,
+                at.iteration
+            )
+        };
         let mut workers = vec![WorkerCounters::default(); k];
         let mut reduction = Reduction::default();
         let mut waiting = vec![true; k];

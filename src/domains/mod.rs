@@ -43,6 +43,9 @@ mod peer;
 pub mod protocol;
 mod trace;
 
+#[cfg(test)]
+mod test;
+
 pub use crate::backend::DomainConfig;
 pub use coordinator::{Deadline, Domains, REBALANCE_CHECK_STEPS, REBALANCE_IMBALANCE};
 pub use peer::{Domain, DomainSeed};

@@ -62,7 +62,7 @@ impl Partition {
             .unwrap_or(0)
     }
 
-    /// Whether new slabs are worth a restart for the particles counted per column in
+    /// Whether new slabs are worth a redraw for the particles counted per column in
     /// `per_column`: these slabs' busiest holds more than `imbalance` (a share) above the mean,
     /// and [`Partition::balanced`] slabs differ and hold fewer in their busiest. Columns too
     /// coarse to do better leave the slabs as they are, however far from the mean.

@@ -553,15 +553,14 @@ impl Domain {
             return Ok(false);
         };
         while let Some(&pass) = running.passes.get(running.next) {
-            if let Some((publish, fields)) = self.awaiting {
-                if !self.halo_in() {
-                    self.running = Some(running);
-                    return Ok(false);
-                }
-                self.apply_halo(pass.phase, publish, fields)?;
-                self.awaiting = None;
+            if self.awaiting.is_some() && !self.halo_in() {
+                self.running = Some(running);
+                return Ok(false);
             }
             let start = Instant::now();
+            if let Some((publish, fields)) = self.awaiting.take() {
+                self.apply_halo(pass.phase, publish, fields)?;
+            }
             self.phase = pass.phase;
             if pass.publishes.contains(Fields::MOTION) {
                 self.motion_pass(pass, &mut running, out)?;

@@ -67,19 +67,19 @@ impl Engine for SharedSnapshot {
             let start = Instant::now();
             let job = PhaseJob {
                 phase: pass.phase,
+                reduce: pass.reduce,
                 ctx,
                 snapshot: Arc::clone(&self.snapshot),
                 world: Arc::clone(&self.world),
             };
-            let timing = self
+            let (timing, part) = self
                 .backend
                 .run_phase(job, &mut self.scratch)
                 .map_err(|source| Failure::new(pass.phase, source))?;
+            reduction.merge(&part);
             let mut next = std::mem::take(&mut self.scratch);
-            let world = Arc::clone(&self.world);
             let snapshot = self.snapshot_mut(counters);
             std::mem::swap(&mut snapshot.particles, &mut next);
-            pass.reduce.add(&snapshot.particles, &world, &mut reduction);
             // Motion is published by the next step's sort.
             if !pass.publishes.contains(Fields::MOTION) {
                 pass.publishes.refresh(snapshot);

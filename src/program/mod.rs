@@ -20,6 +20,9 @@ use crate::particle::Particle;
 use crate::solver::{Phase, World};
 use serde::{Deserialize, Serialize};
 
+/// A scalar field: its flag, how to read it, how to write it.
+type Scalar = (Fields, fn(&Particle) -> f32, fn(&mut Particle, f32));
+
 /// A set of particle fields a pass writes that the next pass reads from neighbours.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Fields(u8);
@@ -33,7 +36,7 @@ impl Fields {
     pub const MOTION: Fields = Fields(4);
 
     /// The scalar fields, in the order [`Fields::values`] lists them.
-    const SCALARS: [(Fields, fn(&Particle) -> f32, fn(&mut Particle, f32)); 2] = [
+    const SCALARS: [Scalar; 2] = [
         (
             Fields::DENSITY,
             |p| p.density_kg_m3,
