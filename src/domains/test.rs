@@ -98,5 +98,8 @@ fn migrants_of_another_step_are_refused() {
         ),
     );
     let message = failure(&reports(&mut domain, run(9)));
-    assert!(message.contains("of step 3, not of the step before 9"), "{message}");
+    assert!(
+        message.contains("of step 3, not of the step before 9"),
+        "{message}"
+    );
 }
