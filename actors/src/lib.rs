@@ -38,8 +38,9 @@ pub struct Batch<T> {
     pub items: Vec<T>,
 }
 
-/// What a worker runs on each batch, given the shared input.
-pub type WorkFn<T, S, E> = Arc<dyn Fn(&S, &mut Batch<T>) -> Result<(), E> + Send + Sync>;
+/// What a worker runs on each batch, given the shared input; what it returns (`R`, a tally of
+/// the batch say) comes back beside the batch.
+pub type WorkFn<T, S, E, R = ()> = Arc<dyn Fn(&S, &mut Batch<T>) -> Result<R, E> + Send + Sync>;
 
 /// How the coordinator hands the shared input to each worker: a reference-count increment for
 /// `Arc`s, or a deep copy to reproduce a runtime that cannot share.
@@ -60,9 +61,11 @@ pub struct WorkReport {
 
 /// The batches of one phase, back in index order, with a report per batch.
 #[derive(Debug)]
-pub struct Gathered<T> {
+pub struct Gathered<T, R = ()> {
     pub batches: Vec<Batch<T>>,
     pub reports: Vec<WorkReport>,
+    /// What the work function returned for each batch, in the same order.
+    pub results: Vec<R>,
 }
 
 /// Why a phase did not complete. Always names the worker.
@@ -96,7 +99,7 @@ impl<E> Failure<E> {
 }
 
 /// A runtime that scatters batches to its workers and gathers them back.
-pub trait ForkJoin<T, S, E>: Send {
+pub trait ForkJoin<T, S, E, R = ()>: Send {
     fn workers(&self) -> usize;
 
     /// Sends every batch with its share of `shared`, waits for all of them, and returns them in
@@ -105,15 +108,15 @@ pub trait ForkJoin<T, S, E>: Send {
         &mut self,
         batches: Vec<Batch<T>>,
         shared: S,
-    ) -> Result<Gathered<T>, Failure<E>>;
+    ) -> Result<Gathered<T, R>, Failure<E>>;
 }
 
 /// One worker's answer for one batch.
-struct Done<T, E> {
+struct Done<T, E, R> {
     /// The message id (see [`message_id`]), for tracing.
     msg: u64,
     batch: Batch<T>,
-    outcome: Result<(), Outcome<E>>,
+    outcome: Result<R, Outcome<E>>,
     report: WorkReport,
     finished_at: Instant,
     /// When the coordinator had this answer: stamped by it as each one arrives, so a worker that
@@ -129,14 +132,14 @@ enum Outcome<E> {
 /// Runs the work function on one batch inside a worker: catches a panic, times the work, and
 /// drops the worker's share of the input *before* the reply is sent, so that by the time the
 /// coordinator has gathered every reply it holds the only reference again.
-fn execute<T, S, E>(
+fn execute<T, S, E, R>(
     worker: usize,
-    work: &WorkFn<T, S, E>,
+    work: &WorkFn<T, S, E, R>,
     mut batch: Batch<T>,
     shared: S,
     sent_at: Instant,
     msg: u64,
-) -> Done<T, E> {
+) -> Done<T, E, R> {
     let _span = tracing::info_span!("work", worker, batch = batch.index).entered();
     tracing::info!(msg, kind = "receive");
     let started = Instant::now();
@@ -163,7 +166,7 @@ fn execute<T, S, E>(
     }
 }
 
-impl<T, E> Done<T, E> {
+impl<T, E, R> Done<T, E, R> {
     /// Stamps the answer's arrival at the coordinator.
     fn received(mut self) -> Self {
         self.received_at = Instant::now();
@@ -178,17 +181,18 @@ fn message_id(phase: u64, batch: usize) -> u64 {
 }
 
 /// Puts the answers of one phase back in batch order, or returns the lowest batch's failure.
-fn gather<T, E>(mut answers: Vec<Done<T, E>>) -> Result<Gathered<T>, Failure<E>> {
+fn gather<T, E, R>(mut answers: Vec<Done<T, E, R>>) -> Result<Gathered<T, R>, Failure<E>> {
     answers.sort_by_key(|d| d.batch.index);
     for done in &answers {
         tracing::info!(msg = done.msg, kind = "gathered");
     }
     let mut batches = Vec::with_capacity(answers.len());
     let mut reports = Vec::with_capacity(answers.len());
+    let mut results = Vec::with_capacity(answers.len());
     for done in answers {
         let (worker, batch) = (done.report.worker, done.batch.index);
         match done.outcome {
-            Ok(()) => {}
+            Ok(result) => results.push(result),
             Err(Outcome::Failed(error)) => {
                 return Err(Failure::Failed {
                     worker,
@@ -210,7 +214,11 @@ fn gather<T, E>(mut answers: Vec<Done<T, E>>) -> Result<Gathered<T>, Failure<E>>
         });
         batches.push(done.batch);
     }
-    Ok(Gathered { batches, reports })
+    Ok(Gathered {
+        batches,
+        reports,
+        results,
+    })
 }
 
 #[cfg(test)]

@@ -14,7 +14,7 @@ use std::time::Instant;
 /// allocations are reused: a steady-state step allocates nothing per particle), moves them to the
 /// workers each phase, and copies what comes back into the buffer of the next snapshot.
 pub struct ActorBackend {
-    pool: Box<dyn ForkJoin<Particle, PhaseJob, ParticleFault>>,
+    pool: Box<dyn ForkJoin<Particle, PhaseJob, ParticleFault, Reduction>>,
     batches: Vec<Batch<Particle>>,
     count: usize,
     snapshot: SnapshotMode,
@@ -22,9 +22,10 @@ pub struct ActorBackend {
 
 impl ActorBackend {
     pub fn new(config: &BatchConfig) -> std::io::Result<Self> {
-        let work: WorkFn<Particle, PhaseJob, ParticleFault> =
+        // Each worker tallies its batch while it is in cache; the tallies come back beside it.
+        let work: WorkFn<Particle, PhaseJob, ParticleFault, Reduction> =
             Arc::new(|job: &PhaseJob, batch: &mut Batch<Particle>| {
-                job.compute(&mut batch.items, batch.first)
+                job.run(&mut batch.items, batch.first)
             });
         let share: ShareFn<PhaseJob> = match config.snapshot {
             SnapshotMode::Arc => Arc::new(PhaseJob::clone),
@@ -34,16 +35,17 @@ impl ActorBackend {
             }),
         };
         let workers = config.workers;
-        let pool: Box<dyn ForkJoin<Particle, PhaseJob, ParticleFault>> = match config.kind {
-            BackendKind::Channels => Box::new(ChannelPool::new(workers, work, share)?),
-            BackendKind::ActixSync => Box::new(ActixPool::with_placement(
-                workers,
-                work,
-                share,
-                Placement::SyncArbiter,
-            )?),
-            _ => Box::new(ActixPool::new(workers, work, share)?),
-        };
+        let pool: Box<dyn ForkJoin<Particle, PhaseJob, ParticleFault, Reduction>> =
+            match config.kind {
+                BackendKind::Channels => Box::new(ChannelPool::new(workers, work, share)?),
+                BackendKind::ActixSync => Box::new(ActixPool::with_placement(
+                    workers,
+                    work,
+                    share,
+                    Placement::SyncArbiter,
+                )?),
+                _ => Box::new(ActixPool::new(workers, work, share)?),
+            };
         Ok(Self {
             pool,
             batches: Vec::new(),
@@ -78,16 +80,16 @@ impl Backend for ActorBackend {
         out: &mut Vec<Particle>,
     ) -> Result<(PhaseTiming, Reduction), BackendError> {
         let n = job.snapshot.particles.len();
-        let (reduce, world) = (job.reduce, Arc::clone(&job.world));
         let batches = self.take_batches(n);
         let gathered = self.pool.scatter_gather(batches, job)?;
         let start = Instant::now();
         out.resize(n, Particle::default());
-        // Tallied as each batch is copied in: a worker's reply carries only its batch.
-        let mut reduction = Reduction::default();
         for batch in &gathered.batches {
-            reduce.add(&batch.items, &world, &mut reduction);
             out[batch.first..batch.first + batch.items.len()].copy_from_slice(&batch.items);
+        }
+        let mut reduction = Reduction::default();
+        for part in &gathered.results {
+            reduction.merge(part);
         }
         let gather = start.elapsed();
         // Out: the batch, the shared handle (and in copy mode the snapshot); back: the batch.

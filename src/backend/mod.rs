@@ -239,8 +239,7 @@ impl PhaseJob {
         Ok(reduction)
     }
 
-    /// Runs the phase on `out` only.
-    pub fn compute(&self, out: &mut [Particle], first: usize) -> Result<(), ParticleFault> {
+    fn compute(&self, out: &mut [Particle], first: usize) -> Result<(), ParticleFault> {
         let step = self.ctx.step;
         let _span = match self.phase {
             Phase::DensityPressure => tracing::info_span!("density+pressure", step, first),

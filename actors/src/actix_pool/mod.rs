@@ -21,32 +21,36 @@ use std::time::Instant;
 #[cfg(test)]
 mod test;
 
-struct Worker<T, S, E> {
+struct Worker<T, S, E, R> {
     index: usize,
-    work: WorkFn<T, S, E>,
+    work: WorkFn<T, S, E, R>,
 }
 
-impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Actor for Worker<T, S, E> {
+impl<T: Send + 'static, S: Send + 'static, E: Send + 'static, R: Send + 'static> Actor
+    for Worker<T, S, E, R>
+{
     type Context = Context<Self>;
 }
 
-struct Work<T, S, E> {
+struct Work<T, S, E, R> {
     batch: Batch<T>,
     shared: S,
     sent_at: Instant,
     msg: u64,
-    answer: PhantomData<fn() -> E>,
+    answer: PhantomData<fn() -> (E, R)>,
 }
 
-impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Message for Work<T, S, E> {
-    type Result = Done<T, E>;
+impl<T: Send + 'static, S: Send + 'static, E: Send + 'static, R: Send + 'static> Message
+    for Work<T, S, E, R>
+{
+    type Result = Done<T, E, R>;
 }
 
-impl<T, S, E> Work<T, S, E> {
+impl<T, S, E, R> Work<T, S, E, R> {
     /// Runs this message's batch as worker `index`: what both kinds of worker actor do.
-    fn run(self, index: usize, work: &WorkFn<T, S, E>) -> MessageResult<Self>
+    fn run(self, index: usize, work: &WorkFn<T, S, E, R>) -> MessageResult<Self>
     where
-        Self: Message<Result = Done<T, E>>,
+        Self: Message<Result = Done<T, E, R>>,
     {
         MessageResult(execute(
             index,
@@ -59,42 +63,44 @@ impl<T, S, E> Work<T, S, E> {
     }
 }
 
-impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Handler<Work<T, S, E>>
-    for Worker<T, S, E>
+impl<T: Send + 'static, S: Send + 'static, E: Send + 'static, R: Send + 'static>
+    Handler<Work<T, S, E, R>> for Worker<T, S, E, R>
 {
-    type Result = MessageResult<Work<T, S, E>>;
+    type Result = MessageResult<Work<T, S, E, R>>;
 
-    fn handle(&mut self, msg: Work<T, S, E>, _: &mut Self::Context) -> Self::Result {
+    fn handle(&mut self, msg: Work<T, S, E, R>, _: &mut Self::Context) -> Self::Result {
         msg.run(self.index, &self.work)
     }
 }
 
 /// A worker on a `SyncArbiter` thread; its index is the order in which its thread started.
-struct SyncWorker<T, S, E> {
+struct SyncWorker<T, S, E, R> {
     index: usize,
-    work: WorkFn<T, S, E>,
+    work: WorkFn<T, S, E, R>,
     /// Held while the thread runs (see [`ActixPool::drop`]).
     _alive: std::sync::Arc<()>,
 }
 
-impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Actor for SyncWorker<T, S, E> {
+impl<T: Send + 'static, S: Send + 'static, E: Send + 'static, R: Send + 'static> Actor
+    for SyncWorker<T, S, E, R>
+{
     type Context = SyncContext<Self>;
 }
 
-impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Handler<Work<T, S, E>>
-    for SyncWorker<T, S, E>
+impl<T: Send + 'static, S: Send + 'static, E: Send + 'static, R: Send + 'static>
+    Handler<Work<T, S, E, R>> for SyncWorker<T, S, E, R>
 {
-    type Result = MessageResult<Work<T, S, E>>;
+    type Result = MessageResult<Work<T, S, E, R>>;
 
-    fn handle(&mut self, msg: Work<T, S, E>, _: &mut Self::Context) -> Self::Result {
+    fn handle(&mut self, msg: Work<T, S, E, R>, _: &mut Self::Context) -> Self::Result {
         msg.run(self.index, &self.work)
     }
 }
 
 /// Where the coordinator's messages go.
-enum Workers<T: Send + 'static, S: Send + 'static, E: Send + 'static> {
-    Arbiters(Vec<Addr<Worker<T, S, E>>>),
-    Sync(Addr<SyncWorker<T, S, E>>),
+enum Workers<T: Send + 'static, S: Send + 'static, E: Send + 'static, R: Send + 'static> {
+    Arbiters(Vec<Addr<Worker<T, S, E, R>>>),
+    Sync(Addr<SyncWorker<T, S, E, R>>),
 }
 
 /// How the actix pool gives its workers threads.
@@ -106,11 +112,13 @@ pub enum Placement {
     SyncArbiter,
 }
 
-type Reply<T, E> =
-    std::pin::Pin<Box<dyn std::future::Future<Output = Result<Done<T, E>, MailboxError>>>>;
+type Reply<T, E, R> =
+    std::pin::Pin<Box<dyn std::future::Future<Output = Result<Done<T, E, R>, MailboxError>>>>;
 
-impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Workers<T, S, E> {
-    fn send(&self, worker: usize, work: Work<T, S, E>) -> Reply<T, E> {
+impl<T: Send + 'static, S: Send + 'static, E: Send + 'static, R: Send + 'static>
+    Workers<T, S, E, R>
+{
+    fn send(&self, worker: usize, work: Work<T, S, E, R>) -> Reply<T, E, R> {
         match self {
             Workers::Arbiters(addrs) => Box::pin(addrs[worker].send(work)),
             Workers::Sync(addr) => Box::pin(addr.send(work)),
@@ -118,34 +126,38 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Workers<T, S, E> {
     }
 }
 
-struct Coordinator<T: Send + 'static, S: Send + 'static, E: Send + 'static> {
-    workers: Workers<T, S, E>,
+struct Coordinator<T: Send + 'static, S: Send + 'static, E: Send + 'static, R: Send + 'static> {
+    workers: Workers<T, S, E, R>,
     count: usize,
     share: ShareFn<S>,
     /// Phases run so far, for message ids.
     phases: u64,
 }
 
-impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Actor for Coordinator<T, S, E> {
+impl<T: Send + 'static, S: Send + 'static, E: Send + 'static, R: Send + 'static> Actor
+    for Coordinator<T, S, E, R>
+{
     type Context = Context<Self>;
 }
 
-struct Scatter<T, S, E> {
+struct Scatter<T, S, E, R> {
     batches: Vec<Batch<T>>,
     shared: S,
-    answer: PhantomData<fn() -> E>,
+    answer: PhantomData<fn() -> (E, R)>,
 }
 
-impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Message for Scatter<T, S, E> {
-    type Result = Result<Gathered<T>, Failure<E>>;
-}
-
-impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Handler<Scatter<T, S, E>>
-    for Coordinator<T, S, E>
+impl<T: Send + 'static, S: Send + 'static, E: Send + 'static, R: Send + 'static> Message
+    for Scatter<T, S, E, R>
 {
-    type Result = ResponseFuture<Result<Gathered<T>, Failure<E>>>;
+    type Result = Result<Gathered<T, R>, Failure<E>>;
+}
 
-    fn handle(&mut self, msg: Scatter<T, S, E>, _: &mut Self::Context) -> Self::Result {
+impl<T: Send + 'static, S: Send + 'static, E: Send + 'static, R: Send + 'static>
+    Handler<Scatter<T, S, E, R>> for Coordinator<T, S, E, R>
+{
+    type Result = ResponseFuture<Result<Gathered<T, R>, Failure<E>>>;
+
+    fn handle(&mut self, msg: Scatter<T, S, E, R>, _: &mut Self::Context) -> Self::Result {
         let k = self.count;
         self.phases += 1;
         let mut requests = Vec::with_capacity(msg.batches.len());
@@ -183,8 +195,13 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Handler<Scatter<T,
     }
 }
 
-pub struct ActixPool<T: Send + 'static, S: Send + 'static, E: Send + 'static> {
-    coordinator: Addr<Coordinator<T, S, E>>,
+pub struct ActixPool<
+    T: Send + 'static,
+    S: Send + 'static,
+    E: Send + 'static,
+    R: Send + 'static = (),
+> {
+    coordinator: Addr<Coordinator<T, S, E, R>>,
     system: System,
     thread: Option<JoinHandle<()>>,
     workers: usize,
@@ -193,16 +210,22 @@ pub struct ActixPool<T: Send + 'static, S: Send + 'static, E: Send + 'static> {
     sync_threads: Option<std::sync::Arc<()>>,
 }
 
-impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> ActixPool<T, S, E> {
+impl<T: Send + 'static, S: Send + 'static, E: Send + 'static, R: Send + 'static>
+    ActixPool<T, S, E, R>
+{
     /// Starts an actix system on its own thread with `workers` arbiters (at least one).
-    pub fn new(workers: usize, work: WorkFn<T, S, E>, share: ShareFn<S>) -> std::io::Result<Self> {
+    pub fn new(
+        workers: usize,
+        work: WorkFn<T, S, E, R>,
+        share: ShareFn<S>,
+    ) -> std::io::Result<Self> {
         Self::with_placement(workers, work, share, Placement::Arbiters)
     }
 
     /// Starts an actix system with `workers` worker threads placed as `placement` says.
     pub fn with_placement(
         workers: usize,
-        work: WorkFn<T, S, E>,
+        work: WorkFn<T, S, E, R>,
         share: ShareFn<S>,
         placement: Placement,
     ) -> std::io::Result<Self> {
@@ -256,8 +279,8 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> ActixPool<T, S, E>
     }
 }
 
-impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> ForkJoin<T, S, E>
-    for ActixPool<T, S, E>
+impl<T: Send + 'static, S: Send + 'static, E: Send + 'static, R: Send + 'static>
+    ForkJoin<T, S, E, R> for ActixPool<T, S, E, R>
 {
     fn workers(&self) -> usize {
         self.workers
@@ -267,7 +290,7 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> ForkJoin<T, S, E>
         &mut self,
         batches: Vec<Batch<T>>,
         shared: S,
-    ) -> Result<Gathered<T>, Failure<E>> {
+    ) -> Result<Gathered<T, R>, Failure<E>> {
         let scatter = Scatter {
             batches,
             shared,
@@ -280,7 +303,9 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> ForkJoin<T, S, E>
     }
 }
 
-impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> Drop for ActixPool<T, S, E> {
+impl<T: Send + 'static, S: Send + 'static, E: Send + 'static, R: Send + 'static> Drop
+    for ActixPool<T, S, E, R>
+{
     /// Stops the system, then every arbiter, and joins all their threads. (A `SyncArbiter`'s
     /// threads end when the system stops and their mailbox closes.)
     fn drop(&mut self) {

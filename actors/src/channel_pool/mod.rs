@@ -19,9 +19,9 @@ struct Work<T, S> {
     msg: u64,
 }
 
-pub struct ChannelPool<T, S, E> {
+pub struct ChannelPool<T, S, E, R = ()> {
     mailboxes: Vec<Sender<Work<T, S>>>,
-    replies: Receiver<Done<T, E>>,
+    replies: Receiver<Done<T, E, R>>,
     threads: Vec<JoinHandle<()>>,
     share: ShareFn<S>,
     /// Phases run so far, for message ids.
@@ -31,9 +31,15 @@ pub struct ChannelPool<T, S, E> {
 /// How often the coordinator, while waiting, checks that the workers it waits on are alive.
 const LIVENESS_CHECK: Duration = Duration::from_millis(200);
 
-impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> ChannelPool<T, S, E> {
+impl<T: Send + 'static, S: Send + 'static, E: Send + 'static, R: Send + 'static>
+    ChannelPool<T, S, E, R>
+{
     /// Starts `workers` threads (at least one).
-    pub fn new(workers: usize, work: WorkFn<T, S, E>, share: ShareFn<S>) -> std::io::Result<Self> {
+    pub fn new(
+        workers: usize,
+        work: WorkFn<T, S, E, R>,
+        share: ShareFn<S>,
+    ) -> std::io::Result<Self> {
         let (reply_tx, replies) = unbounded();
         let mut mailboxes = Vec::new();
         let mut threads = Vec::new();
@@ -65,8 +71,8 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> ChannelPool<T, S, 
     }
 }
 
-impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> ForkJoin<T, S, E>
-    for ChannelPool<T, S, E>
+impl<T: Send + 'static, S: Send + 'static, E: Send + 'static, R: Send + 'static>
+    ForkJoin<T, S, E, R> for ChannelPool<T, S, E, R>
 {
     fn workers(&self) -> usize {
         self.mailboxes.len()
@@ -76,7 +82,7 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> ForkJoin<T, S, E>
         &mut self,
         batches: Vec<Batch<T>>,
         shared: S,
-    ) -> Result<Gathered<T>, Failure<E>> {
+    ) -> Result<Gathered<T, R>, Failure<E>> {
         let k = self.mailboxes.len();
         let expected = batches.len();
         let mut outstanding = vec![0usize; k];
@@ -131,7 +137,7 @@ impl<T: Send + 'static, S: Send + 'static, E: Send + 'static> ForkJoin<T, S, E>
     }
 }
 
-impl<T, S, E> Drop for ChannelPool<T, S, E> {
+impl<T, S, E, R> Drop for ChannelPool<T, S, E, R> {
     /// Closes every mailbox, which ends the workers' loops, and joins every thread.
     fn drop(&mut self) {
         self.mailboxes.clear();
