@@ -12,6 +12,8 @@ use std::time::{Duration, Instant};
 /// One timed measurement of one configuration.
 #[derive(Clone, Debug)]
 pub struct Measurement {
+    /// What ran: threads, batches or domains.
+    pub layout: crate::backend::Layout,
     pub steps: u64,
     pub steps_per_s: f64,
     /// Counters of the timed steps only (the warm-up is excluded).
@@ -78,6 +80,7 @@ pub fn measure(
     let peak_rss_bytes = peak_rss_bytes();
     drop(sim);
     Ok(Measurement {
+        layout: config.layout(setup.world.boundary.grid.all_columns()),
         steps,
         steps_per_s: steps as f64 / seconds.max(1e-12),
         counters,
@@ -198,8 +201,9 @@ impl Row {
         CsvRecord {
             backend: self.config.kind.name(),
             snapshot: self.config.snapshot.name(),
-            workers: self.config.workers(),
-            batches: self.config.pieces(),
+            workers: self.median.layout.threads,
+            batches: self.median.layout.batches,
+            domains: self.median.layout.domains,
             particles: self.particles,
             steps: self.steps,
             steps_per_s_median: median,
@@ -235,8 +239,10 @@ impl Row {
 pub struct CsvRecord {
     pub backend: &'static str,
     pub snapshot: &'static str,
+    /// Threads that computed (on the domain backends no more than the domains).
     pub workers: usize,
-    pub batches: usize,
+    pub batches: Option<usize>,
+    pub domains: Option<usize>,
     pub particles: usize,
     pub steps: u64,
     pub steps_per_s_median: f64,

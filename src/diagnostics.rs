@@ -47,6 +47,7 @@ impl ExactSum {
     const SCALE: f64 = (1u128 << 80) as f64;
     const TWO_64: f64 = 18446744073709551616.0;
     const INV_2_64: f64 = 1.0 / 18446744073709551616.0;
+    const TWO_127: f64 = 170141183460469231731687303715884105728.0;
 
     pub fn add(&mut self, term: f64) {
         // `(term * SCALE) as i128` (rounding toward zero), in two 64-bit halves of the
@@ -54,9 +55,14 @@ impl ExactSum {
         // exact: `high` is the scaled magnitude's bits above 2⁶⁴, `low` the rest. `as`
         // saturates (and takes NaN to 0): a diverged run is reported by its step, not here.
         let magnitude = (term * Self::SCALE).abs();
-        let high = (magnitude * Self::INV_2_64).floor();
-        let low = magnitude - high * Self::TWO_64;
-        let fixed = ((high as u64 as i128) << 64) + low as u64 as i128;
+        let fixed = if magnitude >= Self::TWO_127 {
+            // Past the range (|term| ≥ 2⁴⁷ ≈ 1.4·10¹⁴): saturated, not wrapped.
+            i128::MAX
+        } else {
+            let high = (magnitude * Self::INV_2_64).floor();
+            let low = magnitude - high * Self::TWO_64;
+            ((high as u64 as i128) << 64) + low as u64 as i128
+        };
         let signed = if term < 0.0 { -fixed } else { fixed };
         self.0 = self.0.saturating_add(signed);
     }
@@ -184,6 +190,15 @@ mod test {
             assert_eq!(one.0, (term * ExactSum::SCALE) as i128, "{term}");
         }
         assert_eq!(forward, halves);
+        // Past the range a term saturates (it used to wrap to the other sign).
+        for huge in [2.0e14, 1.0e30, f64::INFINITY] {
+            let (mut up, mut down) = (ExactSum::default(), ExactSum::default());
+            up.add(huge);
+            down.add(-huge);
+            assert_eq!((up.0, down.0), (i128::MAX, -i128::MAX), "{huge}");
+            up.add(huge);
+            assert_eq!(up.0, i128::MAX, "{huge}, twice");
+        }
         // And it is the sum: within rounding of the floating-point one.
         let float: f64 = terms.iter().sum();
         assert!((forward.value() - float).abs() <= 1e-12 * float.abs().max(1.0));

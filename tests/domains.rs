@@ -65,14 +65,23 @@ fn a_domain_per_column_and_empty_domains_still_agree() {
         narrow.step().unwrap();
     }
     assert!(narrow.particles_by_id().unwrap() == reference.particles_by_id().unwrap());
-    // One more domain than columns is refused by name.
+    // One more domain than columns, asked for, is refused by name.
     let too_many = Simulation::new(
         &setup,
-        &domains(BackendKind::ChannelsDomains, columns + 1),
+        &domains_on(BackendKind::ChannelsDomains, 2, columns + 1),
         None,
     );
     let e = too_many.err().expect("refused").to_string();
     assert!(e.contains(&format!("at most {columns} domains")), "{e}");
+    // More workers than columns, with the domains left to their default, run a domain a column
+    // (a small tank on a many-core machine is not refused).
+    let many_cores = Simulation::new(
+        &setup,
+        &domains(BackendKind::ChannelsDomains, columns + 3),
+        None,
+    )
+    .unwrap();
+    assert_eq!(many_cores.domains().unwrap().partition().domains(), columns);
 }
 
 #[test]
@@ -497,4 +506,39 @@ fn a_gather_that_fails_fails_the_run_and_leaves_the_checkpoints_before_it() {
     let info: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
     assert_eq!(info["status"], "failed");
+}
+
+#[test]
+fn run_json_and_the_summary_say_how_many_threads_and_domains_ran() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("o");
+    let o = common::sph2d(&[
+        "run",
+        "--backend",
+        "channels-domains",
+        "--workers",
+        "3",
+        "--domains",
+        "2",
+        "--particles",
+        "300",
+        "--steps",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("channels-domains (2 workers, 2 domains)"),
+        "{stdout}"
+    );
+    let info: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(
+        info["workers"], 2,
+        "3 asked, but no more threads than domains start"
+    );
+    assert_eq!(info["domains"], 2);
+    assert!(info["batches"].is_null(), "{}", info["batches"]);
 }

@@ -123,7 +123,26 @@ pub struct BatchConfig {
 pub struct DomainConfig {
     pub kind: BackendKind,
     pub workers: usize,
-    pub domains: usize,
+    /// As asked; `None` is one per worker, as many as the grid has columns for.
+    pub domains: Option<usize>,
+}
+
+impl DomainConfig {
+    /// The domains for a grid of `columns` columns: as asked (more than the columns is refused
+    /// by name when the slabs are cut), or one per worker up to one per column.
+    pub fn domains_for(&self, columns: usize) -> usize {
+        self.domains
+            .unwrap_or_else(|| self.workers.min(columns))
+            .max(1)
+    }
+}
+
+/// How a backend's work is laid out on a given grid ([`BackendConfig::layout`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Layout {
+    pub threads: usize,
+    pub batches: Option<usize>,
+    pub domains: Option<usize>,
 }
 
 /// Which engine a backend runs on, with its settings.
@@ -141,12 +160,12 @@ impl BackendConfig {
             BackendKind::Mpi => EngineConfig::Domains(DomainConfig {
                 kind: self.kind,
                 workers,
-                domains: workers,
+                domains: Some(workers),
             }),
             k if k.is_domains() => EngineConfig::Domains(DomainConfig {
                 kind: k,
                 workers,
-                domains: self.domains.unwrap_or(workers).max(1),
+                domains: self.domains,
             }),
             kind => EngineConfig::Batches(BatchConfig {
                 kind,
@@ -160,11 +179,23 @@ impl BackendConfig {
         }
     }
 
-    /// The pieces a step is cut into: batches per phase, or the domains.
-    pub fn pieces(&self) -> usize {
+    /// What runs on a grid of `columns` columns: the threads that compute (the domain backends
+    /// start no more than they have domains), and the batches or the domains.
+    pub fn layout(&self, columns: usize) -> Layout {
         match self.engine() {
-            EngineConfig::Batches(b) => b.batches,
-            EngineConfig::Domains(d) => d.domains,
+            EngineConfig::Batches(b) => Layout {
+                threads: b.workers,
+                batches: Some(b.batches),
+                domains: None,
+            },
+            EngineConfig::Domains(d) => {
+                let domains = d.domains_for(columns);
+                Layout {
+                    threads: d.workers.min(domains),
+                    batches: None,
+                    domains: Some(domains),
+                }
+            }
         }
     }
 

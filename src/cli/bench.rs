@@ -181,7 +181,7 @@ fn table(rows: &[Row]) -> String {
         "backend",
         "snap",
         "workers",
-        "batches",
+        "pieces",
         "particles",
         "steps/s",
         "(min – max)",
@@ -201,8 +201,11 @@ fn table(rows: &[Row]) -> String {
             "{:<16} {:<5} {:>7} {:>7} {:>9} {:>11.1} {:>19} {:>14.3e} {:>8} {:>9} {:>11.1}",
             r.config.kind.name(),
             r.config.snapshot.name(),
-            r.config.workers(),
-            r.config.pieces(),
+            r.median.layout.threads,
+            r.median.layout.batches.map_or_else(
+                || format!("{}d", r.median.layout.domains.unwrap_or(1)),
+                |b| b.to_string()
+            ),
             r.particles,
             median,
             format!("({min:.1} – {max:.1})"),

@@ -374,18 +374,23 @@ fn progress_bar(quiet: bool) -> ProgressBar {
 
 fn print_summary(runner: &Runner, s: &RunSummary) {
     let (b, sim) = (&runner.backend, &runner.sim);
-    let pieces = if b.kind == BackendKind::Mpi {
-        format!("{} ranks, a domain each", b.pieces())
-    } else if b.kind.is_domains() {
-        format!("{} domains", b.pieces())
-    } else {
-        format!("{} batches, {:?} snapshot", b.pieces(), b.snapshot)
+    let layout = b.layout(sim.world().boundary.grid.all_columns());
+    let count =
+        |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
+    let pieces = match (b.kind, layout.domains, layout.batches) {
+        (BackendKind::Mpi, Some(d), _) => format!("{}, a domain each", count(d, "rank", "ranks")),
+        (_, Some(d), _) => count(d, "domain", "domains"),
+        (_, _, batches) => format!(
+            "{}, {:?} snapshot",
+            count(batches.unwrap_or(1), "batch", "batches"),
+            b.snapshot
+        ),
     };
     println!(
-        "{} on {} ({} workers, {pieces}): {} fluid + {} boundary particles",
+        "{} on {} ({}, {pieces}): {} fluid + {} boundary particles",
         runner.spec.scenario.name(),
         b.kind.name(),
-        b.workers(),
+        count(layout.threads, "worker", "workers"),
         sim.fluid_particles(),
         sim.world().boundary.positions_m.len()
     );

@@ -63,10 +63,10 @@ pub struct Domains {
 }
 
 impl Domains {
-    /// Cuts `particles` into `config.domains` domains over the grid's columns and starts them on
-    /// `config.workers` threads, each running `program`. The particles are handed over: each
-    /// domain's share is copied out at its exact size, and the whole set is dropped before the
-    /// domains sort theirs.
+    /// Cuts `particles` into [`DomainConfig::domains_for`] domains over the grid's columns and
+    /// starts them on `config.workers` threads, each running `program`. The particles are
+    /// handed over: each domain's share is copied out at its exact size, and the whole set is
+    /// dropped before the domains sort theirs.
     pub fn start(
         particles: Vec<Particle>,
         world: Arc<World>,
@@ -75,7 +75,8 @@ impl Domains {
     ) -> Result<Self, DomainsError> {
         let grid = &world.boundary.grid;
         let per_column = per_column(grid, &particles);
-        let partition = Arc::new(Partition::balanced(&per_column, config.domains)?);
+        let domains = config.domains_for(per_column.len());
+        let partition = Arc::new(Partition::balanced(&per_column, domains)?);
         let mut local: Vec<Vec<Particle>> = (0..partition.domains())
             .map(|d| {
                 let r = partition.range(d);

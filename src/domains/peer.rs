@@ -100,9 +100,10 @@ pub struct Domain {
     published: u32,
     /// The last publish, whose halo values the next pass needs from the neighbours first.
     awaiting: Option<(u32, Fields)>,
-    /// During a redraw: the new slabs once this domain has sent its particles, and what the
-    /// others sent (received in any order, before or after this domain began).
-    redrawing: Option<(Arc<Partition>, Vec<Particle>)>,
+    /// During a redraw: the new slabs, once this domain has sent its particles.
+    redrawing: Option<Arc<Partition>>,
+    /// What it holds on the new slabs: its own, and what the others sent (in any order, before
+    /// or after this domain began), counted in `redistributions`.
     redistributed: Vec<Particle>,
     redistributions: usize,
     counters: WorkerCounters,
@@ -628,12 +629,12 @@ impl Domain {
             }
         }
         self.redistributed.extend(mine);
-        self.redrawing = Some((partition, Vec::new()));
+        self.redrawing = Some(partition);
     }
 
     /// Takes the new slabs once every other domain has sent its part.
     fn finish_redraw(&mut self, out: &mut Outbox<ToDomain, Report>) -> bool {
-        let Some((partition, _)) = &self.redrawing else {
+        let Some(partition) = &self.redrawing else {
             return false;
         };
         if self.redistributions + 1 < partition.domains() {
@@ -668,7 +669,7 @@ impl Domain {
                 .join(" and ")
         };
         let step = self.step;
-        if let Some((partition, _)) = &self.redrawing {
+        if let Some(partition) = &self.redrawing {
             return format!(
                 "redrawing its slab, {} of {} domains' particles in",
                 self.redistributions + 1,

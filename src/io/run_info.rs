@@ -31,8 +31,13 @@ pub struct RunInfo {
     pub fluid_particles: usize,
     pub boundary_particles: usize,
     pub backend: String,
+    /// Threads that computed (on the domain backends no more than the domains).
     pub workers: usize,
-    pub batches: usize,
+    /// Batches per phase of a batch backend.
+    pub batches: Option<usize>,
+    /// Domains of a domain backend.
+    #[serde(default)]
+    pub domains: Option<usize>,
     pub snapshot: SnapshotMode,
     pub fixed_dt_s: Option<f32>,
     /// What the run was estimated to allocate (`scenario::memory`), checked before it started.
@@ -88,6 +93,7 @@ impl RunInfo {
         fixed_dt_s: Option<f32>,
     ) -> Self {
         let w = &setup.world;
+        let layout = backend.layout(w.boundary.grid.all_columns());
         Self {
             run_id,
             scenario: setup.kind.name().into(),
@@ -106,8 +112,9 @@ impl RunInfo {
             fluid_particles: setup.fluid_particles(),
             boundary_particles: w.boundary.positions_m.len(),
             backend: backend.kind.name().into(),
-            workers: backend.workers(),
-            batches: backend.pieces(),
+            workers: layout.threads,
+            batches: layout.batches,
+            domains: layout.domains,
             snapshot: backend.snapshot,
             fixed_dt_s,
             memory_estimate_bytes: setup.memory.bytes(backend.memory_cost()) as u64,
