@@ -148,7 +148,7 @@ pub struct BackendArgs {
 
     /// Domain actors for the domain backends, each a slab of grid columns, spread over the
     /// --workers threads: from one per worker up to one per column of cells [default: one per
-    /// worker].
+    /// worker, at most one per column].
     #[arg(long)]
     pub domains: Option<usize>,
 

@@ -499,7 +499,7 @@ kind = "channels-domains"  # seq | rayon | actix | actix-sync | channels | chann
 workers = 2                # in [1, 1024]
 # batches = 2              # batches per phase, in [1, 65536]; default: one per worker
 snapshot = "arc"           # arc | copy
-# domains = 2              # domain actors of the domain backends; default: one per worker
+# domains = 2              # domain actors of the domain backends; default: one per worker, at most one per column
 # stall_after_s = 30       # the domain backends fail a run whose domain is silent this long, > 0
 
 [output]
