@@ -222,3 +222,51 @@ fn a_deadline_for_silent_domains_must_be_positive_and_finite() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
 }
+
+#[test]
+fn an_option_that_does_nothing_for_the_chosen_backend_is_refused() {
+    refused(
+        &[
+            "run",
+            "--backend",
+            "channels-domains",
+            "--batches",
+            "3",
+            "--steps",
+            "1",
+            "-q",
+        ],
+        "--batches applies to the batch backends",
+    );
+    refused(
+        &[
+            "run",
+            "--backend",
+            "actix-domains",
+            "--snapshot",
+            "copy",
+            "--steps",
+            "1",
+            "-q",
+        ],
+        "--snapshot copy applies to the batch backends",
+    );
+    refused(
+        &[
+            "run",
+            "--backend",
+            "rayon",
+            "--domains",
+            "2",
+            "--steps",
+            "1",
+            "-q",
+        ],
+        "--domains applies to the domain backends",
+    );
+    // The default backend is a domain backend: --batches alone is refused too.
+    refused(
+        &["run", "--batches", "2", "--steps", "1", "-q"],
+        "not to channels-domains",
+    );
+}

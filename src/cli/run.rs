@@ -79,6 +79,33 @@ fn backend(args: &BackendArgs, file: &Settings) -> Result<BackendConfig, CliErro
         .backend
         .or(file.backend)
         .unwrap_or(BackendKind::DEFAULT);
+    let snapshot = args.snapshot.or(file.snapshot).unwrap_or(SnapshotMode::Arc);
+    // An option that would change nothing for the chosen backend is refused, not ignored.
+    let inert = if kind.is_domains() {
+        (args.batches.is_some().then_some("--batches"))
+            .or((args.snapshot == Some(SnapshotMode::Copy)).then_some("--snapshot copy"))
+            .map(|option| {
+                format!(
+                    "{option} applies to the batch backends (seq, rayon, actix, actix-sync, channels), not to {}, whose domains own their particles; use --domains to cut its work",
+                    kind.name()
+                )
+            })
+    } else {
+        args.domains.is_some().then(|| {
+            format!(
+                "--domains applies to the domain backends (channels-domains, actix-domains, mpi), not to {}{}",
+                kind.name(),
+                if kind == BackendKind::Seq {
+                    ""
+                } else {
+                    "; use --batches to cut its phases"
+                }
+            )
+        })
+    };
+    if let Some(message) = inert {
+        return Err(CliError::Invalid(message));
+    }
     let ranks = crate::backend::mpi_ranks();
     if let Some(d) = domains.filter(|&d| kind == BackendKind::Mpi && d != ranks) {
         return Err(CliError::Invalid(format!(
@@ -89,7 +116,7 @@ fn backend(args: &BackendArgs, file: &Settings) -> Result<BackendConfig, CliErro
         kind,
         workers,
         batches,
-        snapshot: args.snapshot.or(file.snapshot).unwrap_or(SnapshotMode::Arc),
+        snapshot,
         domains,
     })
 }
