@@ -238,3 +238,36 @@ fn readme_states_the_bench_defaults() {
         "README says {stated}; --help says:\n{help}"
     );
 }
+
+#[test]
+fn a_closed_stdout_is_no_panic() {
+    // `sph2d run ... | true`: the reader is gone before the summary is written.
+    for args in [
+        &["run", "--particles", "200", "--steps", "20"][..],
+        &[
+            "bench",
+            "--backends",
+            "seq",
+            "--particles",
+            "200",
+            "--steps",
+            "3",
+            "--warmup",
+            "1",
+            "--repeat",
+            "1",
+        ][..],
+    ] {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_sph2d"))
+            .args(args)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let o = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{args:?}: {:?} {stderr}", o.status);
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+}

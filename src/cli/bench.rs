@@ -151,8 +151,8 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         })
         .collect();
     if !args.quiet {
-        print!("{}", table(&rows));
-        print!("{}", breakdown(&rows));
+        say!("{}", table(&rows));
+        say!("{}", breakdown(&rows));
     }
     if let Some(path) = &args.csv {
         bench::write_csv(path, &rows).map_err(|source| RunError::Write {

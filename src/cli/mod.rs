@@ -1,5 +1,22 @@
 //! The `sph2d` command: parses, checks, reports. The library does the work.
 
+/// `print!` to stdout that ignores a closed stdout (`sph2d bench | head -1`): what was to be
+/// read is not there to read, and the command's work and exit status stand.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+
+/// `println!` that ignores a closed stdout, as [`say!`].
+macro_rules! sayln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+
 mod args;
 mod bench;
 mod run;
@@ -106,7 +123,7 @@ fn command_line() -> ExitCode {
             Ok(())
         }
         Command::Config(args) => {
-            print!("{}", crate::config::template(args.scenario));
+            say!("{}", crate::config::template(args.scenario));
             Ok(())
         }
         Command::PlotFront(args) => plot_front(&args),

@@ -413,7 +413,7 @@ fn print_summary(runner: &Runner, s: &RunSummary) {
             b.snapshot
         ),
     };
-    println!(
+    sayln!(
         "{} on {} ({}, {pieces}): {} fluid + {} boundary particles",
         runner.spec.scenario.name(),
         b.kind.name(),
@@ -421,11 +421,15 @@ fn print_summary(runner: &Runner, s: &RunSummary) {
         sim.fluid_particles(),
         sim.world().boundary.positions_m.len()
     );
-    println!(
+    sayln!(
         "{} steps to t = {:.4} s in {:.2} s wall: {:.1} steps/s, {:.3e} particle-steps/s",
-        s.steps, s.simulated_time_s, s.wall_time_s, s.steps_per_s, s.particle_steps_per_s
+        s.steps,
+        s.simulated_time_s,
+        s.wall_time_s,
+        s.steps_per_s,
+        s.particle_steps_per_s
     );
-    println!(
+    sayln!(
         "largest density error {:.2}%, particles outside the tank: {}",
         100.0 * s.max_density_error,
         s.outside_particles
@@ -433,7 +437,7 @@ fn print_summary(runner: &Runner, s: &RunSummary) {
     let c = sim.counters();
     let per_step = |d: std::time::Duration| d.as_secs_f64() * 1e6 / c.steps.max(1) as f64;
     if b.kind.is_domains() {
-        println!(
+        sayln!(
             "per step: coordinator {:.1} µs; the domains' step {:.1} µs ({:.1} µs computing on the critical path, {:.1} µs overhead)",
             per_step(c.coordinator),
             per_step(c.domain_steps.wall),
@@ -441,7 +445,7 @@ fn print_summary(runner: &Runner, s: &RunSummary) {
             per_step(c.domain_steps.overhead()),
         );
         if let Some(domains) = runner.sim.domains() {
-            println!("slabs redrawn {} times for balance", domains.rebalances);
+            sayln!("slabs redrawn {} times for balance", domains.rebalances);
         }
         let busy: Vec<f64> = c
             .domain_steps
@@ -452,7 +456,7 @@ fn print_summary(runner: &Runner, s: &RunSummary) {
         let mean = busy.iter().sum::<f64>() / busy.len().max(1) as f64;
         let busiest = busy.iter().copied().fold(0.0, f64::max);
         if mean > 0.0 {
-            println!(
+            sayln!(
                 "the domains' computing over the run: busiest {busiest:.2} s, mean {mean:.2} s ({:.2}× the mean)",
                 busiest / mean
             );
@@ -463,7 +467,7 @@ fn print_summary(runner: &Runner, s: &RunSummary) {
         c.phase(Phase::DensityPressure),
         c.phase(Phase::ForcesIntegration),
     );
-    println!(
+    sayln!(
         "per step: sort {:.1} µs; density {:.1} µs ({:.1} µs computing on the critical path, {:.1} µs overhead); forces {:.1} µs ({:.1} µs computing, {:.1} µs overhead)",
         per_step(c.sort),
         per_step(density.wall),
@@ -532,7 +536,7 @@ pub fn scenarios() {
             }
             ScenarioKind::Drop => "a 0.1 m block of water falls from 0.2 m into a pool 0.1 m deep",
         };
-        println!(
+        sayln!(
             "{:<12} {what}\n{:<12} tank {} m × {} m, {} block(s), runs to t = {} s by default",
             kind.name(),
             "",
