@@ -45,6 +45,10 @@ pub enum PlotError {
         #[source]
         source: crate::io::series::SeriesError,
     },
+    #[error(
+        "{path} is a run of the {scenario} scenario; plot-front draws a dam-break run's front against the dam-break experiments"
+    )]
+    NotADamBreak { path: PathBuf, scenario: String },
     #[error("cannot draw {path}: {source}")]
     Draw {
         path: PathBuf,
@@ -56,7 +60,17 @@ pub enum PlotError {
 /// `(T, Z)` of a run: `t √(2g/L)` against `x_front / L`.
 fn simulated(run_dir: &Path) -> Result<Vec<(f64, f64)>, PlotError> {
     let path = run_dir.join("run.json");
-    let info = RunInfo::read(&path).map_err(|source| PlotError::RunInfo { path, source })?;
+    let info = RunInfo::read(&path).map_err(|source| PlotError::RunInfo {
+        path: path.clone(),
+        source,
+    })?;
+    let dam_break = crate::scenario::ScenarioKind::DamBreak.name();
+    if info.scenario != dam_break {
+        return Err(PlotError::NotADamBreak {
+            path,
+            scenario: info.scenario,
+        });
+    }
     let (l, g) = (info.column_width_m as f64, info.gravity_m_s2 as f64);
     let path = run_dir.join("series.csv");
     let rows =

@@ -270,3 +270,53 @@ fn an_option_that_does_nothing_for_the_chosen_backend_is_refused() {
         "not to channels-domains",
     );
 }
+
+#[test]
+fn plot_front_refuses_a_run_that_is_not_a_dam_break() {
+    let d = tempfile::tempdir().unwrap();
+    let (run, svg) = (d.path().join("run"), d.path().join("front.svg"));
+    let ok = |args: &[&str]| {
+        let o = sph2d(args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    ok(&[
+        "run",
+        "--scenario",
+        "hydrostatic",
+        "--particles",
+        "200",
+        "--steps",
+        "5",
+        "-q",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    refused(
+        &[
+            "plot-front",
+            run.to_str().unwrap(),
+            "-o",
+            svg.to_str().unwrap(),
+        ],
+        "a run of the hydrostatic scenario",
+    );
+    assert!(!svg.exists(), "nothing drawn");
+    let dam = d.path().join("dam");
+    ok(&[
+        "run",
+        "--particles",
+        "200",
+        "--steps",
+        "5",
+        "-q",
+        "--out",
+        dam.to_str().unwrap(),
+    ]);
+    ok(&[
+        "plot-front",
+        dam.to_str().unwrap(),
+        "-o",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(svg.exists());
+}
