@@ -394,6 +394,23 @@ pub fn parse(text: &str, file: &str) -> Result<Settings, ConfigError> {
     .into_iter()
     .find_map(|(key, s)| Some((key, line_of(s?.start))));
     let o = &config.output;
+    // An empty path names no file: refused here, not found out after the run.
+    for (key, v) in [
+        ("output.out", &o.out),
+        ("output.save_state", &o.save_state),
+        ("output.trace", &o.trace),
+        ("output.frames", &o.frames),
+        ("output.gif", &o.gif),
+        ("output.vtk", &o.vtk),
+        ("output.csv_particles", &o.csv_particles),
+    ] {
+        if let Some(s) = v.as_ref().filter(|s| s.get_ref().as_os_str().is_empty()) {
+            return Err(err(
+                s.span(),
+                format!("{key} is empty; give a path, or leave the key out"),
+            ));
+        }
+    }
     let path = |key: &'static str, v: &Option<Spanned<PathBuf>>| {
         v.as_ref().map(|s| Located {
             value: s.get_ref().clone(),

@@ -35,6 +35,13 @@ fn errors_name_the_file_line_key_and_range() {
             "inside the tank",
         ),
         ("[backend]\nworkers = 5000\n", 2, "backend.workers"),
+        (
+            "[output]\n\nsave_state = \"\"\n",
+            3,
+            "output.save_state is empty",
+        ),
+        ("[output]\ntrace = \"\"\n", 2, "output.trace is empty"),
+        ("[output]\ngif = \"\"\n", 2, "output.gif is empty"),
     ];
     for (text, line, needle) in cases {
         let e = parse(text, "my.toml").unwrap_err();
