@@ -216,6 +216,11 @@ pub fn build_with(
             (e.x.round() as u64) * (e.y.round() as u64)
         })
         .sum();
+    if fluid_count == 0 {
+        return Err(SetupError::Resolution(format!(
+            "no fluid particle fits: every block of water is narrower or lower than half the particle spacing ({spacing_m} m); make the blocks larger or the spacing smaller"
+        )));
+    }
     let support_m = physics.support_factor * spacing_m;
     let layers = (physics.support_factor.ceil() as usize).max(1);
     let boundary_count = Boundary::count(geometry.tank_m, spacing_m, layers) as u64;
