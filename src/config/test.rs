@@ -184,13 +184,13 @@ fn a_block_too_small_for_one_particle_is_refused() {
     let text = "[geometry]\nblocks = [ { min_m = [0.0, 0.0], max_m = [0.0005, 0.1] } ]\n";
     let s = parse(text, "thin.toml").unwrap();
     let geometry = s.geometry(ScenarioKind::DamBreak.geometry()).unwrap();
-    let e = crate::scenario::build_with(
+    let Err(e) = crate::scenario::build_with(
         ScenarioKind::DamBreak,
         geometry,
         crate::scenario::Resolution::Spacing(0.005),
         Physics::default(),
-    )
-    .err()
-    .expect("refused");
+    ) else {
+        panic!("a block thinner than the spacing was built")
+    };
     assert!(e.to_string().contains("no fluid particle fits"), "{e}");
 }
