@@ -2,7 +2,7 @@ use super::{Engine, Failure};
 use crate::backend::{Backend, PhaseJob};
 use crate::diagnostics::Diagnostics;
 use crate::particle::Particle;
-use crate::program::{Cursor, Fields, Program, Reduction};
+use crate::program::{Cursor, Program, Reduction};
 use crate::solver::{FaultInjection, Snapshot, StepContext, World};
 use crate::stats::StageCounters;
 use std::sync::Arc;
@@ -80,10 +80,8 @@ impl Engine for SharedSnapshot {
             let mut next = std::mem::take(&mut self.scratch);
             let snapshot = self.snapshot_mut(counters);
             std::mem::swap(&mut snapshot.particles, &mut next);
-            // Motion is published by the next step's sort.
-            if !pass.publishes.contains(Fields::MOTION) {
-                pass.publishes.refresh(snapshot);
-            }
+            // The derived columns of what the pass published; motion's are the next step's sort.
+            pass.publishes.refresh(snapshot);
             self.scratch = next;
             counters.phase_mut(pass.phase).add(start.elapsed(), &timing);
         }
