@@ -16,6 +16,9 @@ pub struct Measurement {
     pub layout: crate::backend::Layout,
     pub steps: u64,
     pub steps_per_s: f64,
+    /// Simulated seconds per wall-clock second over the timed steps: what compares solvers
+    /// whose steps differ in length.
+    pub simulated_s_per_s: f64,
     /// Counters of the timed steps only (the warm-up is excluded).
     pub counters: StageCounters,
     /// The process's peak resident memory while this configuration ran (Linux; else `None`).
@@ -71,11 +74,12 @@ pub fn measure(
         StepBudget::Seconds(s) => ((s / per_step.max(1e-9)).ceil() as u64).max(3),
     };
     sim.reset_counters();
-    let start = Instant::now();
+    let (start, start_time_s) = (Instant::now(), sim.time_s());
     for _ in 0..steps {
         sim.step().map_err(step_error)?;
     }
     let seconds = start.elapsed().as_secs_f64();
+    let simulated_s = sim.time_s() - start_time_s;
     let counters = sim.counters().clone();
     let peak_rss_bytes = peak_rss_bytes();
     drop(sim);
@@ -83,6 +87,7 @@ pub fn measure(
         layout: config.layout(setup.world.boundary.grid.all_columns()),
         steps,
         steps_per_s: steps as f64 / seconds.max(1e-12),
+        simulated_s_per_s: simulated_s / seconds.max(1e-12),
         counters,
         peak_rss_bytes,
     })
@@ -155,6 +160,7 @@ pub fn configurations(
 
 /// One configuration's results over all repeats.
 pub struct Row {
+    pub solver: crate::solver::SolverKind,
     pub config: BackendConfig,
     pub particles: usize,
     pub steps: u64,
@@ -199,6 +205,7 @@ impl Row {
             domain_step_compute,
         ] = stages(c).map(us);
         CsvRecord {
+            solver: self.solver.name(),
             backend: self.config.kind.name(),
             snapshot: self.config.snapshot.name(),
             workers: self.median.layout.threads,
@@ -207,6 +214,7 @@ impl Row {
             particles: self.particles,
             steps: self.steps,
             steps_per_s_median: median,
+            simulated_s_per_s_median: self.median.simulated_s_per_s,
             steps_per_s_min: min,
             steps_per_s_max: max,
             particle_steps_per_s_median: median * self.particles as f64,
@@ -237,6 +245,7 @@ impl Row {
 /// breakdown of the median repeat (µs per step; per-worker fields list the workers, `;`-joined).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct CsvRecord {
+    pub solver: &'static str,
     pub backend: &'static str,
     pub snapshot: &'static str,
     /// Threads that computed (on the domain backends no more than the domains).
@@ -246,6 +255,8 @@ pub struct CsvRecord {
     pub particles: usize,
     pub steps: u64,
     pub steps_per_s_median: f64,
+    /// Of the median measurement.
+    pub simulated_s_per_s_median: f64,
     pub steps_per_s_min: f64,
     pub steps_per_s_max: f64,
     pub particle_steps_per_s_median: f64,

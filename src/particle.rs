@@ -12,6 +12,9 @@ pub struct Particle {
     pub acceleration_m_s2: Vec2,
     pub density_kg_m3: f32,
     pub pressure_pa: f32,
+    /// The divergence-free solver's pressure (DFSPH), kept as the next step's warm start; 0
+    /// under weakly compressible SPH.
+    pub divergence_pressure_pa: f32,
     /// Stable identity: the grid reorders particles every step, `id` does not change.
     pub id: u32,
     /// Steps in which the wall contact guard had to put this particle back on a wall
@@ -20,9 +23,9 @@ pub struct Particle {
 }
 
 impl Particle {
-    /// The eight floating-point fields, in the order the state files store them: position x, y;
-    /// velocity x, y; acceleration x, y; density; pressure.
-    pub fn values(&self) -> [f32; 8] {
+    /// The nine floating-point fields, in the order the state files store them: position x, y;
+    /// velocity x, y; acceleration x, y; density; pressure; divergence pressure.
+    pub fn values(&self) -> [f32; 9] {
         [
             self.position_m.x,
             self.position_m.y,
@@ -32,6 +35,7 @@ impl Particle {
             self.acceleration_m_s2.y,
             self.density_kg_m3,
             self.pressure_pa,
+            self.divergence_pressure_pa,
         ]
     }
 }

@@ -37,6 +37,12 @@ pub struct Simulation {
     steps: u64,
     last_dt_s: f32,
     counters: StageCounters,
+    /// The program's loops: their stage and their maximum iterations.
+    loops: Vec<(usize, u32)>,
+    /// The iterations each loop took in the last step.
+    iterations: Vec<u32>,
+    /// Steps in which a loop ran its maximum iterations.
+    maxed_steps: u64,
 }
 
 /// Why a simulation could not start.
@@ -75,7 +81,8 @@ impl Simulation {
         fixed_dt_s: Option<f32>,
         particles: Vec<Particle>,
     ) -> Result<Self, StartError> {
-        Self::with_program(setup, config, fixed_dt_s, particles, Program::wcsph())
+        let program = Program::for_solver(&setup.world.solver);
+        Self::with_program(setup, config, fixed_dt_s, particles, program)
     }
 
     /// Starts as [`Self::start`] does, each step running `program`: for tests of the engines.
@@ -89,6 +96,13 @@ impl Simulation {
     ) -> Result<Self, StartError> {
         let world = Arc::new(setup.world.clone());
         let fluid_particles = particles.len();
+        let loops = program
+            .loops()
+            .map(|(stage, s)| match s {
+                crate::program::Stage::Loop { max, .. } => (stage, *max),
+                crate::program::Stage::Pass(_) => unreachable!("loops() gives loops"),
+            })
+            .collect::<Vec<_>>();
         // What the last step would have left: the particles as they are.
         let mut reduction = Reduction::default();
         program
@@ -118,6 +132,9 @@ impl Simulation {
             steps: 0,
             last_dt_s: 0.0,
             counters: StageCounters::default(),
+            iterations: vec![0; loops.len()],
+            loops,
+            maxed_steps: 0,
         })
     }
 
@@ -141,20 +158,24 @@ impl Simulation {
     pub fn step(&mut self) -> Result<(), StepError> {
         let _step = tracing::info_span!("step", step = self.steps).entered();
         let (v, a) = self.reduction.maxima();
-        let dt_s = self
-            .fixed_dt_s
-            .unwrap_or_else(|| self.world.time_step.dt_for(v, a));
+        let dt_s = self.fixed_dt_s.unwrap_or_else(|| self.world.dt_for(v, a));
         let ctx = StepContext {
             step: self.steps,
             dt_s,
         };
         let mut at = Cursor::START;
+        self.iterations.fill(0);
         loop {
             let reduction = self
                 .engine
                 .run_segment(&self.program, at, ctx, &mut self.counters)
                 .map_err(|f| self.failed(f))?;
             self.counters.segments += 1;
+            if let Some(stage) = self.program.loop_ending(at)
+                && let Some(k) = self.loops.iter().position(|(s, _)| *s == stage)
+            {
+                self.iterations[k] += 1;
+            }
             match self.program.next(at, &reduction) {
                 Next::Segment(next) => at = next,
                 Next::EndOfStep => {
@@ -163,8 +184,35 @@ impl Simulation {
                 }
             }
         }
+        if self
+            .loops
+            .iter()
+            .zip(&self.iterations)
+            .any(|((_, max), n)| n >= max)
+        {
+            self.maxed_steps += 1;
+        }
         self.advanced(dt_s);
         Ok(())
+    }
+
+    /// The iterations each of the program's loops took in the last step, in the program's
+    /// order (DFSPH: the divergence solve's, then the density solve's; none for WCSPH).
+    pub fn last_iterations(&self) -> &[u32] {
+        &self.iterations
+    }
+
+    /// Steps of this simulation in which a loop ran its maximum iterations.
+    pub fn maxed_steps(&self) -> u64 {
+        self.maxed_steps
+    }
+
+    /// Whether the last step's loops ran their maximum iterations.
+    pub fn last_step_maxed(&self) -> bool {
+        self.loops
+            .iter()
+            .zip(&self.iterations)
+            .any(|((_, max), n)| n >= max)
     }
 
     /// The engine's failure in this step.

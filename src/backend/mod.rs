@@ -264,19 +264,9 @@ impl PhaseJob {
     /// Runs the phase on `out`, the particles `first..first + out.len()`, and tallies them
     /// while they are in cache.
     pub fn run(&self, out: &mut [Particle], first: usize) -> Result<Reduction, ParticleFault> {
-        self.compute(out, first)?;
-        let mut reduction = Reduction::default();
-        self.reduce.add(out, &self.world, &mut reduction);
-        Ok(reduction)
-    }
-
-    fn compute(&self, out: &mut [Particle], first: usize) -> Result<(), ParticleFault> {
         let step = self.ctx.step;
-        let _span = match self.phase {
-            Phase::DensityPressure => tracing::info_span!("density+pressure", step, first),
-            Phase::ForcesIntegration => tracing::info_span!("forces+integration", step, first),
-        }
-        .entered();
+        let _span = tracing::info_span!("phase", phase = self.phase.name(), step, first).entered();
+        let mut reduction = Reduction::default();
         crate::solver::run_phase(
             self.phase,
             out,
@@ -284,7 +274,10 @@ impl PhaseJob {
             &self.snapshot,
             &self.world,
             self.ctx,
-        )
+            &mut reduction,
+        )?;
+        self.reduce.add(out, &self.world, &mut reduction);
+        Ok(reduction)
     }
 }
 

@@ -39,6 +39,24 @@ impl Default for Command {
 }
 
 #[derive(Debug, Args, Clone, Default)]
+pub struct SolverArgs {
+    /// The pressure solver: wcsph (weakly compressible, dt from the sound speed) or dfsph
+    /// (divergence-free, two implicit solves a step, dt from the spacing) [default: wcsph].
+    #[arg(long, value_enum)]
+    pub solver: Option<crate::solver::SolverKind>,
+
+    /// DFSPH: the density solve iterates until the mean predicted compression, as a fraction of
+    /// the rest density, is at most this [default: 0.0005].
+    #[arg(long, value_name = "FRACTION")]
+    pub density_tolerance: Option<f64>,
+
+    /// DFSPH: the divergence solve iterates until dt·mean(max(Dρ/Dt, 0))/ρ0 is at most this
+    /// [default: 0.001].
+    #[arg(long, value_name = "FRACTION")]
+    pub divergence_tolerance: Option<f64>,
+}
+
+#[derive(Debug, Args, Clone, Default)]
 pub struct RunArgs {
     /// A TOML file describing the run (`sph2d config` prints one); options override it.
     #[arg(long, value_name = "FILE.toml")]
@@ -68,6 +86,9 @@ pub struct RunArgs {
     /// A fixed time step in seconds, instead of the adaptive CFL/force/viscous step.
     #[arg(long, value_name = "SECONDS")]
     pub dt: Option<f64>,
+
+    #[command(flatten)]
+    pub solver: SolverArgs,
 
     #[command(flatten)]
     pub backend: BackendArgs,
@@ -250,6 +271,10 @@ pub struct BenchArgs {
         default_value = "seq,rayon,actix,channels,channels-domains"
     )]
     pub backends: Vec<BackendKind>,
+
+    /// Pressure solvers to compare (each with its default tolerances).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "wcsph")]
+    pub solvers: Vec<crate::solver::SolverKind>,
 
     /// Fluid particle counts (comma-separated).
     #[arg(long, value_delimiter = ',', default_value = "400,10000")]

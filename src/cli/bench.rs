@@ -7,6 +7,7 @@ use crate::bench::{self, Measurement, Row, us_per_step};
 use crate::io::paths::{self, Claim};
 use crate::runner::RunError;
 use crate::scenario::{self, Resolution, ScenarioKind};
+use crate::solver::SolverKind;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 
@@ -61,16 +62,19 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         super::check_writable(path)?;
     }
     let kind = ScenarioKind::DamBreak;
-    let build = |n: u64| {
-        scenario::build(kind, Resolution::Particles(n), kind.physics())
+    let build = |n: u64, solver: SolverKind| {
+        let mut physics = kind.physics();
+        physics.solver.kind = solver;
+        scenario::build(kind, Resolution::Particles(n), physics)
             .map_err(crate::runner::RunError::from)
     };
+    check("--solvers", !args.solvers.is_empty(), "must name a solver")?;
     // Each measurement builds its setup afresh and hands the particles to its simulation: the
     // process then holds no other copy, and its peak memory is the configuration's own.
     let sizes: Vec<usize> = args
         .particles
         .iter()
-        .map(|&n| Ok(build(n)?.fluid_particles()))
+        .map(|&n| Ok(build(n, SolverKind::Wcsph)?.fluid_particles()))
         .collect::<Result<_, RunError>>()?;
     let batches: Vec<Option<usize>> = if args.batches.is_empty() {
         vec![None]
@@ -89,7 +93,8 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         &args.snapshot,
         &domains,
     );
-    let total = (args.repeat * sizes.len() * configs.len()) as u64;
+    let solvers = &args.solvers;
+    let total = (args.repeat * solvers.len() * sizes.len() * configs.len()) as u64;
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {
@@ -100,25 +105,28 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
     {
         bar.set_style(style.progress_chars("=> "));
     }
-    let mut results: Vec<Vec<Measurement>> = vec![Vec::new(); sizes.len() * configs.len()];
+    let cells = sizes.len() * configs.len();
+    let mut results: Vec<Vec<Measurement>> = vec![Vec::new(); solvers.len() * cells];
     // Interleaved: A B C … A B C …, so a noisy machine's drift hits every configuration alike.
     for _ in 0..args.repeat {
-        for (s, &asked) in args.particles.iter().enumerate() {
-            for (c, config) in configs.iter().enumerate() {
-                bar.set_message(format!(
-                    "{} ×{} {} particles",
-                    config.kind.name(),
-                    config.workers(),
-                    sizes[s]
-                ));
-                let setup = build(asked)?;
-                setup
-                    .memory
-                    .check(config.memory_cost())
-                    .map_err(crate::runner::RunError::from)?;
-                let m = bench::measure(setup, config, args.warmup, budget)?;
-                results[s * configs.len() + c].push(m);
-                bar.inc(1);
+        for (k, &solver) in solvers.iter().enumerate() {
+            for (s, &asked) in args.particles.iter().enumerate() {
+                for (c, config) in configs.iter().enumerate() {
+                    bar.set_message(format!(
+                        "{solver} {} ×{} {} particles",
+                        config.kind.name(),
+                        config.workers(),
+                        sizes[s]
+                    ));
+                    let setup = build(asked, solver)?;
+                    setup
+                        .memory
+                        .check(config.memory_cost())
+                        .map_err(crate::runner::RunError::from)?;
+                    let m = bench::measure(setup, config, args.warmup, budget)?;
+                    results[k * cells + s * configs.len() + c].push(m);
+                    bar.inc(1);
+                }
             }
         }
     }
@@ -127,7 +135,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         .into_iter()
         .enumerate()
         .map(|(i, ms)| {
-            let (s, c) = (i / configs.len(), i % configs.len());
+            let (k, s, c) = (i / cells, i % cells / configs.len(), i % configs.len());
             let steps_per_s: Vec<f64> = ms.iter().map(|m| m.steps_per_s).collect();
             let (median, _, _) = bench::median_min_max(&steps_per_s);
             let closest = ms
@@ -141,6 +149,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
                 .expect("at least one repeat");
             let closest_steps = closest.steps;
             Row {
+                solver: solvers[k],
                 config: configs[c],
                 particles: sizes[s],
                 steps: closest_steps,
@@ -167,9 +176,12 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
 }
 
 /// The seq backend's median steps/s at this particle count, if it was measured.
-fn sequential(rows: &[Row], particles: usize) -> Option<f64> {
+/// The median steps/s of `seq` with the same solver and particles.
+fn sequential(rows: &[Row], solver: SolverKind, particles: usize) -> Option<f64> {
     rows.iter()
-        .find(|r| r.config.kind == BackendKind::Seq && r.particles == particles)
+        .find(|r| {
+            r.config.kind == BackendKind::Seq && r.solver == solver && r.particles == particles
+        })
         .map(|r| r.stats().0)
 }
 
@@ -177,7 +189,8 @@ fn table(rows: &[Row]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<16} {:<5} {:>7} {:>7} {:>9} {:>11} {:>19} {:>14} {:>8} {:>9} {:>11}",
+        "{:<6} {:<16} {:<5} {:>7} {:>7} {:>9} {:>11} {:>19} {:>14} {:>8} {:>9} {:>11} {:>8}",
+        "solver",
         "backend",
         "snap",
         "workers",
@@ -188,17 +201,19 @@ fn table(rows: &[Row]) -> String {
         "particle-st/s",
         "vs seq",
         "peak MiB",
-        "overhead µs"
+        "overhead µs",
+        "sim s/s"
     );
     for r in rows {
         let (median, min, max) = r.stats();
         let c = &r.median.counters;
         let overhead = us_per_step(c.overhead(), c.steps);
-        let speedup =
-            sequential(rows, r.particles).map_or("".into(), |seq| format!("{:.2}×", median / seq));
+        let speedup = sequential(rows, r.solver, r.particles)
+            .map_or("".into(), |seq| format!("{:.2}×", median / seq));
         let _ = writeln!(
             s,
-            "{:<16} {:<5} {:>7} {:>7} {:>9} {:>11.1} {:>19} {:>14.3e} {:>8} {:>9} {:>11.1}",
+            "{:<6} {:<16} {:<5} {:>7} {:>7} {:>9} {:>11.1} {:>19} {:>14.3e} {:>8} {:>9} {:>11.1} {:>8.4}",
+            r.solver.name(),
             r.config.kind.name(),
             r.config.snapshot.name(),
             r.median.layout.threads,
@@ -213,7 +228,8 @@ fn table(rows: &[Row]) -> String {
             speedup,
             r.peak_rss_bytes
                 .map_or("-".into(), |b| format!("{:.1}", b as f64 / 1048576.0)),
-            overhead
+            overhead,
+            r.median.simulated_s_per_s
         );
     }
     s

@@ -196,9 +196,25 @@ fn spec(args: &RunArgs, file: &Settings) -> Result<(RunSpec, Vec<Located<PathBuf
         every_s,
         checkpoint_every_s,
     };
+    let solver = crate::config::SolverOverrides {
+        kind: args.solver.solver,
+        density_tolerance: args
+            .solver
+            .density_tolerance
+            .map(|t| option_f32("--density-tolerance", t, limits::DENSITY_TOLERANCE))
+            .transpose()?,
+        divergence_tolerance: args
+            .solver
+            .divergence_tolerance
+            .map(|t| option_f32("--divergence-tolerance", t, limits::DIVERGENCE_TOLERANCE))
+            .transpose()?,
+        cfl_factor: None,
+    };
+    let mut physics = file.physics;
+    physics.solver = physics.solver.or(solver);
     let spec = RunSpec {
         scenario,
-        physics: file.physics.apply(scenario.physics()),
+        physics: physics.apply(scenario.physics()),
         geometry,
         resolution,
         target: target(args.steps, args.until)?

@@ -27,6 +27,8 @@ pub struct Config {
     #[serde(default)]
     pub physics: PhysicsSection,
     #[serde(default)]
+    pub solver: SolverSection,
+    #[serde(default)]
     pub backend: BackendSection,
     #[serde(default)]
     pub output: OutputSection,
@@ -69,6 +71,16 @@ pub struct PhysicsSection {
     pub sound_speed_factor: Option<Spanned<f64>>,
     pub viscosity_alpha: Option<Spanned<f64>>,
     pub support_factor: Option<Spanned<f64>>,
+    pub cfl_factor: Option<Spanned<f64>>,
+}
+
+/// The pressure solver and its settings (`[solver]`).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSection {
+    pub kind: Option<crate::solver::SolverKind>,
+    pub density_tolerance: Option<Spanned<f64>>,
+    pub divergence_tolerance: Option<Spanned<f64>>,
     pub cfl_factor: Option<Spanned<f64>>,
 }
 
@@ -179,11 +191,43 @@ pub struct PhysicsOverrides {
     pub viscosity_alpha: Option<f32>,
     pub support_factor: Option<f32>,
     pub cfl_factor: Option<f32>,
+    pub solver: SolverOverrides,
+}
+
+/// Overrides of the solver's defaults, from `[solver]` or the command line.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct SolverOverrides {
+    pub kind: Option<crate::solver::SolverKind>,
+    pub density_tolerance: Option<f32>,
+    pub divergence_tolerance: Option<f32>,
+    pub cfl_factor: Option<f32>,
+}
+
+impl SolverOverrides {
+    pub fn apply(&self, s: crate::solver::Solver) -> crate::solver::Solver {
+        crate::solver::Solver {
+            kind: self.kind.unwrap_or(s.kind),
+            density_tolerance: self.density_tolerance.unwrap_or(s.density_tolerance),
+            divergence_tolerance: self.divergence_tolerance.unwrap_or(s.divergence_tolerance),
+            cfl_factor: self.cfl_factor.unwrap_or(s.cfl_factor),
+        }
+    }
+
+    /// These overrides, each replaced by `first`'s where it has one.
+    pub fn or(self, first: SolverOverrides) -> SolverOverrides {
+        SolverOverrides {
+            kind: first.kind.or(self.kind),
+            density_tolerance: first.density_tolerance.or(self.density_tolerance),
+            divergence_tolerance: first.divergence_tolerance.or(self.divergence_tolerance),
+            cfl_factor: first.cfl_factor.or(self.cfl_factor),
+        }
+    }
 }
 
 impl PhysicsOverrides {
     pub fn apply(&self, p: Physics) -> Physics {
         Physics {
+            solver: self.solver.apply(p.solver),
             rest_density_kg_m3: self.rest_density_kg_m3.unwrap_or(p.rest_density_kg_m3),
             gravity_m_s2: self.gravity_m_s2.unwrap_or(p.gravity_m_s2),
             sound_speed_factor: self.sound_speed_factor.unwrap_or(p.sound_speed_factor),
@@ -341,6 +385,15 @@ pub fn parse(text: &str, file: &str) -> Result<Settings, ConfigError> {
         viscosity_alpha: single(limits::VISCOSITY_ALPHA, &ph.viscosity_alpha)?,
         support_factor: single(limits::SUPPORT_FACTOR, &ph.support_factor)?,
         cfl_factor: single(limits::CFL_FACTOR, &ph.cfl_factor)?,
+        solver: SolverOverrides {
+            kind: config.solver.kind,
+            density_tolerance: single(limits::DENSITY_TOLERANCE, &config.solver.density_tolerance)?,
+            divergence_tolerance: single(
+                limits::DIVERGENCE_TOLERANCE,
+                &config.solver.divergence_tolerance,
+            )?,
+            cfl_factor: single(limits::SOLVER_CFL_FACTOR, &config.solver.cfl_factor)?,
+        },
     };
     let geo = &config.geometry;
     let corner = |i: usize, name: &str, c: &Spanned<Vec<f64>>| match c.get_ref().as_slice() {

@@ -356,7 +356,8 @@ impl Domain {
         phase: Phase,
         ctx: StepContext,
         out: &mut Vec<Particle>,
-        mut done: impl FnMut(&[Particle]),
+        reduction: &mut Reduction,
+        mut done: impl FnMut(&[Particle], &mut Reduction),
     ) -> Result<(), Report> {
         out.resize(self.snapshot.particles.len(), Particle::default());
         for band in self.bands(self.columns.clone()) {
@@ -368,9 +369,10 @@ impl Domain {
                 &self.snapshot,
                 &self.world,
                 ctx,
+                reduction,
             )
             .map_err(|error| self.failed(phase, error))?;
-            done(&out[band]);
+            done(&out[band], reduction);
         }
         Ok(())
     }
@@ -384,10 +386,14 @@ impl Domain {
         out: &mut Outbox<ToDomain, Report>,
     ) -> Result<(), Report> {
         let mut next = std::mem::take(&mut self.results);
-        let (world, reduction) = (&self.world, &mut running.reduction);
-        self.run(pass.phase, running.ctx, &mut next, |band| {
-            pass.reduce.add(band, world, reduction)
-        })?;
+        let world = &self.world;
+        self.run(
+            pass.phase,
+            running.ctx,
+            &mut next,
+            &mut running.reduction,
+            |band, reduction| pass.reduce.add(band, world, reduction),
+        )?;
         for side in Side::BOTH {
             if self.has(side) {
                 let c = self.halo_column(side);
@@ -449,25 +455,31 @@ impl Domain {
         let (world, partition, index) = (&self.world, &self.partition, self.index);
         let ctx = running.ctx;
         let Running { reduction, far, .. } = running;
-        let outcome = self.run(pass.phase, ctx, &mut results, |band| {
-            pass.reduce.add(band, world, reduction);
-            for p in band {
-                let column = grid.global_coords(p.position_m).0;
-                if inside.contains(&column) {
-                    continue;
-                }
-                // Kept here or not, the next step's sort decides again by the same column: it
-                // keeps what lies in the window, the columns `recipients` names this domain for.
-                for d in partition.recipients(column) {
-                    match d {
-                        d if d == index => {}
-                        d if d + 1 == index => sends[Side::Left as usize].push(*p),
-                        d if d == index + 1 => sends[Side::Right as usize].push(*p),
-                        d => far.push((d, *p)),
+        let outcome = self.run(
+            pass.phase,
+            ctx,
+            &mut results,
+            reduction,
+            |band, reduction| {
+                pass.reduce.add(band, world, reduction);
+                for p in band {
+                    let column = grid.global_coords(p.position_m).0;
+                    if inside.contains(&column) {
+                        continue;
+                    }
+                    // Kept here or not, the next step's sort decides again by the same column: it
+                    // keeps what lies in the window, the columns `recipients` names this domain for.
+                    for d in partition.recipients(column) {
+                        match d {
+                            d if d == index => {}
+                            d if d + 1 == index => sends[Side::Left as usize].push(*p),
+                            d if d == index + 1 => sends[Side::Right as usize].push(*p),
+                            d => far.push((d, *p)),
+                        }
                     }
                 }
-            }
-        });
+            },
+        );
         self.results = results;
         outcome?;
         for side in Side::BOTH {

@@ -1,6 +1,6 @@
 //! Checkpoints: everything needed to continue a run bit for bit.
 //!
-//! Format version 2, little-endian: magic `SPH2DCK\0`; version (u32); header length (u32); the
+//! Format version 3, little-endian: magic `SPH2DCK\0`; version (u32); header length (u32); the
 //! header, JSON (the run's specification and its output schedule); steps (u64); simulated time in
 //! s (f64); the last dt in s (f32); particle count (u64); the particles in the snapshot's order
 //! (what the outputs saw; cells order their particles by id, so any order continues to the same
@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 pub const MAGIC: [u8; 8] = *b"SPH2DCK\0";
 /// Version 2: the header names its run (`run_id`) and the scenario's flow speed scales with
 /// its gravity.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 /// Checkpoints kept in `OUT/checkpoints/`; older ones are removed.
 pub const KEEP: usize = 3;
 
@@ -133,7 +133,7 @@ pub fn read_header<H: serde::de::DeserializeOwned>(path: &Path) -> Result<H, Che
     open(path)?.header()
 }
 
-/// Reads a checkpoint, refusing anything that is not exactly a whole version-2 checkpoint.
+/// Reads a checkpoint, refusing anything that is not exactly a whole version-3 checkpoint.
 pub fn read<H: serde::de::DeserializeOwned>(path: &Path) -> Result<Checkpoint<H>, CheckpointError> {
     let Opened {
         name,

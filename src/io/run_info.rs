@@ -28,6 +28,8 @@ pub struct RunInfo {
     pub gravity_m_s2: f32,
     pub kinematic_viscosity_m2_s: f32,
     pub viscosity_alpha: f32,
+    /// The pressure solver and its tolerances.
+    pub solver: crate::solver::Solver,
     pub fluid_particles: usize,
     pub boundary_particles: usize,
     pub backend: String,
@@ -75,6 +77,14 @@ pub struct RunSummary {
     pub density_error_bound: f32,
     pub density_error_exceeded: bool,
     pub outside_particles: usize,
+    pub solver: crate::solver::SolverKind,
+    /// DFSPH's iterations per step over the run (0 under WCSPH).
+    pub mean_density_iterations: f64,
+    pub max_density_iterations: u32,
+    pub mean_divergence_iterations: f64,
+    pub max_divergence_iterations: u32,
+    /// Steps in which a solve ran its maximum iterations.
+    pub steps_at_max_iterations: u64,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -109,6 +119,7 @@ impl RunInfo {
             gravity_m_s2: setup.physics.gravity_m_s2,
             kinematic_viscosity_m2_s: w.kinematic_viscosity_m2_s,
             viscosity_alpha: setup.physics.viscosity_alpha,
+            solver: setup.physics.solver,
             fluid_particles: setup.fluid_particles(),
             boundary_particles: w.boundary.positions_m.len(),
             backend: backend.kind.name().into(),

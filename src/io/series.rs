@@ -22,10 +22,21 @@ pub struct SeriesRow {
     pub momentum_y_kg_m_s: f64,
     pub outside_particles: usize,
     pub wall_contacts: u64,
+    /// DFSPH's iterations in the row's step (0 under WCSPH).
+    pub density_iterations: u32,
+    pub divergence_iterations: u32,
 }
 
 impl SeriesRow {
-    pub fn new(step: u64, time_s: f64, dt_s: f32, d: &Diagnostics) -> Self {
+    /// The row of a step of `dt_s` that ended at `step` and `time_s`, with the measurements `d`
+    /// and its solves' `(density, divergence)` iterations.
+    pub fn new(
+        step: u64,
+        time_s: f64,
+        dt_s: f32,
+        d: &Diagnostics,
+        (density_iterations, divergence_iterations): (u32, u32),
+    ) -> Self {
         Self {
             step,
             time_s,
@@ -39,6 +50,8 @@ impl SeriesRow {
             momentum_y_kg_m_s: d.momentum_kg_m_s.y,
             outside_particles: d.outside,
             wall_contacts: d.wall_contacts,
+            density_iterations,
+            divergence_iterations,
         }
     }
 }
@@ -46,7 +59,7 @@ impl SeriesRow {
 /// The header line [`SeriesWriter`] writes.
 pub fn header() -> String {
     let mut w = csv::Writer::from_writer(Vec::new());
-    let _ = w.serialize(SeriesRow::new(0, 0.0, 0.0, &Diagnostics::default()));
+    let _ = w.serialize(SeriesRow::new(0, 0.0, 0.0, &Diagnostics::default(), (0, 0)));
     let bytes = w.into_inner().unwrap_or_default();
     let text = String::from_utf8_lossy(&bytes);
     text.lines().next().unwrap_or_default().to_string()

@@ -17,7 +17,7 @@ mod test;
 
 use crate::diagnostics::ExactSum;
 use crate::particle::Particle;
-use crate::solver::{Phase, World};
+use crate::solver::{Phase, Solve, Solver, SolverKind, World};
 use serde::{Deserialize, Serialize};
 
 /// A scalar field: its flag, how to read it, how to write it.
@@ -34,9 +34,15 @@ impl Fields {
     /// Position, velocity and acceleration: the particles move. Only the last pass of a step may
     /// publish it; engines then re-sort (the shared snapshot) or migrate (the domains).
     pub const MOTION: Fields = Fields(4);
+    /// DFSPH's divergence pressure.
+    pub const DIVERGENCE_PRESSURE: Fields = Fields(8);
+    /// The velocity alone, the particles where they are (DFSPH's corrections).
+    pub const VELOCITY: Fields = Fields(16);
+    /// The acceleration alone (DFSPH's pressure acceleration).
+    pub const ACCELERATION: Fields = Fields(32);
 
     /// The scalar fields, in the order [`Fields::values`] lists them.
-    const SCALARS: [Scalar; 2] = [
+    const SCALARS: [Scalar; 7] = [
         (
             Fields::DENSITY,
             |p| p.density_kg_m3,
@@ -46,6 +52,31 @@ impl Fields {
             Fields::PRESSURE,
             |p| p.pressure_pa,
             |p, v| p.pressure_pa = v,
+        ),
+        (
+            Fields::DIVERGENCE_PRESSURE,
+            |p| p.divergence_pressure_pa,
+            |p, v| p.divergence_pressure_pa = v,
+        ),
+        (
+            Fields::VELOCITY,
+            |p| p.velocity_m_s.x,
+            |p, v| p.velocity_m_s.x = v,
+        ),
+        (
+            Fields::VELOCITY,
+            |p| p.velocity_m_s.y,
+            |p, v| p.velocity_m_s.y = v,
+        ),
+        (
+            Fields::ACCELERATION,
+            |p| p.acceleration_m_s2.x,
+            |p, v| p.acceleration_m_s2.x = v,
+        ),
+        (
+            Fields::ACCELERATION,
+            |p| p.acceleration_m_s2.y,
+            |p, v| p.acceleration_m_s2.y = v,
         ),
     ];
 
@@ -99,6 +130,9 @@ pub enum Reduce {
     Motion,
     /// The sum of the compression `max(ρ/ρ0 − 1, 0)`, and the count: its mean.
     Compression,
+    /// A solve's residual, which no particle field holds: the phase tallies it as it computes
+    /// ([`crate::solver::run_phase`]), as exact sums.
+    Residual,
 }
 
 impl Reduce {
@@ -106,7 +140,7 @@ impl Reduce {
     #[inline]
     pub fn add(self, particles: &[Particle], world: &World, into: &mut Reduction) {
         match self {
-            Reduce::Nothing => {}
+            Reduce::Nothing | Reduce::Residual => {}
             Reduce::Motion => {
                 for p in particles {
                     into.speed2_max = into.speed2_max.max(p.velocity_m_s.length_squared());
@@ -289,6 +323,91 @@ impl Program {
         .expect("a valid program")
     }
 
+    /// The step of `solver`.
+    pub fn for_solver(solver: &Solver) -> Self {
+        match solver.kind {
+            SolverKind::Wcsph => Self::wcsph(),
+            SolverKind::Dfsph => Self::dfsph(solver),
+        }
+    }
+
+    /// Divergence-free SPH ([`crate::solver::dfsph`]): density and the divergence solve's warm
+    /// start; the divergence solve; its correction, viscosity and gravity, the density solve's
+    /// warm start; the density solve; its pressure and the positions. Each solve's iteration is
+    /// two passes and one reduction of its residual.
+    pub fn dfsph(solver: &Solver) -> Self {
+        let pass = |phase, publishes, reduce| Pass {
+            phase,
+            publishes,
+            reduce,
+        };
+        let solve = |solve: Solve, published, (min, max), tolerance: f32| Stage::Loop {
+            body: vec![
+                pass(
+                    Phase::PressureAcceleration(solve),
+                    Fields::ACCELERATION,
+                    Reduce::Nothing,
+                ),
+                pass(Phase::PressureUpdate(solve), published, Reduce::Residual),
+            ],
+            min,
+            max,
+            until: Until::MeanErrorAtMost(tolerance as f64),
+        };
+        Self::new(vec![
+            Stage::Pass(pass(
+                Phase::DensityDivergence,
+                Fields::DENSITY.union(Fields::DIVERGENCE_PRESSURE),
+                Reduce::Nothing,
+            )),
+            solve(
+                Solve::Divergence,
+                Fields::DIVERGENCE_PRESSURE,
+                Solver::DIVERGENCE_ITERATIONS,
+                solver.divergence_tolerance,
+            ),
+            Stage::Pass(pass(
+                Phase::DivergenceCorrection,
+                Fields::VELOCITY,
+                Reduce::Nothing,
+            )),
+            Stage::Pass(pass(Phase::NonPressure, Fields::VELOCITY, Reduce::Nothing)),
+            Stage::Pass(pass(
+                Phase::DensityWarmStart,
+                Fields::PRESSURE,
+                Reduce::Nothing,
+            )),
+            solve(
+                Solve::Density,
+                Fields::PRESSURE,
+                Solver::DENSITY_ITERATIONS,
+                solver.density_tolerance,
+            ),
+            Stage::Pass(pass(
+                Phase::PressureIntegration,
+                Fields::MOTION,
+                Reduce::Motion,
+            )),
+        ])
+        .expect("a valid program")
+    }
+
+    /// The loops of the program, by stage index, with the solve each iterates (its update's).
+    pub fn loops(&self) -> impl Iterator<Item = (usize, &Stage)> {
+        self.stages
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| matches!(s, Stage::Loop { .. }))
+    }
+
+    /// The loop whose iteration the segment from `at` ends with, if any: its stage index.
+    pub fn loop_ending(&self, at: Cursor) -> Option<usize> {
+        self.stages[at.stage as usize..]
+            .iter()
+            .position(|s| matches!(s, Stage::Loop { .. }))
+            .map(|i| i + at.stage as usize)
+    }
+
     pub fn stages(&self) -> &[Stage] {
         &self.stages
     }
@@ -311,11 +430,7 @@ impl Program {
 
     /// The decision after the segment from `at`, on its combined reduction.
     pub fn next(&self, at: Cursor, reduction: &Reduction) -> Next {
-        let loop_at = self.stages[at.stage as usize..]
-            .iter()
-            .position(|s| matches!(s, Stage::Loop { .. }))
-            .map(|i| i + at.stage as usize);
-        let Some(stage) = loop_at else {
+        let Some(stage) = self.loop_ending(at) else {
             return Next::EndOfStep;
         };
         let Stage::Loop {
@@ -351,8 +466,16 @@ impl Fields {
     /// Refreshes the snapshot's columns that derive from these fields, once a pass's results,
     /// holding them, are the snapshot's particles.
     pub fn refresh(self, snapshot: &mut crate::solver::Snapshot) {
-        if self.intersects(Fields::DENSITY.union(Fields::PRESSURE)) {
-            snapshot.refresh_pressure();
+        if self.contains(Fields::DIVERGENCE_PRESSURE) {
+            snapshot.refresh_pressure(Solve::Divergence);
+        } else if self.intersects(Fields::DENSITY.union(Fields::PRESSURE)) {
+            snapshot.refresh_pressure(Solve::Density);
+        }
+        if self.contains(Fields::VELOCITY) {
+            snapshot.refresh_motion();
+        }
+        if self.contains(Fields::ACCELERATION) {
+            snapshot.refresh_acceleration();
         }
     }
 }

@@ -110,6 +110,9 @@ impl RunSpec {
         f32s(limits::VISCOSITY_ALPHA, p.viscosity_alpha)?;
         f32s(limits::SUPPORT_FACTOR, p.support_factor)?;
         f32s(limits::CFL_FACTOR, p.cfl_factor)?;
+        f32s(limits::DENSITY_TOLERANCE, p.solver.density_tolerance)?;
+        f32s(limits::DIVERGENCE_TOLERANCE, p.solver.divergence_tolerance)?;
+        f32s(limits::SOLVER_CFL_FACTOR, p.solver.cfl_factor)?;
         let g = &self.geometry;
         f32s(limits::TANK_WIDTH, g.tank_m.x)?;
         f32s(limits::TANK_HEIGHT, g.tank_m.y)?;
@@ -173,6 +176,41 @@ pub struct Schedule {
     pub next_checkpoint_s: f64,
     pub vtk: Collection,
     pub max_density_error: f32,
+    /// The solves' iterations over the run so far (absent from checkpoints of runs before
+    /// them).
+    #[serde(default)]
+    pub iterations: IterationTally,
+}
+
+/// DFSPH's iterations over a run: sums and maxima per solve, and the steps that ran a solve's
+/// maximum.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct IterationTally {
+    pub steps: u64,
+    pub density_sum: u64,
+    pub divergence_sum: u64,
+    pub density_max: u32,
+    pub divergence_max: u32,
+    pub maxed_steps: u64,
+}
+
+impl IterationTally {
+    fn add(&mut self, (density, divergence): (u32, u32), maxed: bool) {
+        self.steps += 1;
+        self.density_sum += density as u64;
+        self.divergence_sum += divergence as u64;
+        self.density_max = self.density_max.max(density);
+        self.divergence_max = self.divergence_max.max(divergence);
+        self.maxed_steps += maxed as u64;
+    }
+
+    fn mean(sum: u64, steps: u64) -> f64 {
+        if steps == 0 {
+            0.0
+        } else {
+            sum as f64 / steps as f64
+        }
+    }
 }
 
 /// What a checkpoint's header holds: the run, its schedule, and facts of the world it was made
@@ -516,6 +554,19 @@ impl Runner {
                 if let Err(e) = self.sim.step() {
                     break Ending::Failed(e);
                 }
+                let maxed = self.sim.last_step_maxed();
+                self.schedule
+                    .iterations
+                    .add(outputs::solve_iterations(&self.sim), maxed);
+                if maxed {
+                    use std::io::Write as _;
+                    let (density, divergence) = outputs::solve_iterations(&self.sim);
+                    let _ = writeln!(
+                        std::io::stderr(),
+                        "step {}: a pressure solve ran its maximum iterations (density {density}, divergence {divergence}) without reaching its tolerance",
+                        self.sim.steps()
+                    );
+                }
                 let fraction = target.fraction(&self.sim);
                 if fraction >= self.schedule.next_row || target.reached(&self.sim) {
                     self.schedule.next_row =
@@ -544,6 +595,18 @@ impl Runner {
             density_error_bound: DENSITY_ERROR_BOUND,
             density_error_exceeded: self.schedule.max_density_error > DENSITY_ERROR_BOUND,
             outside_particles: last.outside,
+            solver: self.spec.physics.solver.kind,
+            mean_density_iterations: IterationTally::mean(
+                self.schedule.iterations.density_sum,
+                self.schedule.iterations.steps,
+            ),
+            max_density_iterations: self.schedule.iterations.density_max,
+            mean_divergence_iterations: IterationTally::mean(
+                self.schedule.iterations.divergence_sum,
+                self.schedule.iterations.steps,
+            ),
+            max_divergence_iterations: self.schedule.iterations.divergence_max,
+            steps_at_max_iterations: self.schedule.iterations.maxed_steps,
         };
         if let (Ending::Finished, Some(path)) = (&ending, &self.spec.outputs.save_state) {
             crate::io::state::write(

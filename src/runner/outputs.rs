@@ -420,6 +420,7 @@ impl Outputs {
                     sim.time_s(),
                     sim.last_dt_s(),
                     d,
+                    solve_iterations(sim),
                 ))
                 .map_err(|source| RunError::Write {
                     path: dir.join(SERIES_CSV),
@@ -523,5 +524,14 @@ impl Outputs {
         self.info.error = error;
         self.info.summary = summary;
         self.write_info()
+    }
+}
+
+/// The last step's `(density, divergence)` iterations: DFSPH's two loops, divergence first;
+/// none under WCSPH.
+pub fn solve_iterations(sim: &Simulation) -> (u32, u32) {
+    match sim.last_iterations() {
+        [divergence, density] => (*density, *divergence),
+        _ => (0, 0),
     }
 }

@@ -114,6 +114,9 @@ pub struct Physics {
     /// Kernel support radius as a multiple of the spacing: 2.6 is a smoothing length of 1.3 Δx.
     pub support_factor: f32,
     pub cfl_factor: f32,
+    /// The pressure solver (absent from the files of runs before it was a choice: WCSPH).
+    #[serde(default)]
+    pub solver: crate::solver::Solver,
 }
 
 impl Default for Physics {
@@ -125,6 +128,7 @@ impl Default for Physics {
             viscosity_alpha: 0.1,
             support_factor: 2.6,
             cfl_factor: 0.25,
+            solver: crate::solver::Solver::default(),
         }
     }
 }
@@ -293,6 +297,7 @@ pub fn build_with(
             force_factor: 0.25,
             viscous_factor: 0.125,
         },
+        solver: physics.solver,
         fault: None,
     };
     Ok(Setup {

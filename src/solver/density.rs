@@ -1,13 +1,10 @@
 use super::{ParticleFault, Phase, Snapshot, StepContext, World, check_finite};
 use crate::lanes::{for_each_chunk, sum_lanes};
 use crate::particle::Particle;
+use glam::Vec2;
 use wide::f32x8;
 
-/// Phase (a): density by summation, Müller et al. 2003 eq. (3) (the seed report's eq. (2)),
-/// `ρ_i = Σ_j m_j W_poly6(r_i − r_j)` over fluid and boundary neighbours (the boundary
-/// particles are a lattice of the same mass, so a particle at a wall sees a full kernel),
-/// then pressure from the Tait equation of state. Candidates are taken eight at a time
-/// ([`crate::lanes`]).
+/// Phase (a): density by summation, then pressure from the Tait equation of state.
 pub(super) fn density_pressure(
     out: &mut [Particle],
     mine: &[Particle],
@@ -15,35 +12,8 @@ pub(super) fn density_pressure(
     world: &World,
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
-    let boundary = &world.boundary;
-    let kernel = &world.poly6;
-    let mass_norm = world.particle_mass_kg * kernel.norm();
     for (slot, me) in out.iter_mut().zip(mine) {
-        let p = me.position_m;
-        let (px, py) = (f32x8::splat(p.x), f32x8::splat(p.y));
-        let mut sum = f32x8::ZERO;
-        let mut add = |x: f32x8, y: f32x8| {
-            let (dx, dy) = (px - x, py - y);
-            sum += kernel.shape_r2_lanes(dx * dx + dy * dy);
-        };
-        let (fluid, walls) = (&snapshot.columns, &boundary.columns);
-        snapshot.grid.for_each_candidate_range(p, |range| {
-            for_each_chunk(range, |first, valid| {
-                add(
-                    fluid.x_m.load_coordinate(first, valid),
-                    fluid.y_m.load_coordinate(first, valid),
-                )
-            })
-        });
-        boundary.grid.for_each_candidate_range(p, |range| {
-            for_each_chunk(range, |first, valid| {
-                add(
-                    walls.x_m.load_coordinate(first, valid),
-                    walls.y_m.load_coordinate(first, valid),
-                )
-            })
-        });
-        let mut density = mass_norm * sum_lanes(sum);
+        let mut density = summed_density_kg_m3(me.position_m, snapshot, world);
         if let Some(fault) = &world.fault {
             fault.apply(Phase::DensityPressure, ctx, me.id, &mut density);
         }
@@ -55,4 +25,39 @@ pub(super) fn density_pressure(
         check_finite(slot, Phase::DensityPressure)?;
     }
     Ok(())
+}
+
+/// Density by summation at `p`, Müller et al. 2003 eq. (3) (the seed report's eq. (2)),
+/// `ρ_i = Σ_j m_j W_poly6(r_i − r_j)` over fluid and boundary neighbours (the boundary
+/// particles are a lattice of the same mass, so a particle at a wall sees a full kernel).
+/// Candidates are taken eight at a time ([`crate::lanes`]), in the grid's fixed order.
+#[inline(always)]
+pub(super) fn summed_density_kg_m3(p: Vec2, snapshot: &Snapshot, world: &World) -> f32 {
+    let boundary = &world.boundary;
+    let kernel = &world.poly6;
+    let mass_norm = world.particle_mass_kg * kernel.norm();
+    let (px, py) = (f32x8::splat(p.x), f32x8::splat(p.y));
+    let mut sum = f32x8::ZERO;
+    let mut add = |x: f32x8, y: f32x8| {
+        let (dx, dy) = (px - x, py - y);
+        sum += kernel.shape_r2_lanes(dx * dx + dy * dy);
+    };
+    let (fluid, walls) = (&snapshot.columns, &boundary.columns);
+    snapshot.grid.for_each_candidate_range(p, |range| {
+        for_each_chunk(range, |first, valid| {
+            add(
+                fluid.x_m.load_coordinate(first, valid),
+                fluid.y_m.load_coordinate(first, valid),
+            )
+        })
+    });
+    boundary.grid.for_each_candidate_range(p, |range| {
+        for_each_chunk(range, |first, valid| {
+            add(
+                walls.x_m.load_coordinate(first, valid),
+                walls.y_m.load_coordinate(first, valid),
+            )
+        })
+    });
+    mass_norm * sum_lanes(sum)
 }

@@ -1,5 +1,6 @@
-//! The SPH step, split into the two phases that every backend runs:
-//! (a) density and pressure, (b) forces and integration.
+//! The phases of the SPH step that every backend runs: weakly compressible SPH's two,
+//! (a) density and pressure, (b) forces and integration; and divergence-free SPH's
+//! ([`dfsph`]), whose solves iterate two of them.
 //!
 //! A phase is a function of (the batch to write, a read-only [`Snapshot`] of all particles with
 //! its grid, the immutable [`World`]) to the new values of that batch. A particle's result reads
@@ -8,6 +9,7 @@
 //! phase; backends only decide who computes which batch.
 
 mod density;
+pub mod dfsph;
 pub mod eos;
 mod forces;
 
@@ -23,6 +25,7 @@ use crate::lanes::Column;
 use crate::particle::Particle;
 use glam::Vec2;
 
+pub use dfsph::Solve;
 pub use eos::Tait;
 
 /// The particles as they were at the start of a phase, sorted by the grid's cells.
@@ -47,11 +50,14 @@ pub struct Columns {
     pub pressure_over_density_sq: Column,
     /// `1/ρ` in m³/kg.
     pub specific_volume_m3_kg: Column,
+    /// The pressure acceleration of DFSPH's iterations, in m/s².
+    pub ax_m_s2: Column,
+    pub ay_m_s2: Column,
 }
 
 impl Columns {
     /// Bytes per particle.
-    pub const BYTES_PER_PARTICLE: usize = 6 * std::mem::size_of::<f32>();
+    pub const BYTES_PER_PARTICLE: usize = 8 * std::mem::size_of::<f32>();
 
     /// Makes room in the position and velocity columns for `n` particles.
     fn resize_motion(&mut self, n: usize) {
@@ -84,7 +90,7 @@ impl Snapshot {
             columns: Columns::default(),
         };
         snapshot.refresh_motion();
-        snapshot.refresh_pressure();
+        snapshot.refresh_pressure(Solve::Density);
         snapshot
     }
 
@@ -118,42 +124,156 @@ impl Snapshot {
     }
 
     /// Copies positions and velocities into the columns.
-    fn refresh_motion(&mut self) {
+    pub fn refresh_motion(&mut self) {
         self.columns.resize_motion(self.particles.len());
         for (i, p) in self.particles.iter().enumerate() {
             self.columns.set_motion(i, p);
         }
     }
 
-    /// Copies the pressure terms into the columns: after the density phase, whose results the
-    /// particles now hold.
-    pub fn refresh_pressure(&mut self) {
+    /// Copies the pressure terms of `solve`'s pressure (WCSPH's is the density's) into the
+    /// columns: after a pass that wrote them, whose results the particles now hold.
+    pub fn refresh_pressure(&mut self, solve: Solve) {
         let (particles, c) = (&self.particles, &mut self.columns);
-        c.pressure_over_density_sq.fill(
-            particles
-                .iter()
-                .map(|p| p.pressure_pa / (p.density_kg_m3 * p.density_kg_m3)),
-        );
+        c.pressure_over_density_sq.fill(particles.iter().map(|p| {
+            let pressure = match solve {
+                Solve::Density => p.pressure_pa,
+                Solve::Divergence => p.divergence_pressure_pa,
+            };
+            pressure / (p.density_kg_m3 * p.density_kg_m3)
+        }));
         c.specific_volume_m3_kg
             .fill(particles.iter().map(|p| 1.0 / p.density_kg_m3));
     }
+
+    /// Copies the accelerations into the columns.
+    pub fn refresh_acceleration(&mut self) {
+        let (particles, c) = (&self.particles, &mut self.columns);
+        c.ax_m_s2
+            .fill(particles.iter().map(|p| p.acceleration_m_s2.x));
+        c.ay_m_s2
+            .fill(particles.iter().map(|p| p.acceleration_m_s2.y));
+    }
 }
 
-/// Which half of a step to run.
+/// One neighbour pass of a step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Phase {
-    /// (a) Density by summation and pressure from the equation of state.
+    /// WCSPH (a): density by summation and pressure from the equation of state.
     DensityPressure,
-    /// (b) Pressure, viscosity and gravity forces, then one symplectic Euler step.
+    /// WCSPH (b): pressure, viscosity and gravity forces, then one symplectic Euler step.
     ForcesIntegration,
+    /// DFSPH: density by summation, the divergence solve's warm start.
+    DensityDivergence,
+    /// DFSPH: the pressure acceleration of a solve's current pressure.
+    PressureAcceleration(Solve),
+    /// DFSPH: one Jacobi update of a solve's pressure, tallying its residual.
+    PressureUpdate(Solve),
+    /// DFSPH: the divergence solve's velocity correction.
+    DivergenceCorrection,
+    /// DFSPH: viscosity and gravity, the predicted velocity.
+    NonPressure,
+    /// DFSPH: the density solve's warm start.
+    DensityWarmStart,
+    /// DFSPH: the density solve's pressure acceleration, then the positions.
+    PressureIntegration,
+}
+
+impl Phase {
+    /// The phase's name, as the counters, traces and failures give it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::DensityPressure => "density+pressure",
+            Phase::ForcesIntegration => "forces+integration",
+            Phase::DensityDivergence => "density+divergence",
+            Phase::PressureAcceleration(Solve::Divergence) => "divergence acceleration",
+            Phase::PressureAcceleration(Solve::Density) => "density acceleration",
+            Phase::PressureUpdate(Solve::Divergence) => "divergence update",
+            Phase::PressureUpdate(Solve::Density) => "density update",
+            Phase::DivergenceCorrection => "divergence correction",
+            Phase::NonPressure => "viscosity+gravity",
+            Phase::DensityWarmStart => "density warm start",
+            Phase::PressureIntegration => "pressure+integration",
+        }
+    }
 }
 
 impl std::fmt::Display for Phase {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Phase::DensityPressure => "density+pressure",
-            Phase::ForcesIntegration => "forces+integration",
-        })
+        f.write_str(self.name())
+    }
+}
+
+/// Which pressure solver a run uses.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum SolverKind {
+    /// Weakly compressible SPH: pressure from the Tait equation of state, dt from the sound
+    /// speed.
+    #[default]
+    Wcsph,
+    /// Divergence-free SPH: two implicit pressure solves a step, dt from the particle spacing.
+    Dfsph,
+}
+
+impl SolverKind {
+    pub const ALL: [SolverKind; 2] = [SolverKind::Wcsph, SolverKind::Dfsph];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            SolverKind::Wcsph => "wcsph",
+            SolverKind::Dfsph => "dfsph",
+        }
+    }
+}
+
+impl std::fmt::Display for SolverKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The pressure solver and, for DFSPH, its tolerances (fractions of ρ0) and time step.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct Solver {
+    pub kind: SolverKind,
+    /// The density solve stops when the mean predicted compression, `mean(max(ρ*/ρ0 − 1, 0))`,
+    /// is at most this.
+    pub density_tolerance: f32,
+    /// The divergence solve stops when `dt mean(max(Dρ/Dt, 0))/ρ0` is at most this.
+    pub divergence_tolerance: f32,
+    /// DFSPH's CFL number on the spacing: `dt = λ Δx / |v|max`.
+    pub cfl_factor: f32,
+}
+
+impl Solver {
+    /// Iterations of the density solve: at least, at most.
+    pub const DENSITY_ITERATIONS: (u32, u32) = (2, 100);
+    /// Iterations of the divergence solve: at least, at most.
+    pub const DIVERGENCE_ITERATIONS: (u32, u32) = (1, 100);
+    /// DFSPH's time step lies in this range, in s.
+    pub const DT_RANGE_S: (f32, f32) = (1e-4, 5e-3);
+}
+
+impl Default for Solver {
+    fn default() -> Self {
+        Self {
+            kind: SolverKind::Wcsph,
+            density_tolerance: 0.0005,
+            divergence_tolerance: 0.001,
+            cfl_factor: 0.4,
+        }
     }
 }
 
@@ -193,6 +313,7 @@ pub struct World {
     pub viscosity: Viscosity,
     pub boundary: Boundary,
     pub time_step: timestep::TimeStepRule,
+    pub solver: Solver,
     /// A test-only fault; see [`FaultInjection`].
     #[doc(hidden)]
     pub fault: Option<FaultInjection>,
@@ -205,6 +326,20 @@ impl World {
 
     pub fn smoothing_length_m(&self) -> f32 {
         0.5 * self.support_m
+    }
+
+    /// The next step for a largest speed and acceleration, by the solver's rule.
+    pub fn dt_for(&self, v_max_m_s: f32, a_max_m_s2: f32) -> f32 {
+        match self.solver.kind {
+            SolverKind::Wcsph => self.time_step.dt_for(v_max_m_s, a_max_m_s2),
+            SolverKind::Dfsph => self.time_step.incompressible_dt_for(
+                self.spacing_m,
+                self.solver.cfl_factor,
+                Solver::DT_RANGE_S,
+                v_max_m_s,
+                a_max_m_s2,
+            ),
+        }
     }
 }
 
@@ -248,7 +383,8 @@ impl FaultInjection {
 }
 
 /// Runs `phase` for the particles `first..first + out.len()` of `snapshot`, writing every field of
-/// `out`. The one phase function that every backend calls.
+/// `out`; a phase that tallies what no particle field holds (a solve's residual) adds it to
+/// `reduction`. The one phase function that every backend calls.
 pub fn run_phase(
     phase: Phase,
     out: &mut [Particle],
@@ -256,11 +392,25 @@ pub fn run_phase(
     snapshot: &Snapshot,
     world: &World,
     ctx: StepContext,
+    reduction: &mut crate::program::Reduction,
 ) -> Result<(), ParticleFault> {
     let mine = &snapshot.particles[first..first + out.len()];
     match phase {
         Phase::DensityPressure => density::density_pressure(out, mine, snapshot, world, ctx),
         Phase::ForcesIntegration => forces::forces_integration(out, mine, snapshot, world, ctx),
+        Phase::DensityDivergence => dfsph::density_divergence(out, mine, snapshot, world, ctx),
+        Phase::PressureAcceleration(solve) => {
+            dfsph::acceleration(solve, out, mine, snapshot, world)
+        }
+        Phase::PressureUpdate(solve) => {
+            dfsph::update(solve, out, mine, snapshot, world, ctx, reduction)
+        }
+        Phase::DivergenceCorrection => {
+            dfsph::divergence_correction(out, mine, snapshot, world, ctx)
+        }
+        Phase::NonPressure => dfsph::non_pressure(out, mine, snapshot, world, ctx),
+        Phase::DensityWarmStart => dfsph::density_warm_start(out, mine, snapshot, world, ctx),
+        Phase::PressureIntegration => dfsph::pressure_integration(out, mine, snapshot, world, ctx),
     }
 }
 
@@ -272,8 +422,12 @@ fn check_finite(p: &Particle, phase: Phase) -> Result<(), ParticleFault> {
         Err(ParticleFault {
             particle_id: p.id,
             what: format!(
-                "non-finite value after {phase}: position {} m, velocity {} m/s, density {} kg/m³, pressure {} Pa",
-                p.position_m, p.velocity_m_s, p.density_kg_m3, p.pressure_pa
+                "non-finite value after {phase}: position {} m, velocity {} m/s, density {} kg/m³, pressure {} Pa, divergence pressure {} Pa",
+                p.position_m,
+                p.velocity_m_s,
+                p.density_kg_m3,
+                p.pressure_pa,
+                p.divergence_pressure_pa
             ),
         })
     }

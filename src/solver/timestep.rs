@@ -21,6 +21,31 @@ impl TimeStepRule {
     pub fn dt_for(&self, v_max_m_s: f32, a_max_m_s2: f32) -> f32 {
         let h = self.smoothing_length_m;
         let cfl = self.cfl_factor * h / (self.sound_speed_m_s + v_max_m_s);
+        cfl.min(self.force_and_viscous_limit(a_max_m_s2))
+    }
+
+    /// The step of an incompressible solver, which has no sound speed to resolve: CFL on the
+    /// spacing, `dt ≤ λ Δx / |v|max` (Bender & Koschier 2017 §5; SPlisHSPlasH's CFL with its
+    /// factor on the particle diameter), with the force and viscous limits, within `range_s`.
+    pub fn incompressible_dt_for(
+        &self,
+        spacing_m: f32,
+        cfl_factor: f32,
+        range_s: (f32, f32),
+        v_max_m_s: f32,
+        a_max_m_s2: f32,
+    ) -> f32 {
+        let cfl = if v_max_m_s > 0.0 {
+            cfl_factor * spacing_m / v_max_m_s
+        } else {
+            f32::INFINITY
+        };
+        cfl.min(self.force_and_viscous_limit(a_max_m_s2))
+            .clamp(range_s.0, range_s.1)
+    }
+
+    fn force_and_viscous_limit(&self, a_max_m_s2: f32) -> f32 {
+        let h = self.smoothing_length_m;
         let force = if a_max_m_s2 > 0.0 {
             self.force_factor * (h / a_max_m_s2).sqrt()
         } else {
@@ -31,7 +56,7 @@ impl TimeStepRule {
         } else {
             f32::INFINITY
         };
-        cfl.min(force).min(viscous)
+        force.min(viscous)
     }
 }
 

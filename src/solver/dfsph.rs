@@ -1,0 +1,443 @@
+//! Divergence-free SPH (DFSPH): Bender & Koschier 2015, "Divergence-free smoothed particle
+//! hydrodynamics", SCA '15, and 2017, "Divergence-free SPH for incompressible and viscous
+//! fluids", IEEE TVCG 23(3) (BK17), in the matrix-free form SPlisHSPlasH implements: each solve
+//! is a relaxed, projected Jacobi iteration on the pressure, two neighbour passes per iteration
+//! (the pressure acceleration, then the pressure update with its residual).
+//!
+//! The step ([`crate::program::Program::dfsph`]): summation density and the divergence solve's
+//! warm start; the divergence solve (BK17 Algorithm 2) and its velocity correction; viscosity and
+//! gravity; the density solve's source and warm start; the density solve (BK17 Algorithm 3);
+//! the pressure acceleration of its result, and the positions.
+//!
+//! Notation, SI units: `V = m/ρ0` the rest volume of every fluid and wall particle (the walls are
+//! the fluid's lattice continued, with the fluid's mass, so a particle at rest by a wall sees a
+//! full kernel), `∇W_ij` Müller's spiky gradient, `π_i = p_i/ρ_i²`. The pressure acceleration is
+//! the symmetric form `a_i = −m Σ_j (π_i + π_j) ∇W_ij − m Σ_b π_i ∇W_ib` (Monaghan 1992 §3;
+//! walls after Akinci et al. 2012, "Versatile rigid-fluid coupling for incompressible SPH",
+//! ACM TOG 31(4), eq. (10): the wall mirrors the particle's own pressure). Its divergence,
+//! `Σ_j V (a_i − a_j)·∇W_ij + Σ_b V a_i·∇W_ib`, is the density change it causes (BK17 eq. (12)),
+//! and its derivative in `p_i` is `−ρ0 S_i/ρ_i²` with
+//! `S_i = |Σ_j V ∇W_ij + Σ_b V ∇W_ib|² + Σ_j |V ∇W_ij|²`, the denominator of BK17's factor
+//! α_i (eq. (11)). Every particle's result reads the previous pass only, in the grid's fixed
+//! order, so every split computes the same bits; the residuals are tallied exactly
+//! ([`Reduction::error_sum`]), so every engine takes the same iterations.
+
+use super::{ParticleFault, Phase, Snapshot, StepContext, World, check_finite};
+use crate::lanes::{for_each_chunk, sum_lanes};
+use crate::particle::Particle;
+use crate::program::Reduction;
+use glam::Vec2;
+use wide::f32x8;
+
+/// Which pressure a solve iterates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Solve {
+    /// The divergence solve: its pressure makes the velocity field divergence-free.
+    Divergence,
+    /// The density solve: its pressure brings the predicted density back to ρ0.
+    Density,
+}
+
+impl Solve {
+    /// The solve's pressure of `p`, in Pa.
+    fn pressure_pa(self, p: &Particle) -> f32 {
+        match self {
+            Solve::Divergence => p.divergence_pressure_pa,
+            Solve::Density => p.pressure_pa,
+        }
+    }
+
+    fn set_pressure_pa(self, p: &mut Particle, value: f32) {
+        match self {
+            Solve::Divergence => p.divergence_pressure_pa = value,
+            Solve::Density => p.pressure_pa = value,
+        }
+    }
+}
+
+/// The Jacobi relaxation ω (SPlisHSPlasH's 0.5).
+pub const RELAXATION: f32 = 0.5;
+/// The share of the last step's pressure each solve starts from (SPlisHSPlasH's warm start).
+pub const WARM_START: f32 = 0.5;
+/// Fewer neighbours than this (fluid and wall, in 2D) and a particle is left out of the
+/// divergence solve: its velocity divergence is not resolved (SPlisHSPlasH's rule in 2D).
+pub const MIN_NEIGHBOURS: u32 = 7;
+/// Below this `S_i` (in 1/m²) a particle has no neighbours to push and keeps its pressure.
+const S_MIN: f32 = 1e-9;
+
+/// The neighbour sums of one particle: see the module's notation.
+struct Sums {
+    /// `Σ_j V ∇W_ij + Σ_b V ∇W_ib`, 1/m.
+    gradient: Vec2,
+    /// `Σ_j |V ∇W_ij|²`, 1/m².
+    gradient_sq: f32,
+    /// `Σ_j V (v_i − v_j)·∇W_ij + Σ_b V v_i·∇W_ib` (walls at rest): `(Dρ/Dt)/ρ0`, 1/s.
+    velocity_divergence: f32,
+    /// The same for the pressure accelerations (when `ACCELERATION`), 1/s².
+    acceleration_divergence: f32,
+    /// Fluid and wall neighbours inside the support.
+    neighbours: u32,
+}
+
+impl Sums {
+    /// The denominator `S_i` of the factor α_i.
+    fn s(&self) -> f32 {
+        self.gradient.length_squared() + self.gradient_sq
+    }
+}
+
+/// The geometry of eight pairs: the offsets `r_i − r_j`, the mask of true neighbours, and
+/// `∇W/r` (zero where not a neighbour).
+#[inline(always)]
+fn pairs(world: &World, px: f32x8, py: f32x8, x: f32x8, y: f32x8) -> (f32x8, f32x8, f32x8, f32x8) {
+    let support_sq = f32x8::splat(world.support_m * world.support_m);
+    let (dx, dy) = (px - x, py - y);
+    let r2 = dx * dx + dy * dy;
+    let near = r2.simd_lt(support_sq) & r2.simd_gt(f32x8::ZERO);
+    let r = r2.sqrt();
+    let grad_over_r = near.select(world.spiky.gradient_magnitude_lanes(r) / r, f32x8::ZERO);
+    (dx, dy, near, grad_over_r)
+}
+
+/// The neighbour sums of `me`; the acceleration's only when `ACCELERATION` (its columns are
+/// those of the last pass that published them).
+#[inline(always)]
+fn sums<const ACCELERATION: bool>(me: &Particle, snapshot: &Snapshot, world: &World) -> Sums {
+    let volume = world.particle_mass_kg / world.rest_density_kg_m3();
+    let (fluid, walls) = (&snapshot.columns, &world.boundary.columns);
+    let (p, v, a) = (me.position_m, me.velocity_m_s, me.acceleration_m_s2);
+    let (px, py) = (f32x8::splat(p.x), f32x8::splat(p.y));
+    let (vx, vy) = (f32x8::splat(v.x), f32x8::splat(v.y));
+    let (ax, ay) = (f32x8::splat(a.x), f32x8::splat(a.y));
+    let [mut gx, mut gy, mut g2, mut div_v, mut div_a, mut count] = [f32x8::ZERO; 6];
+    let one = f32x8::ONE;
+    snapshot.grid.for_each_candidate_range(p, |range| {
+        for_each_chunk(range, |first, valid| {
+            let x = fluid.x_m.load_coordinate(first, valid);
+            let y = fluid.y_m.load_coordinate(first, valid);
+            let (dx, dy, near, g) = pairs(world, px, py, x, y);
+            let (wx, wy) = (g * dx, g * dy);
+            gx += wx;
+            gy += wy;
+            g2 += wx * wx + wy * wy;
+            count += near.select(one, f32x8::ZERO);
+            let dvx = near.select(vx - fluid.vx_m_s.load(first), f32x8::ZERO);
+            let dvy = near.select(vy - fluid.vy_m_s.load(first), f32x8::ZERO);
+            div_v += dvx * wx + dvy * wy;
+            if ACCELERATION {
+                let dax = near.select(ax - fluid.ax_m_s2.load(first), f32x8::ZERO);
+                let day = near.select(ay - fluid.ay_m_s2.load(first), f32x8::ZERO);
+                div_a += dax * wx + day * wy;
+            }
+        })
+    });
+    let [mut bx, mut by, mut bcount] = [f32x8::ZERO; 3];
+    world.boundary.grid.for_each_candidate_range(p, |range| {
+        for_each_chunk(range, |first, valid| {
+            let x = walls.x_m.load_coordinate(first, valid);
+            let y = walls.y_m.load_coordinate(first, valid);
+            let (dx, dy, near, g) = pairs(world, px, py, x, y);
+            bx += g * dx;
+            by += g * dy;
+            bcount += near.select(one, f32x8::ZERO);
+        })
+    });
+    let (fluid_gradient, walls_gradient) = (
+        Vec2::new(sum_lanes(gx), sum_lanes(gy)),
+        Vec2::new(sum_lanes(bx), sum_lanes(by)),
+    );
+    Sums {
+        gradient: volume * (fluid_gradient + walls_gradient),
+        gradient_sq: volume * volume * sum_lanes(g2),
+        velocity_divergence: volume * (sum_lanes(div_v) + v.dot(walls_gradient)),
+        acceleration_divergence: if ACCELERATION {
+            volume * (sum_lanes(div_a) + a.dot(walls_gradient))
+        } else {
+            0.0
+        },
+        neighbours: (sum_lanes(count) + sum_lanes(bcount)) as u32,
+    }
+}
+
+/// The pressure acceleration of `me` with its own `π_i = pressure_pa/ρ_i²` and the neighbours'
+/// in the snapshot's `pressure_over_density_sq` column.
+#[inline(always)]
+fn pressure_acceleration(
+    me: &Particle,
+    pressure_pa: f32,
+    snapshot: &Snapshot,
+    world: &World,
+) -> Vec2 {
+    let (fluid, walls) = (&snapshot.columns, &world.boundary.columns);
+    let p = me.position_m;
+    let (px, py) = (f32x8::splat(p.x), f32x8::splat(p.y));
+    let pi = pressure_pa / (me.density_kg_m3 * me.density_kg_m3);
+    let pi_lanes = f32x8::splat(pi);
+    let [mut sx, mut sy] = [f32x8::ZERO; 2];
+    snapshot.grid.for_each_candidate_range(p, |range| {
+        for_each_chunk(range, |first, valid| {
+            let x = fluid.x_m.load_coordinate(first, valid);
+            let y = fluid.y_m.load_coordinate(first, valid);
+            let (dx, dy, near, g) = pairs(world, px, py, x, y);
+            let term = near.select(
+                (pi_lanes + fluid.pressure_over_density_sq.load(first)) * g,
+                f32x8::ZERO,
+            );
+            sx += term * dx;
+            sy += term * dy;
+        })
+    });
+    let [mut bx, mut by] = [f32x8::ZERO; 2];
+    if pi != 0.0 {
+        world.boundary.grid.for_each_candidate_range(p, |range| {
+            for_each_chunk(range, |first, valid| {
+                let x = walls.x_m.load_coordinate(first, valid);
+                let y = walls.y_m.load_coordinate(first, valid);
+                let (dx, dy, _, g) = pairs(world, px, py, x, y);
+                bx += g * dx;
+                by += g * dy;
+            })
+        });
+    }
+    let fluid_sum = Vec2::new(sum_lanes(sx), sum_lanes(sy));
+    let walls_sum = pi * Vec2::new(sum_lanes(bx), sum_lanes(by));
+    -world.particle_mass_kg * (fluid_sum + walls_sum)
+}
+
+/// Summation density (Müller et al. 2003 eq. (3), as WCSPH) and the divergence solve's warm
+/// start: `WARM_START` times the last step's divergence pressure where the velocity field
+/// compresses, 0 elsewhere.
+pub(super) fn density_divergence(
+    out: &mut [Particle],
+    mine: &[Particle],
+    snapshot: &Snapshot,
+    world: &World,
+    ctx: StepContext,
+) -> Result<(), ParticleFault> {
+    let phase = Phase::DensityDivergence;
+    for (slot, me) in out.iter_mut().zip(mine) {
+        let mut density = super::density::summed_density_kg_m3(me.position_m, snapshot, world);
+        if let Some(fault) = &world.fault {
+            fault.apply(phase, ctx, me.id, &mut density);
+        }
+        let sums = sums::<false>(me, snapshot, world);
+        let compresses = sums.velocity_divergence > 0.0 && sums.neighbours >= MIN_NEIGHBOURS;
+        *slot = Particle {
+            density_kg_m3: density,
+            divergence_pressure_pa: if compresses {
+                WARM_START * me.divergence_pressure_pa
+            } else {
+                0.0
+            },
+            ..*me
+        };
+        check_finite(slot, phase)?;
+    }
+    Ok(())
+}
+
+/// The pressure acceleration of `solve`'s pressure, into `acceleration_m_s2` (BK17 Algorithm
+/// 2/3, line 7), for the next pass to take its divergence.
+pub(super) fn acceleration(
+    solve: Solve,
+    out: &mut [Particle],
+    mine: &[Particle],
+    snapshot: &Snapshot,
+    world: &World,
+) -> Result<(), ParticleFault> {
+    for (slot, me) in out.iter_mut().zip(mine) {
+        *slot = Particle {
+            acceleration_m_s2: pressure_acceleration(me, solve.pressure_pa(me), snapshot, world),
+            ..*me
+        };
+        check_finite(slot, Phase::PressureAcceleration(solve))?;
+    }
+    Ok(())
+}
+
+/// One relaxed, projected Jacobi update of `solve`'s pressure:
+/// `p_i ← max(p_i + ω e_i/(∂e_i/∂p_i), 0)`, with `e_i` the residual left by the current
+/// pressures:
+/// - divergence: `e_i = max(Dρ_i/Dt, 0)/ρ0 + dt ∇·a_i` (1/s; 0 for a particle with fewer than
+///   [`MIN_NEIGHBOURS`]), tallied as `dt max(e_i, 0)`;
+/// - density: `e_i = ρ_i/ρ0 + dt (Dρ_i/Dt)/ρ0 + dt² ∇·a_i − 1`, the predicted compression,
+///   tallied as `max(e_i, 0)`.
+///
+/// Both tallies are fractions of ρ0, summed exactly into `reduction` with their count.
+pub(super) fn update(
+    solve: Solve,
+    out: &mut [Particle],
+    mine: &[Particle],
+    snapshot: &Snapshot,
+    world: &World,
+    ctx: StepContext,
+    reduction: &mut Reduction,
+) -> Result<(), ParticleFault> {
+    let rho0 = world.rest_density_kg_m3();
+    let dt = ctx.dt_s;
+    for (slot, me) in out.iter_mut().zip(mine) {
+        let sums = sums::<true>(me, snapshot, world);
+        let rho = me.density_kg_m3;
+        let pressure = solve.pressure_pa(me);
+        // The residual, its slope in p_i (negated), and the tally.
+        let (residual, slope, error) = match solve {
+            Solve::Divergence if sums.neighbours < MIN_NEIGHBOURS => (0.0, 0.0, 0.0),
+            Solve::Divergence => {
+                let e = sums.velocity_divergence.max(0.0) + dt * sums.acceleration_divergence;
+                (e, dt * rho0 * sums.s() / (rho * rho), dt * e.max(0.0))
+            }
+            Solve::Density => {
+                let e = rho / rho0
+                    + dt * sums.velocity_divergence
+                    + dt * dt * sums.acceleration_divergence
+                    - 1.0;
+                (e, dt * dt * rho0 * sums.s() / (rho * rho), e.max(0.0))
+            }
+        };
+        let next = if matches!(solve, Solve::Divergence) && sums.neighbours < MIN_NEIGHBOURS {
+            0.0
+        } else if sums.s() > S_MIN {
+            (pressure + RELAXATION * residual / slope).max(0.0)
+        } else {
+            pressure
+        };
+        reduction.error_sum.add(error as f64);
+        reduction.count += 1;
+        *slot = *me;
+        solve.set_pressure_pa(slot, next);
+        check_finite(slot, Phase::PressureUpdate(solve))?;
+    }
+    Ok(())
+}
+
+/// The divergence solve's velocity correction, `v_i += dt a_i` with its final pressure.
+pub(super) fn divergence_correction(
+    out: &mut [Particle],
+    mine: &[Particle],
+    snapshot: &Snapshot,
+    world: &World,
+    ctx: StepContext,
+) -> Result<(), ParticleFault> {
+    for (slot, me) in out.iter_mut().zip(mine) {
+        let a = pressure_acceleration(me, me.divergence_pressure_pa, snapshot, world);
+        *slot = Particle {
+            velocity_m_s: me.velocity_m_s + a * ctx.dt_s,
+            ..*me
+        };
+        check_finite(slot, Phase::DivergenceCorrection)?;
+    }
+    Ok(())
+}
+
+/// Viscosity (Müller et al. 2003 eq. (14), as WCSPH's, walls at rest: no slip) and gravity,
+/// then the predicted velocity `v* = v + dt a` (BK17 Algorithm 1, line 7).
+pub(super) fn non_pressure(
+    out: &mut [Particle],
+    mine: &[Particle],
+    snapshot: &Snapshot,
+    world: &World,
+    ctx: StepContext,
+) -> Result<(), ParticleFault> {
+    let (fluid, walls) = (&snapshot.columns, &world.boundary.columns);
+    let mu = world.rest_density_kg_m3() * world.kinematic_viscosity_m2_s;
+    let support_sq = f32x8::splat(world.support_m * world.support_m);
+    for (slot, me) in out.iter_mut().zip(mine) {
+        let (p, v) = (me.position_m, me.velocity_m_s);
+        let (px, py) = (f32x8::splat(p.x), f32x8::splat(p.y));
+        let (vx, vy) = (f32x8::splat(v.x), f32x8::splat(v.y));
+        let near_r = |x: f32x8, y: f32x8| {
+            let (dx, dy) = (px - x, py - y);
+            let r2 = dx * dx + dy * dy;
+            (r2.simd_lt(support_sq) & r2.simd_gt(f32x8::ZERO), r2.sqrt())
+        };
+        let [mut sx, mut sy, mut walls_sum] = [f32x8::ZERO; 3];
+        snapshot.grid.for_each_candidate_range(p, |range| {
+            for_each_chunk(range, |first, valid| {
+                let x = fluid.x_m.load_coordinate(first, valid);
+                let y = fluid.y_m.load_coordinate(first, valid);
+                let (near, r) = near_r(x, y);
+                let w = near.select(
+                    world.viscosity.laplacian_lanes(r) * fluid.specific_volume_m3_kg.load(first),
+                    f32x8::ZERO,
+                );
+                sx += (fluid.vx_m_s.load(first) - vx) * w;
+                sy += (fluid.vy_m_s.load(first) - vy) * w;
+            })
+        });
+        world.boundary.grid.for_each_candidate_range(p, |range| {
+            for_each_chunk(range, |first, valid| {
+                let x = walls.x_m.load_coordinate(first, valid);
+                let y = walls.y_m.load_coordinate(first, valid);
+                let (near, r) = near_r(x, y);
+                walls_sum += near.select(world.viscosity.laplacian_lanes(r), f32x8::ZERO);
+            })
+        });
+        let rho = me.density_kg_m3;
+        let viscous = Vec2::new(sum_lanes(sx), sum_lanes(sy)) - v * (sum_lanes(walls_sum) / rho);
+        let a = world.gravity_m_s2 + (mu * world.particle_mass_kg / rho) * viscous;
+        *slot = Particle {
+            velocity_m_s: v + a * ctx.dt_s,
+            ..*me
+        };
+        check_finite(slot, Phase::NonPressure)?;
+    }
+    Ok(())
+}
+
+/// The density solve's warm start: `WARM_START` times the last step's pressure where the
+/// predicted density `ρ_i/ρ0 + dt (Dρ_i/Dt)/ρ0` exceeds 1, 0 elsewhere.
+pub(super) fn density_warm_start(
+    out: &mut [Particle],
+    mine: &[Particle],
+    snapshot: &Snapshot,
+    world: &World,
+    ctx: StepContext,
+) -> Result<(), ParticleFault> {
+    let rho0 = world.rest_density_kg_m3();
+    for (slot, me) in out.iter_mut().zip(mine) {
+        let sums = sums::<false>(me, snapshot, world);
+        let predicted = me.density_kg_m3 / rho0 + ctx.dt_s * sums.velocity_divergence;
+        *slot = Particle {
+            pressure_pa: if predicted > 1.0 {
+                WARM_START * me.pressure_pa
+            } else {
+                0.0
+            },
+            ..*me
+        };
+        check_finite(slot, Phase::DensityWarmStart)?;
+    }
+    Ok(())
+}
+
+/// The density solve's pressure acceleration, then the step: `v += dt a`, `x += dt v`, and the
+/// wall contact guard. `acceleration_m_s2` keeps the pressure's and gravity's acceleration, for
+/// the next step's force limit.
+pub(super) fn pressure_integration(
+    out: &mut [Particle],
+    mine: &[Particle],
+    snapshot: &Snapshot,
+    world: &World,
+    ctx: StepContext,
+) -> Result<(), ParticleFault> {
+    let phase = Phase::PressureIntegration;
+    for (slot, me) in out.iter_mut().zip(mine) {
+        let mut a = pressure_acceleration(me, me.pressure_pa, snapshot, world);
+        if let Some(fault) = &world.fault {
+            fault.apply(phase, ctx, me.id, &mut a.x);
+        }
+        let velocity = me.velocity_m_s + a * ctx.dt_s;
+        let (position, velocity, contact) = world
+            .boundary
+            .contact(me.position_m + velocity * ctx.dt_s, velocity);
+        *slot = Particle {
+            position_m: position,
+            velocity_m_s: velocity,
+            acceleration_m_s2: a + world.gravity_m_s2,
+            wall_contacts: me.wall_contacts + contact as u32,
+            ..*me
+        };
+        check_finite(slot, phase)?;
+    }
+    Ok(())
+}
