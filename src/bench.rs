@@ -205,7 +205,6 @@ impl Row {
             domain_step_compute,
         ] = stages(c).map(us);
         CsvRecord {
-            solver: self.solver.name(),
             backend: self.config.kind.name(),
             snapshot: self.config.snapshot.name(),
             workers: self.median.layout.threads,
@@ -214,7 +213,6 @@ impl Row {
             particles: self.particles,
             steps: self.steps,
             steps_per_s_median: median,
-            simulated_s_per_s_median: self.median.simulated_s_per_s,
             steps_per_s_min: min,
             steps_per_s_max: max,
             particle_steps_per_s_median: median * self.particles as f64,
@@ -237,6 +235,8 @@ impl Row {
             worker_in_transit_us: per_worker(&|w| micros(w.in_transit)),
             worker_messages_per_step: per_worker(&|w| w.messages as f64),
             worker_bytes_per_step: per_worker(&|w| w.bytes as f64),
+            solver: self.solver.name(),
+            simulated_s_per_s_median: self.median.simulated_s_per_s,
         }
     }
 }
@@ -245,7 +245,6 @@ impl Row {
 /// breakdown of the median repeat (µs per step; per-worker fields list the workers, `;`-joined).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct CsvRecord {
-    pub solver: &'static str,
     pub backend: &'static str,
     pub snapshot: &'static str,
     /// Threads that computed (on the domain backends no more than the domains).
@@ -255,8 +254,6 @@ pub struct CsvRecord {
     pub particles: usize,
     pub steps: u64,
     pub steps_per_s_median: f64,
-    /// Of the median measurement.
-    pub simulated_s_per_s_median: f64,
     pub steps_per_s_min: f64,
     pub steps_per_s_max: f64,
     pub particle_steps_per_s_median: f64,
@@ -282,6 +279,9 @@ pub struct CsvRecord {
     pub worker_in_transit_us: String,
     pub worker_messages_per_step: String,
     pub worker_bytes_per_step: String,
+    pub solver: &'static str,
+    /// Simulated seconds per second, of the median measurement.
+    pub simulated_s_per_s_median: f64,
 }
 
 /// Writes one [`CsvRecord`] per row, atomically.

@@ -49,7 +49,7 @@ fn a_device_or_a_huge_file_is_refused_after_its_first_bytes() {
     // A state header that declares more particles than the file holds.
     let state = d.path().join("big.state");
     let mut bytes = b"SPH2DST\0".to_vec();
-    bytes.extend_from_slice(&1u32.to_le_bytes());
+    bytes.extend_from_slice(&sph2d::io::state::VERSION.to_le_bytes());
     bytes.extend_from_slice(&(u64::MAX / 64).to_le_bytes());
     bytes.extend_from_slice(&[0; 16]);
     std::fs::write(&state, bytes).unwrap();

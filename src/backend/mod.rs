@@ -11,7 +11,7 @@ pub use sequential::SequentialBackend;
 
 use crate::particle::Particle;
 use crate::program::{Reduce, Reduction};
-use crate::solver::{Columns, ParticleFault, Phase, Snapshot, StepContext, World};
+use crate::solver::{Columns, ParticleFault, Phase, Snapshot, Solve, StepContext, World};
 pub use crate::stats::PhaseTiming;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -265,7 +265,33 @@ impl PhaseJob {
     /// while they are in cache.
     pub fn run(&self, out: &mut [Particle], first: usize) -> Result<Reduction, ParticleFault> {
         let step = self.ctx.step;
-        let _span = tracing::info_span!("phase", phase = self.phase.name(), step, first).entered();
+        // Span names are static: one arm per phase, named as `Phase::name` names it.
+        let _span = match self.phase {
+            Phase::DensityPressure => tracing::info_span!("density+pressure", step, first),
+            Phase::ForcesIntegration => tracing::info_span!("forces+integration", step, first),
+            Phase::DensityDivergence => tracing::info_span!("density+divergence", step, first),
+            Phase::PressureAcceleration(Solve::Divergence) => {
+                tracing::info_span!("divergence acceleration", step, first)
+            }
+            Phase::PressureAcceleration(Solve::Density) => {
+                tracing::info_span!("density acceleration", step, first)
+            }
+            Phase::PressureUpdate(Solve::Divergence) => {
+                tracing::info_span!("divergence update", step, first)
+            }
+            Phase::PressureUpdate(Solve::Density) => {
+                tracing::info_span!("density update", step, first)
+            }
+            Phase::DivergenceCorrection => {
+                tracing::info_span!("divergence correction", step, first)
+            }
+            Phase::NonPressure => tracing::info_span!("viscosity+gravity", step, first),
+            Phase::DensityWarmStart => tracing::info_span!("density warm start", step, first),
+            Phase::PressureIntegration => {
+                tracing::info_span!("pressure+integration", step, first)
+            }
+        }
+        .entered();
         let mut reduction = Reduction::default();
         crate::solver::run_phase(
             self.phase,
@@ -274,7 +300,7 @@ impl PhaseJob {
             &self.snapshot,
             &self.world,
             self.ctx,
-            &mut reduction,
+            &mut |e| reduction.add_residual(e),
         )?;
         self.reduce.add(out, &self.world, &mut reduction);
         Ok(reduction)

@@ -564,6 +564,12 @@ viscosity_alpha = {a}        # nu = alpha h c0 / 8, in [0, 10]
 support_factor = {h}         # kernel support / spacing, in [1.5, 6]
 cfl_factor = {cfl}           # CFL number, in (0, 1]
 
+[solver]
+kind = "wcsph"               # wcsph (weakly compressible) | dfsph (divergence-free, implicit)
+# density_tolerance = 0.0005    # dfsph: mean predicted compression allowed, fraction of rho0, in (0, 0.1]
+# divergence_tolerance = 0.001  # dfsph: dt * mean compression rate allowed, fraction of rho0, in (0, 1]
+# cfl_factor = 0.4              # dfsph: dt = cfl_factor * spacing / max speed, in (0, 1]
+
 [backend]
 kind = "channels-domains"  # seq | rayon | actix | actix-sync | channels | channels-domains | actix-domains | mpi
 workers = 2                # in [1, 1024]

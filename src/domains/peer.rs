@@ -369,7 +369,7 @@ impl Domain {
                 &self.snapshot,
                 &self.world,
                 ctx,
-                reduction,
+                &mut |e| reduction.add_residual(e),
             )
             .map_err(|error| self.failed(phase, error))?;
             done(&out[band], reduction);

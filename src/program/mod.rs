@@ -172,6 +172,12 @@ pub struct Reduction {
 }
 
 impl Reduction {
+    /// Adds one particle's residual to the exact sum.
+    pub fn add_residual(&mut self, error: f32) {
+        self.error_sum.add(error as f64);
+        self.count += 1;
+    }
+
     pub fn merge(&mut self, other: &Reduction) {
         self.speed2_max = self.speed2_max.max(other.speed2_max);
         self.acceleration2_max = self.acceleration2_max.max(other.acceleration2_max);

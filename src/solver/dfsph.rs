@@ -13,10 +13,12 @@
 //! the fluid's lattice continued, with the fluid's mass, so a particle at rest by a wall sees a
 //! full kernel), `∇W_ij` Müller's spiky gradient, `π_i = p_i/ρ_i²`. The pressure acceleration is
 //! the symmetric form `a_i = −m Σ_j (π_i + π_j) ∇W_ij − m Σ_b π_i ∇W_ib` (Monaghan 1992 §3;
+//! divided, as WCSPH's, by the gradient's lattice normalisation, so that it is exact on the
+//! initial lattice and a tank at rest holds `ρ0 g h`;
 //! walls after Akinci et al. 2012, "Versatile rigid-fluid coupling for incompressible SPH",
 //! ACM TOG 31(4), eq. (10): the wall mirrors the particle's own pressure). Its divergence,
 //! `Σ_j V (a_i − a_j)·∇W_ij + Σ_b V a_i·∇W_ib`, is the density change it causes (BK17 eq. (12)),
-//! and its derivative in `p_i` is `−ρ0 S_i/ρ_i²` with
+//! and its derivative in `p_i` is `−ρ0 S_i/ρ_i²` (times the normalisation) with
 //! `S_i = |Σ_j V ∇W_ij + Σ_b V ∇W_ib|² + Σ_j |V ∇W_ij|²`, the denominator of BK17's factor
 //! α_i (eq. (11)). Every particle's result reads the previous pass only, in the grid's fixed
 //! order, so every split computes the same bits; the residuals are tallied exactly
@@ -25,7 +27,6 @@
 use super::{ParticleFault, Phase, Snapshot, StepContext, World, check_finite};
 use crate::lanes::{for_each_chunk, sum_lanes};
 use crate::particle::Particle;
-use crate::program::Reduction;
 use glam::Vec2;
 use wide::f32x8;
 
@@ -201,7 +202,7 @@ fn pressure_acceleration(
     }
     let fluid_sum = Vec2::new(sum_lanes(sx), sum_lanes(sy));
     let walls_sum = pi * Vec2::new(sum_lanes(bx), sum_lanes(by));
-    -world.particle_mass_kg * (fluid_sum + walls_sum)
+    -(world.particle_mass_kg * world.pressure_gradient_normalisation) * (fluid_sum + walls_sum)
 }
 
 /// Summation density (Müller et al. 2003 eq. (3), as WCSPH) and the divergence solve's warm
@@ -263,7 +264,8 @@ pub(super) fn acceleration(
 /// - density: `e_i = ρ_i/ρ0 + dt (Dρ_i/Dt)/ρ0 + dt² ∇·a_i − 1`, the predicted compression,
 ///   tallied as `max(e_i, 0)`.
 ///
-/// Both tallies are fractions of ρ0, summed exactly into `reduction` with their count.
+/// Both tallies are fractions of ρ0, handed to `tally` particle by particle (the engines sum
+/// them exactly, with their count).
 pub(super) fn update(
     solve: Solve,
     out: &mut [Particle],
@@ -271,9 +273,11 @@ pub(super) fn update(
     snapshot: &Snapshot,
     world: &World,
     ctx: StepContext,
-    reduction: &mut Reduction,
+    tally: &mut dyn FnMut(f32),
 ) -> Result<(), ParticleFault> {
+    // The pressure acceleration carries the lattice normalisation, and so its derivative.
     let rho0 = world.rest_density_kg_m3();
+    let rho0_normalised = rho0 * world.pressure_gradient_normalisation;
     let dt = ctx.dt_s;
     for (slot, me) in out.iter_mut().zip(mine) {
         let sums = sums::<true>(me, snapshot, world);
@@ -284,14 +288,22 @@ pub(super) fn update(
             Solve::Divergence if sums.neighbours < MIN_NEIGHBOURS => (0.0, 0.0, 0.0),
             Solve::Divergence => {
                 let e = sums.velocity_divergence.max(0.0) + dt * sums.acceleration_divergence;
-                (e, dt * rho0 * sums.s() / (rho * rho), dt * e.max(0.0))
+                (
+                    e,
+                    dt * rho0_normalised * sums.s() / (rho * rho),
+                    dt * e.max(0.0),
+                )
             }
             Solve::Density => {
                 let e = rho / rho0
                     + dt * sums.velocity_divergence
                     + dt * dt * sums.acceleration_divergence
                     - 1.0;
-                (e, dt * dt * rho0 * sums.s() / (rho * rho), e.max(0.0))
+                (
+                    e,
+                    dt * dt * rho0_normalised * sums.s() / (rho * rho),
+                    e.max(0.0),
+                )
             }
         };
         let next = if matches!(solve, Solve::Divergence) && sums.neighbours < MIN_NEIGHBOURS {
@@ -301,8 +313,7 @@ pub(super) fn update(
         } else {
             pressure
         };
-        reduction.error_sum.add(error as f64);
-        reduction.count += 1;
+        tally(error);
         *slot = *me;
         solve.set_pressure_pa(slot, next);
         check_finite(slot, Phase::PressureUpdate(solve))?;

@@ -383,8 +383,8 @@ impl FaultInjection {
 }
 
 /// Runs `phase` for the particles `first..first + out.len()` of `snapshot`, writing every field of
-/// `out`; a phase that tallies what no particle field holds (a solve's residual) adds it to
-/// `reduction`. The one phase function that every backend calls.
+/// `out`; a phase that tallies what no particle field holds (a solve's residual) hands each
+/// particle's to `residual`. The one phase function that every backend calls.
 pub fn run_phase(
     phase: Phase,
     out: &mut [Particle],
@@ -392,7 +392,7 @@ pub fn run_phase(
     snapshot: &Snapshot,
     world: &World,
     ctx: StepContext,
-    reduction: &mut crate::program::Reduction,
+    residual: &mut dyn FnMut(f32),
 ) -> Result<(), ParticleFault> {
     let mine = &snapshot.particles[first..first + out.len()];
     match phase {
@@ -403,7 +403,7 @@ pub fn run_phase(
             dfsph::acceleration(solve, out, mine, snapshot, world)
         }
         Phase::PressureUpdate(solve) => {
-            dfsph::update(solve, out, mine, snapshot, world, ctx, reduction)
+            dfsph::update(solve, out, mine, snapshot, world, ctx, residual)
         }
         Phase::DivergenceCorrection => {
             dfsph::divergence_correction(out, mine, snapshot, world, ctx)

@@ -41,10 +41,10 @@ fn the_columns_follow_the_particles_through_a_sort_and_both_phases() {
         let ctx = StepContext { step, dt_s: 1e-4 };
         for phase in [Phase::DensityPressure, Phase::ForcesIntegration] {
             let mut out = snapshot.particles.clone();
-            run_phase(phase, &mut out, 0, &snapshot, world, ctx).unwrap();
+            run_phase(phase, &mut out, 0, &snapshot, world, ctx, &mut |_| {}).unwrap();
             snapshot.particles = out;
             if phase == Phase::DensityPressure {
-                snapshot.refresh_pressure();
+                snapshot.refresh_pressure(crate::solver::Solve::Density);
                 assert_columns_match(&snapshot);
             }
         }

@@ -1,0 +1,374 @@
+//! Divergence-free SPH: the physics against known results, and the same bits and iterations
+//! on every backend, worker and domain count, resumed anywhere.
+mod common;
+
+use sph2d::backend::{BackendConfig, BackendKind, SnapshotMode};
+use sph2d::diagnostics::Diagnostics;
+use sph2d::particle::Particle;
+use sph2d::scenario::{self, Resolution, ScenarioKind, Setup};
+use sph2d::sim::Simulation;
+use sph2d::solver::SolverKind;
+
+fn dfsph_setup(kind: ScenarioKind, particles: u64) -> Setup {
+    let mut physics = kind.physics();
+    physics.solver.kind = SolverKind::Dfsph;
+    scenario::build(kind, Resolution::Particles(particles), physics).unwrap()
+}
+
+fn backend(kind: BackendKind, workers: usize, domains: Option<usize>) -> BackendConfig {
+    BackendConfig {
+        kind,
+        workers,
+        batches: None,
+        snapshot: SnapshotMode::Arc,
+        domains,
+    }
+}
+
+/// The state file's bytes after `steps` steps, and the iterations of every step.
+fn run(setup: &Setup, config: &BackendConfig, steps: u64) -> (Vec<u8>, Vec<Vec<u32>>) {
+    let mut sim = Simulation::new(setup, config, None).unwrap();
+    let mut iterations = Vec::new();
+    for _ in 0..steps {
+        sim.step().unwrap();
+        iterations.push(sim.last_iterations().to_vec());
+    }
+    (state_bytes(&sim), iterations)
+}
+
+fn state_bytes(sim: &Simulation) -> Vec<u8> {
+    let file = tempfile::NamedTempFile::new().unwrap();
+    sph2d::io::state::write(
+        file.path(),
+        sim.steps(),
+        sim.time_s(),
+        &sim.particles_by_id().unwrap(),
+    )
+    .unwrap();
+    std::fs::read(file.path()).unwrap()
+}
+
+#[test]
+fn every_backend_takes_the_same_iterations_to_the_same_bits() {
+    let mut configs = Vec::new();
+    for kind in [
+        BackendKind::Rayon,
+        BackendKind::Actix,
+        BackendKind::ActixSync,
+        BackendKind::Channels,
+    ] {
+        for workers in [1, 2, 3, 5, 7] {
+            configs.push(backend(kind, workers, None));
+        }
+    }
+    configs.push(BackendConfig {
+        batches: Some(13),
+        ..backend(BackendKind::Channels, 3, None)
+    });
+    for workers in [1, 2, 3, 5, 7] {
+        configs.push(backend(BackendKind::ChannelsDomains, workers, None));
+    }
+    for workers in [2, 3] {
+        configs.push(backend(BackendKind::ActixDomains, workers, None));
+    }
+    // More domains than threads.
+    configs.push(backend(BackendKind::ChannelsDomains, 2, Some(5)));
+    configs.push(backend(BackendKind::ActixDomains, 2, Some(4)));
+    for kind in [
+        ScenarioKind::DamBreak,
+        ScenarioKind::Hydrostatic,
+        ScenarioKind::Drop,
+    ] {
+        let setup = dfsph_setup(kind, 700);
+        let (reference, iterations) = run(&setup, &common::seq(), 60);
+        // The solves iterate: the identity covers the loops, not only a fixed program.
+        let density: u32 = iterations.iter().map(|i| i[1]).sum();
+        assert!(density >= 2 * 60, "{kind:?}: {density} density iterations");
+        for c in &configs {
+            let (state, its) = run(&setup, c, 60);
+            assert_eq!(its, iterations, "{kind:?} on {c:?}: other iterations");
+            assert!(state == reference, "{kind:?} on {c:?} differs from seq");
+        }
+    }
+}
+
+#[test]
+fn a_checkpoint_of_one_backend_resumes_on_another_to_the_same_bits() {
+    let setup = dfsph_setup(ScenarioKind::DamBreak, 700);
+    let (reference, _) = run(&setup, &common::seq(), 80);
+    let pairs = [
+        (
+            backend(BackendKind::ChannelsDomains, 3, None),
+            common::seq(),
+        ),
+        (
+            common::seq(),
+            backend(BackendKind::ActixDomains, 2, Some(3)),
+        ),
+        (
+            backend(BackendKind::Rayon, 2, None),
+            backend(BackendKind::ChannelsDomains, 2, None),
+        ),
+    ];
+    for (first, second) in pairs {
+        let mut sim = Simulation::new(&setup, &first, None).unwrap();
+        for _ in 0..40 {
+            sim.step().unwrap();
+        }
+        let saved: Vec<Particle> = sim.particles().unwrap().to_vec();
+        // What a checkpoint keeps of the warm start: both solves' pressures, nonzero.
+        assert!(saved.iter().any(|p| p.pressure_pa > 0.0));
+        assert!(saved.iter().any(|p| p.divergence_pressure_pa > 0.0));
+        let clock = (sim.steps(), sim.time_s(), sim.last_dt_s());
+        drop(sim);
+        let mut resumed = Simulation::restore(&setup, &second, None, saved, clock).unwrap();
+        for _ in 0..40 {
+            resumed.step().unwrap();
+        }
+        assert!(
+            state_bytes(&resumed) == reference,
+            "{first:?} then {second:?} differs from an uninterrupted run"
+        );
+    }
+}
+
+/// Least-squares line `p = a + b y` through `(y, p)` points: returns `(a, b)`.
+fn fit_line(points: &[(f64, f64)]) -> (f64, f64) {
+    let n = points.len() as f64;
+    let (sx, sy) = points
+        .iter()
+        .fold((0.0, 0.0), |(sx, sy), &(x, y)| (sx + x, sy + y));
+    let (sxx, sxy) = points
+        .iter()
+        .fold((0.0, 0.0), |(a, b), &(x, y)| (a + x * x, b + x * y));
+    let slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+    ((sy - slope * sx) / n, slope)
+}
+
+/// Runs on two rayon workers (the same bits as seq) until `until_s`, calling `observe` after
+/// every step; from `converged_after_s` on, every solve must reach its tolerance.
+fn run_until(
+    setup: &Setup,
+    until_s: f64,
+    converged_after_s: f64,
+    mut observe: impl FnMut(&Simulation, &Diagnostics),
+) -> Simulation {
+    let mut sim = Simulation::new(setup, &backend(BackendKind::Rayon, 2, None), None).unwrap();
+    while sim.time_s() < until_s {
+        sim.step().unwrap();
+        assert!(
+            sim.time_s() < converged_after_s || !sim.last_step_maxed(),
+            "step {}: a solve ran its maximum iterations",
+            sim.steps()
+        );
+        let d = sim.diagnostics().unwrap();
+        observe(&sim, &d);
+    }
+    sim
+}
+
+#[test]
+fn a_tank_at_rest_has_hydrostatic_pressure_and_does_not_drift() {
+    let setup = dfsph_setup(ScenarioKind::Hydrostatic, 2500);
+    let depth = setup.geometry.blocks[0].max_m.y as f64;
+    let rho_g = 1000.0f64 * 9.81;
+    let h = setup.world.support_m as f64;
+    let tolerance = setup.world.solver.density_tolerance as f64;
+    let centre_y = |sim: &Simulation| {
+        let p = sim.particles().unwrap();
+        p.iter().map(|p| p.position_m.y as f64).sum::<f64>() / p.len() as f64
+    };
+    let (mut profile_sum, mut slope_sum, mut samples) = (0.0, 0.0, 0u32);
+    let (mut mean_error_sum, mut max_speed_sum, mut p99_peak) = (0.0f64, 0.0f64, 0.0f32);
+    let mut centre_at_1s = None;
+    // The pressure of a tank starting from none takes the first steps' solves to their maximum.
+    let sim = run_until(&setup, 2.0, 0.2, |sim, d| {
+        if sim.time_s() < 1.0 {
+            return;
+        }
+        centre_at_1s.get_or_insert_with(|| centre_y(sim));
+        max_speed_sum += d.max_speed_m_s as f64;
+        let mut speeds: Vec<f32> = sim
+            .particles()
+            .unwrap()
+            .iter()
+            .map(|p| p.velocity_m_s.length())
+            .collect();
+        speeds.sort_by(f32::total_cmp);
+        p99_peak = p99_peak.max(speeds[speeds.len() * 99 / 100]);
+        mean_error_sum += d.mean_density_error as f64;
+        // Below the surface layer (a kernel deep) and above the floor's.
+        let bulk: Vec<(f64, f64)> = sim
+            .particles()
+            .unwrap()
+            .iter()
+            .map(|p| (p.position_m.y as f64, p.pressure_pa as f64))
+            .filter(|&(y, _)| y > h && y < depth - h)
+            .collect();
+        let (p0, slope) = fit_line(&bulk);
+        profile_sum += p0 / (rho_g * depth);
+        slope_sum += -slope / rho_g;
+        samples += 1;
+    });
+    let n = samples as f64;
+    let (profile, slope) = (profile_sum / n, slope_sum / n);
+    assert!(
+        (slope - 1.0).abs() < 0.02,
+        "dp/dy / ρ0 g = {slope} over 1..2 s"
+    );
+    assert!(
+        (profile - 1.0).abs() < 0.02,
+        "floor pressure from the profile / ρ0 g H = {profile}"
+    );
+    // The summed density holds what the solve asked of its prediction, within a factor 2.
+    let mean_error = mean_error_sum / n;
+    assert!(
+        mean_error < 2.0 * tolerance,
+        "mean density error {mean_error} against the tolerance {tolerance}"
+    );
+    // At rest and staying there: the water but its fastest 1% under 10% of √(gH) (WCSPH's test
+    // holds 5%; DFSPH's bulk keeps a jitter of up to 7% here, REPORT §13); the largest speed, one surface particle's by a wall (where the wall's particles
+    // continue above the water), under 15% on average (WCSPH's test: 10%); and the water's centre
+    // sinks or rises by less than a hundredth of a spacing in the second second.
+    let wave_speed = (9.81 * depth).sqrt();
+    assert!(
+        (p99_peak as f64) < 0.1 * wave_speed,
+        "the 99th percentile speed peaked at {p99_peak} m/s"
+    );
+    assert!(
+        max_speed_sum / n < 0.15 * wave_speed,
+        "largest speed {} m/s on average",
+        max_speed_sum / n
+    );
+    let drift = (centre_y(&sim) - centre_at_1s.unwrap()).abs();
+    assert!(
+        drift < 0.01 * setup.world.spacing_m as f64,
+        "the centre moved {drift} m"
+    );
+}
+
+/// Koshizuka & Oka 1996: front Z = x/L at T = t √(2g/L).
+const KOSHIZUKA_OKA: [(f64, f64); 8] = [
+    (0.381, 1.111),
+    (0.769, 1.252),
+    (1.153, 1.505),
+    (1.537, 1.892),
+    (1.935, 2.241),
+    (2.323, 2.615),
+    (2.719, 3.003),
+    (3.096, 3.624),
+];
+
+#[test]
+fn the_dam_break_front_follows_the_experiment_and_energy_is_not_created() {
+    let setup = dfsph_setup(ScenarioKind::DamBreak, 5000);
+    let l = setup.geometry.base_length_m as f64;
+    let g = 9.81f64;
+    let m = setup.world.particle_mass_kg as f64;
+    let scale = (2.0 * g / l).sqrt();
+    let potential = |p: &[Particle]| p.iter().map(|p| m * g * p.position_m.y as f64).sum::<f64>();
+    let initial_potential = potential(&setup.particles);
+    let mut front: Vec<(f64, f32)> = Vec::new();
+    let sim = run_until(&setup, 3.1 / scale, 0.0, |sim, d| {
+        front.push((sim.time_s(), d.front_x_m));
+        assert_eq!(
+            d.outside,
+            0,
+            "a particle left the tank at t = {}",
+            sim.time_s()
+        );
+        // Energy only leaves (viscosity, the solves): kinetic ≤ the potential released.
+        let released = initial_potential - potential(sim.particles().unwrap());
+        assert!(
+            d.kinetic_energy_j <= released * 1.01 + 1e-9,
+            "kinetic {} J > released {released} J at t = {}",
+            d.kinetic_energy_j,
+            sim.time_s()
+        );
+    });
+    let deviations: Vec<f64> = KOSHIZUKA_OKA
+        .iter()
+        .map(|&(t_exp, z_exp)| {
+            let k = front.iter().position(|&(t, _)| t >= t_exp / scale).unwrap();
+            (front[k].1 as f64 / l - z_exp).abs()
+        })
+        .collect();
+    let mean = deviations.iter().sum::<f64>() / deviations.len() as f64;
+    assert!(mean <= 0.08, "mean |ΔZ| {mean}: {deviations:?}");
+    // The step is the spacing's, not the sound's: a few hundred steps.
+    assert!(sim.steps() < 700, "{} steps", sim.steps());
+}
+
+#[test]
+fn the_command_line_runs_and_resumes_dfsph_and_reports_its_iterations() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let whole = dir.path().join("whole.bin");
+    let resumed = dir.path().join("resumed.bin");
+    let out_s = out.to_str().unwrap();
+    let args = ["--particles", "400", "--until", "0.06", "--solver", "dfsph"];
+    common::ok(
+        &[
+            &["run"],
+            &args[..],
+            &["--save-state", whole.to_str().unwrap()],
+        ]
+        .concat(),
+    );
+    common::ok(
+        &[
+            &["run"],
+            &args[..],
+            &[
+                "--out",
+                out_s,
+                "--checkpoint-every",
+                "0.02",
+                "--backend",
+                "actix-domains",
+            ],
+        ]
+        .concat(),
+    );
+    let info: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(info["solver"]["kind"], "dfsph");
+    let summary = &info["summary"];
+    assert_eq!(summary["solver"], "dfsph");
+    assert!(summary["mean_density_iterations"].as_f64().unwrap() >= 2.0);
+    assert!(summary["max_divergence_iterations"].as_u64().unwrap() >= 1);
+    assert_eq!(summary["steps_at_max_iterations"], 0);
+    let series = sph2d::io::series::read(&out.join("series.csv")).unwrap();
+    assert!(series[1..].iter().all(|r| r.density_iterations >= 2));
+    assert!(series[1..].iter().all(|r| r.divergence_iterations >= 1));
+    // The first checkpoint resumes on another backend, as DFSPH, to the uninterrupted bits.
+    let mut checkpoints: Vec<_> = std::fs::read_dir(out.join("checkpoints"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    checkpoints.sort();
+    common::ok(&[
+        "resume",
+        checkpoints[0].to_str().unwrap(),
+        "--out",
+        dir.path().join("again").to_str().unwrap(),
+        "--backend",
+        "rayon",
+        "--save-state",
+        resumed.to_str().unwrap(),
+    ]);
+    assert!(std::fs::read(&whole).unwrap() == std::fs::read(&resumed).unwrap());
+    // A tolerance out of range is refused by name, on the command line and in a config.
+    let o = common::sph2d(&[&["run"], &args[..], &["--density-tolerance", "0"]].concat());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--density-tolerance"));
+    let config = dir.path().join("run.toml");
+    std::fs::write(
+        &config,
+        "[solver]\nkind = \"dfsph\"\ndensity_tolerance = 2.0\n",
+    )
+    .unwrap();
+    let o = common::sph2d(&["run", "--config", config.to_str().unwrap(), "--steps", "1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("solver.density_tolerance"));
+}
