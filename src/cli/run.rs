@@ -479,6 +479,22 @@ fn print_summary(runner: &Runner, s: &RunSummary) {
         }
         return;
     }
+    if c.passes.iter().any(|(p, _)| {
+        !matches!(p, Phase::DensityPressure | Phase::ForcesIntegration)
+    }) {
+        // A program with other passes (DFSPH): each pass's wall time per step.
+        let passes: Vec<String> = c
+            .passes
+            .iter()
+            .map(|(phase, t)| format!("{phase} {:.1} µs", per_step(t.wall)))
+            .collect();
+        sayln!(
+            "per step: sort {:.1} µs; {}",
+            per_step(c.sort),
+            passes.join("; ")
+        );
+        return;
+    }
     let (density, forces) = (
         c.phase(Phase::DensityPressure),
         c.phase(Phase::ForcesIntegration),
