@@ -479,9 +479,10 @@ fn print_summary(runner: &Runner, s: &RunSummary) {
         }
         return;
     }
-    if c.passes.iter().any(|(p, _)| {
-        !matches!(p, Phase::DensityPressure | Phase::ForcesIntegration)
-    }) {
+    if c.passes
+        .iter()
+        .any(|(p, _)| !matches!(p, Phase::DensityPressure | Phase::ForcesIntegration))
+    {
         // A program with other passes (DFSPH): each pass's wall time per step.
         let passes: Vec<String> = c
             .passes
