@@ -1,5 +1,6 @@
-use super::{ParticleFault, Phase, Snapshot, StepContext, World, check_finite};
-use crate::lanes::{for_each_chunk, sum_lanes};
+use super::pairs::{self, splat};
+use super::{ParticleFault, Phase, Snapshot, StepContext, World};
+use crate::lanes::sum_lanes;
 use crate::particle::Particle;
 use glam::Vec2;
 use wide::f32x8;
@@ -12,19 +13,17 @@ pub(super) fn density_pressure(
     world: &World,
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
-    for (slot, me) in out.iter_mut().zip(mine) {
+    pairs::each(out, mine, Phase::DensityPressure, |me| {
         let mut density = summed_density_kg_m3(me.position_m, snapshot, world);
         if let Some(fault) = &world.fault {
             fault.apply(Phase::DensityPressure, ctx, me.id, &mut density);
         }
-        *slot = Particle {
+        Particle {
             density_kg_m3: density,
             pressure_pa: world.eos.pressure_pa(density),
             ..*me
-        };
-        check_finite(slot, Phase::DensityPressure)?;
-    }
-    Ok(())
+        }
+    })
 }
 
 /// Density by summation at `p`, Müller et al. 2003 eq. (3) (the seed report's eq. (2)),
@@ -33,31 +32,15 @@ pub(super) fn density_pressure(
 /// Candidates are taken eight at a time ([`crate::lanes`]), in the grid's fixed order.
 #[inline(always)]
 pub(super) fn summed_density_kg_m3(p: Vec2, snapshot: &Snapshot, world: &World) -> f32 {
-    let boundary = &world.boundary;
     let kernel = &world.poly6;
     let mass_norm = world.particle_mass_kg * kernel.norm();
-    let (px, py) = (f32x8::splat(p.x), f32x8::splat(p.y));
+    let (px, py) = splat(p);
     let mut sum = f32x8::ZERO;
-    let mut add = |x: f32x8, y: f32x8| {
+    let mut add = |_, x: f32x8, y: f32x8| {
         let (dx, dy) = (px - x, py - y);
         sum += kernel.shape_r2_lanes(dx * dx + dy * dy);
     };
-    let (fluid, walls) = (&snapshot.columns, &boundary.columns);
-    snapshot.grid.for_each_candidate_range(p, |range| {
-        for_each_chunk(range, |first, valid| {
-            add(
-                fluid.x_m.load_coordinate(first, valid),
-                fluid.y_m.load_coordinate(first, valid),
-            )
-        })
-    });
-    boundary.grid.for_each_candidate_range(p, |range| {
-        for_each_chunk(range, |first, valid| {
-            add(
-                walls.x_m.load_coordinate(first, valid),
-                walls.y_m.load_coordinate(first, valid),
-            )
-        })
-    });
+    pairs::fluid(snapshot, p, &mut add);
+    pairs::walls(world, p, &mut add);
     mass_norm * sum_lanes(sum)
 }

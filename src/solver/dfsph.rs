@@ -24,8 +24,9 @@
 //! order, so every split computes the same bits; the residuals are tallied exactly
 //! ([`Reduction::error_sum`]), so every engine takes the same iterations.
 
-use super::{ParticleFault, Phase, Snapshot, StepContext, World, check_finite};
-use crate::lanes::{for_each_chunk, sum_lanes};
+use super::pairs::{self, Pairs, splat};
+use super::{ParticleFault, Phase, Snapshot, StepContext, World};
+use crate::lanes::sum_lanes;
 use crate::particle::Particle;
 use glam::Vec2;
 use wide::f32x8;
@@ -87,61 +88,40 @@ impl Sums {
     }
 }
 
-/// The geometry of eight pairs: the offsets `r_i − r_j`, the mask of true neighbours, and
-/// `∇W/r` (zero where not a neighbour).
-#[inline(always)]
-fn pairs(world: &World, px: f32x8, py: f32x8, x: f32x8, y: f32x8) -> (f32x8, f32x8, f32x8, f32x8) {
-    let support_sq = f32x8::splat(world.support_m * world.support_m);
-    let (dx, dy) = (px - x, py - y);
-    let r2 = dx * dx + dy * dy;
-    let near = r2.simd_lt(support_sq) & r2.simd_gt(f32x8::ZERO);
-    let r = r2.sqrt();
-    let grad_over_r = near.select(world.spiky.gradient_magnitude_lanes(r) / r, f32x8::ZERO);
-    (dx, dy, near, grad_over_r)
-}
-
 /// The neighbour sums of `me`; the acceleration's only when `ACCELERATION` (its columns are
 /// those of the last pass that published them).
 #[inline(always)]
 fn sums<const ACCELERATION: bool>(me: &Particle, snapshot: &Snapshot, world: &World) -> Sums {
     let volume = world.particle_mass_kg / world.rest_density_kg_m3();
-    let (fluid, walls) = (&snapshot.columns, &world.boundary.columns);
+    let fluid = &snapshot.columns;
     let (p, v, a) = (me.position_m, me.velocity_m_s, me.acceleration_m_s2);
-    let (px, py) = (f32x8::splat(p.x), f32x8::splat(p.y));
-    let (vx, vy) = (f32x8::splat(v.x), f32x8::splat(v.y));
-    let (ax, ay) = (f32x8::splat(a.x), f32x8::splat(a.y));
+    let at = splat(p);
+    let (vx, vy) = splat(v);
+    let (ax, ay) = splat(a);
     let [mut gx, mut gy, mut g2, mut div_v, mut div_a, mut count] = [f32x8::ZERO; 6];
     let one = f32x8::ONE;
-    snapshot.grid.for_each_candidate_range(p, |range| {
-        for_each_chunk(range, |first, valid| {
-            let x = fluid.x_m.load_coordinate(first, valid);
-            let y = fluid.y_m.load_coordinate(first, valid);
-            let (dx, dy, near, g) = pairs(world, px, py, x, y);
-            let (wx, wy) = (g * dx, g * dy);
-            gx += wx;
-            gy += wy;
-            g2 += wx * wx + wy * wy;
-            count += near.select(one, f32x8::ZERO);
-            let dvx = near.select(vx - fluid.vx_m_s.load(first), f32x8::ZERO);
-            let dvy = near.select(vy - fluid.vy_m_s.load(first), f32x8::ZERO);
-            div_v += dvx * wx + dvy * wy;
-            if ACCELERATION {
-                let dax = near.select(ax - fluid.ax_m_s2.load(first), f32x8::ZERO);
-                let day = near.select(ay - fluid.ay_m_s2.load(first), f32x8::ZERO);
-                div_a += dax * wx + day * wy;
-            }
-        })
+    pairs::fluid(snapshot, p, |first, x, y| {
+        let pair = Pairs::new(world, at, x, y);
+        let (wx, wy) = (pair.grad_over_r * pair.dx, pair.grad_over_r * pair.dy);
+        gx += wx;
+        gy += wy;
+        g2 += wx * wx + wy * wy;
+        count += pair.masked(one);
+        let dvx = pair.masked(vx - fluid.vx_m_s.load(first));
+        let dvy = pair.masked(vy - fluid.vy_m_s.load(first));
+        div_v += dvx * wx + dvy * wy;
+        if ACCELERATION {
+            let dax = pair.masked(ax - fluid.ax_m_s2.load(first));
+            let day = pair.masked(ay - fluid.ay_m_s2.load(first));
+            div_a += dax * wx + day * wy;
+        }
     });
     let [mut bx, mut by, mut bcount] = [f32x8::ZERO; 3];
-    world.boundary.grid.for_each_candidate_range(p, |range| {
-        for_each_chunk(range, |first, valid| {
-            let x = walls.x_m.load_coordinate(first, valid);
-            let y = walls.y_m.load_coordinate(first, valid);
-            let (dx, dy, near, g) = pairs(world, px, py, x, y);
-            bx += g * dx;
-            by += g * dy;
-            bcount += near.select(one, f32x8::ZERO);
-        })
+    pairs::walls(world, p, |_, x, y| {
+        let pair = Pairs::new(world, at, x, y);
+        bx += pair.grad_over_r * pair.dx;
+        by += pair.grad_over_r * pair.dy;
+        bcount += pair.masked(one);
     });
     let (fluid_gradient, walls_gradient) = (
         Vec2::new(sum_lanes(gx), sum_lanes(gy)),
@@ -169,35 +149,25 @@ fn pressure_acceleration(
     snapshot: &Snapshot,
     world: &World,
 ) -> Vec2 {
-    let (fluid, walls) = (&snapshot.columns, &world.boundary.columns);
+    let fluid = &snapshot.columns;
     let p = me.position_m;
-    let (px, py) = (f32x8::splat(p.x), f32x8::splat(p.y));
+    let at = splat(p);
     let pi = pressure_pa / (me.density_kg_m3 * me.density_kg_m3);
     let pi_lanes = f32x8::splat(pi);
     let [mut sx, mut sy] = [f32x8::ZERO; 2];
-    snapshot.grid.for_each_candidate_range(p, |range| {
-        for_each_chunk(range, |first, valid| {
-            let x = fluid.x_m.load_coordinate(first, valid);
-            let y = fluid.y_m.load_coordinate(first, valid);
-            let (dx, dy, near, g) = pairs(world, px, py, x, y);
-            let term = near.select(
-                (pi_lanes + fluid.pressure_over_density_sq.load(first)) * g,
-                f32x8::ZERO,
-            );
-            sx += term * dx;
-            sy += term * dy;
-        })
+    pairs::fluid(snapshot, p, |first, x, y| {
+        let pair = Pairs::new(world, at, x, y);
+        let term =
+            pair.masked((pi_lanes + fluid.pressure_over_density_sq.load(first)) * pair.grad_over_r);
+        sx += term * pair.dx;
+        sy += term * pair.dy;
     });
     let [mut bx, mut by] = [f32x8::ZERO; 2];
     if pi != 0.0 {
-        world.boundary.grid.for_each_candidate_range(p, |range| {
-            for_each_chunk(range, |first, valid| {
-                let x = walls.x_m.load_coordinate(first, valid);
-                let y = walls.y_m.load_coordinate(first, valid);
-                let (dx, dy, _, g) = pairs(world, px, py, x, y);
-                bx += g * dx;
-                by += g * dy;
-            })
+        pairs::walls(world, p, |_, x, y| {
+            let pair = Pairs::new(world, at, x, y);
+            bx += pair.grad_over_r * pair.dx;
+            by += pair.grad_over_r * pair.dy;
         });
     }
     let fluid_sum = Vec2::new(sum_lanes(sx), sum_lanes(sy));
@@ -216,14 +186,14 @@ pub(super) fn density_divergence(
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
     let phase = Phase::DensityDivergence;
-    for (slot, me) in out.iter_mut().zip(mine) {
+    pairs::each(out, mine, phase, |me| {
         let mut density = super::density::summed_density_kg_m3(me.position_m, snapshot, world);
         if let Some(fault) = &world.fault {
             fault.apply(phase, ctx, me.id, &mut density);
         }
         let sums = sums::<false>(me, snapshot, world);
         let compresses = sums.velocity_divergence > 0.0 && sums.neighbours >= MIN_NEIGHBOURS;
-        *slot = Particle {
+        Particle {
             density_kg_m3: density,
             divergence_pressure_pa: if compresses {
                 WARM_START * me.divergence_pressure_pa
@@ -231,10 +201,8 @@ pub(super) fn density_divergence(
                 0.0
             },
             ..*me
-        };
-        check_finite(slot, phase)?;
-    }
-    Ok(())
+        }
+    })
 }
 
 /// The pressure acceleration of `solve`'s pressure, into `acceleration_m_s2` (BK17 Algorithm
@@ -246,21 +214,19 @@ pub(super) fn acceleration(
     snapshot: &Snapshot,
     world: &World,
 ) -> Result<(), ParticleFault> {
-    for (slot, me) in out.iter_mut().zip(mine) {
-        *slot = Particle {
+    pairs::each(out, mine, Phase::PressureAcceleration(solve), |me| {
+        Particle {
             acceleration_m_s2: pressure_acceleration(me, solve.pressure_pa(me), snapshot, world),
             ..*me
-        };
-        check_finite(slot, Phase::PressureAcceleration(solve))?;
-    }
-    Ok(())
+        }
+    })
 }
 
 /// One relaxed, projected Jacobi update of `solve`'s pressure:
 /// `p_i ← max(p_i + ω e_i/(∂e_i/∂p_i), 0)`, with `e_i` the residual left by the current
 /// pressures:
-/// - divergence: `e_i = max(Dρ_i/Dt, 0)/ρ0 + dt ∇·a_i` (1/s; 0 for a particle with fewer than
-///   [`MIN_NEIGHBOURS`]), tallied as `dt max(e_i, 0)`;
+/// - divergence: `e_i = max(Dρ_i/Dt, 0)/ρ0 + dt ∇·a_i` (1/s), tallied as `dt max(e_i, 0)`; a
+///   particle with fewer than [`MIN_NEIGHBOURS`] has no divergence pressure and no residual;
 /// - density: `e_i = ρ_i/ρ0 + dt (Dρ_i/Dt)/ρ0 + dt² ∇·a_i − 1`, the predicted compression,
 ///   tallied as `max(e_i, 0)`.
 ///
@@ -279,46 +245,39 @@ pub(super) fn update(
     let rho0 = world.rest_density_kg_m3();
     let rho0_normalised = rho0 * world.pressure_gradient_normalisation;
     let dt = ctx.dt_s;
-    for (slot, me) in out.iter_mut().zip(mine) {
+    pairs::each(out, mine, Phase::PressureUpdate(solve), |me| {
         let sums = sums::<true>(me, snapshot, world);
         let rho = me.density_kg_m3;
         let pressure = solve.pressure_pa(me);
-        // The residual, its slope in p_i (negated), and the tally.
-        let (residual, slope, error) = match solve {
-            Solve::Divergence if sums.neighbours < MIN_NEIGHBOURS => (0.0, 0.0, 0.0),
+        // Newton's step on the residual `e` whose slope in p_i is `−slope`.
+        let step = |e: f32, slope: f32| {
+            if sums.s() > S_MIN {
+                (pressure + RELAXATION * e / slope).max(0.0)
+            } else {
+                pressure
+            }
+        };
+        let (next, error) = match solve {
+            Solve::Divergence if sums.neighbours < MIN_NEIGHBOURS => (0.0, 0.0),
             Solve::Divergence => {
                 let e = sums.velocity_divergence.max(0.0) + dt * sums.acceleration_divergence;
-                (
-                    e,
-                    dt * rho0_normalised * sums.s() / (rho * rho),
-                    dt * e.max(0.0),
-                )
+                let slope = dt * rho0_normalised * sums.s() / (rho * rho);
+                (step(e, slope), dt * e.max(0.0))
             }
             Solve::Density => {
                 let e = rho / rho0
                     + dt * sums.velocity_divergence
                     + dt * dt * sums.acceleration_divergence
                     - 1.0;
-                (
-                    e,
-                    dt * dt * rho0_normalised * sums.s() / (rho * rho),
-                    e.max(0.0),
-                )
+                let slope = dt * dt * rho0_normalised * sums.s() / (rho * rho);
+                (step(e, slope), e.max(0.0))
             }
         };
-        let next = if matches!(solve, Solve::Divergence) && sums.neighbours < MIN_NEIGHBOURS {
-            0.0
-        } else if sums.s() > S_MIN {
-            (pressure + RELAXATION * residual / slope).max(0.0)
-        } else {
-            pressure
-        };
         tally(error);
-        *slot = *me;
-        solve.set_pressure_pa(slot, next);
-        check_finite(slot, Phase::PressureUpdate(solve))?;
-    }
-    Ok(())
+        let mut written = *me;
+        solve.set_pressure_pa(&mut written, next);
+        written
+    })
 }
 
 /// The divergence solve's velocity correction, `v_i += dt a_i` with its final pressure.
@@ -329,15 +288,13 @@ pub(super) fn divergence_correction(
     world: &World,
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
-    for (slot, me) in out.iter_mut().zip(mine) {
+    pairs::each(out, mine, Phase::DivergenceCorrection, |me| {
         let a = pressure_acceleration(me, me.divergence_pressure_pa, snapshot, world);
-        *slot = Particle {
+        Particle {
             velocity_m_s: me.velocity_m_s + a * ctx.dt_s,
             ..*me
-        };
-        check_finite(slot, Phase::DivergenceCorrection)?;
-    }
-    Ok(())
+        }
+    })
 }
 
 /// Viscosity (Müller et al. 2003 eq. (14), as WCSPH's, walls at rest: no slip) and gravity,
@@ -349,50 +306,33 @@ pub(super) fn non_pressure(
     world: &World,
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
-    let (fluid, walls) = (&snapshot.columns, &world.boundary.columns);
+    let fluid = &snapshot.columns;
     let mu = world.rest_density_kg_m3() * world.kinematic_viscosity_m2_s;
-    let support_sq = f32x8::splat(world.support_m * world.support_m);
-    for (slot, me) in out.iter_mut().zip(mine) {
+    pairs::each(out, mine, Phase::NonPressure, |me| {
         let (p, v) = (me.position_m, me.velocity_m_s);
-        let (px, py) = (f32x8::splat(p.x), f32x8::splat(p.y));
-        let (vx, vy) = (f32x8::splat(v.x), f32x8::splat(v.y));
-        let near_r = |x: f32x8, y: f32x8| {
-            let (dx, dy) = (px - x, py - y);
-            let r2 = dx * dx + dy * dy;
-            (r2.simd_lt(support_sq) & r2.simd_gt(f32x8::ZERO), r2.sqrt())
-        };
+        let at = splat(p);
+        let (vx, vy) = splat(v);
         let [mut sx, mut sy, mut walls_sum] = [f32x8::ZERO; 3];
-        snapshot.grid.for_each_candidate_range(p, |range| {
-            for_each_chunk(range, |first, valid| {
-                let x = fluid.x_m.load_coordinate(first, valid);
-                let y = fluid.y_m.load_coordinate(first, valid);
-                let (near, r) = near_r(x, y);
-                let w = near.select(
-                    world.viscosity.laplacian_lanes(r) * fluid.specific_volume_m3_kg.load(first),
-                    f32x8::ZERO,
-                );
-                sx += (fluid.vx_m_s.load(first) - vx) * w;
-                sy += (fluid.vy_m_s.load(first) - vy) * w;
-            })
+        pairs::fluid(snapshot, p, |first, x, y| {
+            let pair = Pairs::new(world, at, x, y);
+            let w = pair.masked(
+                world.viscosity.laplacian_lanes(pair.r) * fluid.specific_volume_m3_kg.load(first),
+            );
+            sx += (fluid.vx_m_s.load(first) - vx) * w;
+            sy += (fluid.vy_m_s.load(first) - vy) * w;
         });
-        world.boundary.grid.for_each_candidate_range(p, |range| {
-            for_each_chunk(range, |first, valid| {
-                let x = walls.x_m.load_coordinate(first, valid);
-                let y = walls.y_m.load_coordinate(first, valid);
-                let (near, r) = near_r(x, y);
-                walls_sum += near.select(world.viscosity.laplacian_lanes(r), f32x8::ZERO);
-            })
+        pairs::walls(world, p, |_, x, y| {
+            let pair = Pairs::new(world, at, x, y);
+            walls_sum += pair.masked(world.viscosity.laplacian_lanes(pair.r));
         });
         let rho = me.density_kg_m3;
         let viscous = Vec2::new(sum_lanes(sx), sum_lanes(sy)) - v * (sum_lanes(walls_sum) / rho);
         let a = world.gravity_m_s2 + (mu * world.particle_mass_kg / rho) * viscous;
-        *slot = Particle {
+        Particle {
             velocity_m_s: v + a * ctx.dt_s,
             ..*me
-        };
-        check_finite(slot, Phase::NonPressure)?;
-    }
-    Ok(())
+        }
+    })
 }
 
 /// The density solve's warm start: `WARM_START` times the last step's pressure where the
@@ -405,20 +345,18 @@ pub(super) fn density_warm_start(
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
     let rho0 = world.rest_density_kg_m3();
-    for (slot, me) in out.iter_mut().zip(mine) {
+    pairs::each(out, mine, Phase::DensityWarmStart, |me| {
         let sums = sums::<false>(me, snapshot, world);
         let predicted = me.density_kg_m3 / rho0 + ctx.dt_s * sums.velocity_divergence;
-        *slot = Particle {
+        Particle {
             pressure_pa: if predicted > 1.0 {
                 WARM_START * me.pressure_pa
             } else {
                 0.0
             },
             ..*me
-        };
-        check_finite(slot, Phase::DensityWarmStart)?;
-    }
-    Ok(())
+        }
+    })
 }
 
 /// The density solve's pressure acceleration, then the step: `v += dt a`, `x += dt v`, and the
@@ -432,7 +370,7 @@ pub(super) fn pressure_integration(
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
     let phase = Phase::PressureIntegration;
-    for (slot, me) in out.iter_mut().zip(mine) {
+    pairs::each(out, mine, phase, |me| {
         let mut a = pressure_acceleration(me, me.pressure_pa, snapshot, world);
         if let Some(fault) = &world.fault {
             fault.apply(phase, ctx, me.id, &mut a.x);
@@ -441,14 +379,12 @@ pub(super) fn pressure_integration(
         let (position, velocity, contact) = world
             .boundary
             .contact(me.position_m + velocity * ctx.dt_s, velocity);
-        *slot = Particle {
+        Particle {
             position_m: position,
             velocity_m_s: velocity,
             acceleration_m_s2: a + world.gravity_m_s2,
             wall_contacts: me.wall_contacts + contact as u32,
             ..*me
-        };
-        check_finite(slot, phase)?;
-    }
-    Ok(())
+        }
+    })
 }

@@ -1,5 +1,6 @@
-use super::{ParticleFault, Phase, Snapshot, StepContext, World, check_finite};
-use crate::lanes::{for_each_chunk, sum_lanes};
+use super::pairs::{self, Pairs, splat};
+use super::{ParticleFault, Phase, Snapshot, StepContext, World};
+use crate::lanes::sum_lanes;
 use crate::particle::Particle;
 use glam::Vec2;
 use wide::f32x8;
@@ -29,71 +30,47 @@ pub(super) fn forces_integration(
     world: &World,
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
-    let boundary = &world.boundary;
-    let (fluid, walls) = (&snapshot.columns, &boundary.columns);
+    let fluid = &snapshot.columns;
     let mass = world.particle_mass_kg;
     let mu = world.rest_density_kg_m3() * world.kinematic_viscosity_m2_s;
     let g = world.gravity_m_s2;
-    let support_sq = f32x8::splat(world.support_m * world.support_m);
-    // The geometry of eight pairs: the offsets, the distance, the true neighbours (inside the
-    // support, not the particle itself), and ∇W/r, finite only where `near`.
-    let pairs = |px: f32x8, py: f32x8, x: f32x8, y: f32x8| {
-        let (dx, dy) = (px - x, py - y);
-        let r2 = dx * dx + dy * dy;
-        let near = r2.simd_lt(support_sq) & r2.simd_gt(f32x8::ZERO);
-        let r = r2.sqrt();
-        (dx, dy, near, r, world.spiky.gradient_magnitude_lanes(r) / r)
-    };
-    for (slot, me) in out.iter_mut().zip(mine) {
+    pairs::each(out, mine, Phase::ForcesIntegration, |me| {
         let p = me.position_m;
         let v = me.velocity_m_s;
         let rho = me.density_kg_m3;
-        let (px, py) = (f32x8::splat(p.x), f32x8::splat(p.y));
-        let (vx, vy) = (f32x8::splat(v.x), f32x8::splat(v.y));
+        let at = splat(p);
+        let (vx, vy) = splat(v);
         let p_over_rho2 = f32x8::splat(me.pressure_pa / (rho * rho));
         // Σ (p_i/ρ_i² + p_j/ρ_j²) ∇W and Σ (v_j − v_i)/ρ_j ∇²W, both without the mass.
         let [mut pressure_x, mut pressure_y] = [f32x8::ZERO; 2];
         let [mut viscous_x, mut viscous_y] = [f32x8::ZERO; 2];
-        snapshot.grid.for_each_candidate_range(p, |range| {
-            for_each_chunk(range, |first, valid| {
-                let x = fluid.x_m.load_coordinate(first, valid);
-                let y = fluid.y_m.load_coordinate(first, valid);
-                let (dx, dy, near, r, grad_over_r) = pairs(px, py, x, y);
-                let pressure = near.select(
-                    (p_over_rho2 + fluid.pressure_over_density_sq.load(first)) * grad_over_r,
-                    f32x8::ZERO,
-                );
-                pressure_x += pressure * dx;
-                pressure_y += pressure * dy;
-                let viscous = near.select(
-                    world.viscosity.laplacian_lanes(r) * fluid.specific_volume_m3_kg.load(first),
-                    f32x8::ZERO,
-                );
-                viscous_x += (fluid.vx_m_s.load(first) - vx) * viscous;
-                viscous_y += (fluid.vy_m_s.load(first) - vy) * viscous;
-            })
+        pairs::fluid(snapshot, p, |first, x, y| {
+            let pair = Pairs::new(world, at, x, y);
+            let pressure = pair.masked(
+                (p_over_rho2 + fluid.pressure_over_density_sq.load(first)) * pair.grad_over_r,
+            );
+            pressure_x += pressure * pair.dx;
+            pressure_y += pressure * pair.dy;
+            let viscous = pair.masked(
+                world.viscosity.laplacian_lanes(pair.r) * fluid.specific_volume_m3_kg.load(first),
+            );
+            viscous_x += (fluid.vx_m_s.load(first) - vx) * viscous;
+            viscous_y += (fluid.vy_m_s.load(first) - vy) * viscous;
         });
         let (rho_lanes, p_lanes) = (f32x8::splat(rho), f32x8::splat(me.pressure_pa));
-        let (gx, gy) = (f32x8::splat(g.x), f32x8::splat(g.y));
-        boundary.grid.for_each_candidate_range(p, |range| {
-            for_each_chunk(range, |first, valid| {
-                let x = walls.x_m.load_coordinate(first, valid);
-                let y = walls.y_m.load_coordinate(first, valid);
-                let (dx, dy, near, r, grad_over_r) = pairs(px, py, x, y);
-                // p_b = p_i + ρ_i g·(r_b − r_i), and r_b − r_i = −(dx, dy).
-                let wall_pressure =
-                    (p_lanes - rho_lanes * (gx * dx + gy * dy)).fast_max(f32x8::ZERO);
-                let pressure = near.select(
-                    (p_over_rho2 + wall_pressure / (rho_lanes * rho_lanes)) * grad_over_r,
-                    f32x8::ZERO,
-                );
-                pressure_x += pressure * dx;
-                pressure_y += pressure * dy;
-                let viscous =
-                    near.select(world.viscosity.laplacian_lanes(r) / rho_lanes, f32x8::ZERO);
-                viscous_x -= vx * viscous;
-                viscous_y -= vy * viscous;
-            })
+        let (gx, gy) = splat(g);
+        pairs::walls(world, p, |_, x, y| {
+            let pair = Pairs::new(world, at, x, y);
+            // p_b = p_i + ρ_i g·(r_b − r_i), and r_b − r_i = −(dx, dy).
+            let wall_pressure =
+                (p_lanes - rho_lanes * (gx * pair.dx + gy * pair.dy)).fast_max(f32x8::ZERO);
+            let pressure = pair
+                .masked((p_over_rho2 + wall_pressure / (rho_lanes * rho_lanes)) * pair.grad_over_r);
+            pressure_x += pressure * pair.dx;
+            pressure_y += pressure * pair.dy;
+            let viscous = pair.masked(world.viscosity.laplacian_lanes(pair.r) / rho_lanes);
+            viscous_x -= vx * viscous;
+            viscous_y -= vy * viscous;
         });
         let pressure_sum = Vec2::new(sum_lanes(pressure_x), sum_lanes(pressure_y));
         let viscous_sum = Vec2::new(sum_lanes(viscous_x), sum_lanes(viscous_y));
@@ -103,15 +80,14 @@ pub(super) fn forces_integration(
             fault.apply(Phase::ForcesIntegration, ctx, me.id, &mut acceleration.x);
         }
         let velocity = v + acceleration * ctx.dt_s;
-        let (position, velocity, contact) = boundary.contact(p + velocity * ctx.dt_s, velocity);
-        *slot = Particle {
+        let (position, velocity, contact) =
+            world.boundary.contact(p + velocity * ctx.dt_s, velocity);
+        Particle {
             position_m: position,
             velocity_m_s: velocity,
             acceleration_m_s2: acceleration,
             wall_contacts: me.wall_contacts + contact as u32,
             ..*me
-        };
-        check_finite(slot, Phase::ForcesIntegration)?;
-    }
-    Ok(())
+        }
+    })
 }

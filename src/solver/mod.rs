@@ -12,6 +12,7 @@ mod density;
 pub mod dfsph;
 pub mod eos;
 mod forces;
+mod pairs;
 
 pub mod timestep;
 

@@ -1,0 +1,103 @@
+//! What every neighbour sum shares: the candidates of a particle eight at a time, the geometry
+//! of eight pairs, and the loop that writes a batch's particles.
+
+use super::{ParticleFault, Phase, Snapshot, World, check_finite};
+use crate::grid::Grid;
+use crate::lanes::{Column, for_each_chunk};
+use crate::particle::Particle;
+use glam::Vec2;
+use wide::f32x8;
+
+/// Calls `visit(first, x, y)` for each chunk of eight candidates of `p` in `grid`, whose
+/// coordinates are the columns `xs`, `ys` (the lanes past a cell range moved out of reach), in
+/// the grid's fixed order.
+#[inline(always)]
+fn chunks(
+    grid: &Grid,
+    xs: &Column,
+    ys: &Column,
+    p: Vec2,
+    mut visit: impl FnMut(usize, f32x8, f32x8),
+) {
+    grid.for_each_candidate_range(p, |range| {
+        for_each_chunk(range, |first, valid| {
+            visit(
+                first,
+                xs.load_coordinate(first, valid),
+                ys.load_coordinate(first, valid),
+            )
+        })
+    });
+}
+
+/// The fluid candidates of `p` in the snapshot: `visit(first, x, y)` per chunk of eight.
+#[inline(always)]
+pub(super) fn fluid(snapshot: &Snapshot, p: Vec2, visit: impl FnMut(usize, f32x8, f32x8)) {
+    let c = &snapshot.columns;
+    chunks(&snapshot.grid, &c.x_m, &c.y_m, p, visit);
+}
+
+/// The wall candidates of `p`: `visit(first, x, y)` per chunk of eight.
+#[inline(always)]
+pub(super) fn walls(world: &World, p: Vec2, visit: impl FnMut(usize, f32x8, f32x8)) {
+    let b = &world.boundary;
+    chunks(&b.grid, &b.columns.x_m, &b.columns.y_m, p, visit);
+}
+
+/// The geometry of eight pairs `(i, j)`: the offsets `r_i − r_j`, the distance, the true
+/// neighbours (inside the support, not the particle itself), and Müller's spiky `∇W/r`, zero
+/// where not `near`.
+pub(super) struct Pairs {
+    pub dx: f32x8,
+    pub dy: f32x8,
+    pub near: f32x8,
+    pub r: f32x8,
+    pub grad_over_r: f32x8,
+}
+
+impl Pairs {
+    #[inline(always)]
+    pub fn new(world: &World, (px, py): (f32x8, f32x8), x: f32x8, y: f32x8) -> Self {
+        let support_sq = f32x8::splat(world.support_m * world.support_m);
+        let (dx, dy) = (px - x, py - y);
+        let r2 = dx * dx + dy * dy;
+        let near = r2.simd_lt(support_sq) & r2.simd_gt(f32x8::ZERO);
+        let r = r2.sqrt();
+        let grad_over_r = near.select(world.spiky.gradient_magnitude_lanes(r) / r, f32x8::ZERO);
+        Self {
+            dx,
+            dy,
+            near,
+            r,
+            grad_over_r,
+        }
+    }
+
+    /// `value` where a true neighbour, 0 elsewhere.
+    #[inline(always)]
+    pub fn masked(&self, value: f32x8) -> f32x8 {
+        self.near.select(value, f32x8::ZERO)
+    }
+}
+
+/// `p` in eight lanes each way.
+#[inline(always)]
+pub(super) fn splat(p: Vec2) -> (f32x8, f32x8) {
+    (f32x8::splat(p.x), f32x8::splat(p.y))
+}
+
+/// Writes `compute(me)` into each particle's slot of `out`, failing at the first whose values
+/// are not finite.
+#[inline(always)]
+pub(super) fn each(
+    out: &mut [Particle],
+    mine: &[Particle],
+    phase: Phase,
+    mut compute: impl FnMut(&Particle) -> Particle,
+) -> Result<(), ParticleFault> {
+    for (slot, me) in out.iter_mut().zip(mine) {
+        *slot = compute(me);
+        check_finite(slot, phase)?;
+    }
+    Ok(())
+}
