@@ -17,18 +17,7 @@ fn final_state(config: &BackendConfig) -> (Vec<u8>, u64) {
     for _ in 0..STEPS {
         sim.step().unwrap();
     }
-    let file = tempfile::NamedTempFile::new().unwrap();
-    sph2d::io::state::write(
-        file.path(),
-        sim.steps(),
-        sim.time_s(),
-        &sim.particles_by_id().unwrap(),
-    )
-    .unwrap();
-    (
-        std::fs::read(file.path()).unwrap(),
-        sim.counters().snapshot_clones,
-    )
+    (common::state_bytes(&sim), sim.counters().snapshot_clones)
 }
 
 fn config(

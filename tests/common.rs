@@ -103,3 +103,41 @@ pub fn assert_domain_tracks(trace: &Path, domains: u64, steps: usize) {
         }
     }
 }
+
+/// Least-squares line `p = a + b y` through `(y, p)` points: returns `(a, b)`.
+pub fn fit_line(points: &[(f64, f64)]) -> (f64, f64) {
+    let n = points.len() as f64;
+    let (sx, sy) = points
+        .iter()
+        .fold((0.0, 0.0), |(sx, sy), &(x, y)| (sx + x, sy + y));
+    let (sxx, sxy) = points
+        .iter()
+        .fold((0.0, 0.0), |(a, b), &(x, y)| (a + x * x, b + x * y));
+    let slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+    ((sy - slope * sx) / n, slope)
+}
+
+/// Koshizuka & Oka 1996: front Z = x/L at T = t √(2g/L).
+pub const KOSHIZUKA_OKA: [(f64, f64); 8] = [
+    (0.381, 1.111),
+    (0.769, 1.252),
+    (1.153, 1.505),
+    (1.537, 1.892),
+    (1.935, 2.241),
+    (2.323, 2.615),
+    (2.719, 3.003),
+    (3.096, 3.624),
+];
+
+/// The bytes `--save-state` would write of `sim` now.
+pub fn state_bytes(sim: &Simulation) -> Vec<u8> {
+    let file = tempfile::NamedTempFile::new().unwrap();
+    sph2d::io::state::write(
+        file.path(),
+        sim.steps(),
+        sim.time_s(),
+        &sim.particles_by_id().unwrap(),
+    )
+    .unwrap();
+    std::fs::read(file.path()).unwrap()
+}

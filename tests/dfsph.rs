@@ -33,19 +33,7 @@ fn run(setup: &Setup, config: &BackendConfig, steps: u64) -> (Vec<u8>, Vec<Vec<u
         sim.step().unwrap();
         iterations.push(sim.last_iterations().to_vec());
     }
-    (state_bytes(&sim), iterations)
-}
-
-fn state_bytes(sim: &Simulation) -> Vec<u8> {
-    let file = tempfile::NamedTempFile::new().unwrap();
-    sph2d::io::state::write(
-        file.path(),
-        sim.steps(),
-        sim.time_s(),
-        &sim.particles_by_id().unwrap(),
-    )
-    .unwrap();
-    std::fs::read(file.path()).unwrap()
+    (common::state_bytes(&sim), iterations)
 }
 
 #[test]
@@ -126,23 +114,10 @@ fn a_checkpoint_of_one_backend_resumes_on_another_to_the_same_bits() {
             resumed.step().unwrap();
         }
         assert!(
-            state_bytes(&resumed) == reference,
+            common::state_bytes(&resumed) == reference,
             "{first:?} then {second:?} differs from an uninterrupted run"
         );
     }
-}
-
-/// Least-squares line `p = a + b y` through `(y, p)` points: returns `(a, b)`.
-fn fit_line(points: &[(f64, f64)]) -> (f64, f64) {
-    let n = points.len() as f64;
-    let (sx, sy) = points
-        .iter()
-        .fold((0.0, 0.0), |(sx, sy), &(x, y)| (sx + x, sy + y));
-    let (sxx, sxy) = points
-        .iter()
-        .fold((0.0, 0.0), |(a, b), &(x, y)| (a + x * x, b + x * y));
-    let slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
-    ((sy - slope * sx) / n, slope)
 }
 
 /// Runs on two rayon workers (the same bits as seq) until `until_s`, calling `observe` after
@@ -205,7 +180,7 @@ fn a_tank_at_rest_has_hydrostatic_pressure_and_does_not_drift() {
             .map(|p| (p.position_m.y as f64, p.pressure_pa as f64))
             .filter(|&(y, _)| y > h && y < depth - h)
             .collect();
-        let (p0, slope) = fit_line(&bulk);
+        let (p0, slope) = common::fit_line(&bulk);
         profile_sum += p0 / (rho_g * depth);
         slope_sum += -slope / rho_g;
         samples += 1;
@@ -247,18 +222,6 @@ fn a_tank_at_rest_has_hydrostatic_pressure_and_does_not_drift() {
     );
 }
 
-/// Koshizuka & Oka 1996: front Z = x/L at T = t √(2g/L).
-const KOSHIZUKA_OKA: [(f64, f64); 8] = [
-    (0.381, 1.111),
-    (0.769, 1.252),
-    (1.153, 1.505),
-    (1.537, 1.892),
-    (1.935, 2.241),
-    (2.323, 2.615),
-    (2.719, 3.003),
-    (3.096, 3.624),
-];
-
 #[test]
 fn the_dam_break_front_follows_the_experiment_and_energy_is_not_created() {
     let setup = dfsph_setup(ScenarioKind::DamBreak, 5000);
@@ -286,7 +249,7 @@ fn the_dam_break_front_follows_the_experiment_and_energy_is_not_created() {
             sim.time_s()
         );
     });
-    let deviations: Vec<f64> = KOSHIZUKA_OKA
+    let deviations: Vec<f64> = common::KOSHIZUKA_OKA
         .iter()
         .map(|&(t_exp, z_exp)| {
             let k = front.iter().position(|&(t, _)| t >= t_exp / scale).unwrap();

@@ -6,19 +6,6 @@ use sph2d::boundary::Boundary;
 use sph2d::scenario::ScenarioKind;
 use sph2d::sim::Simulation;
 
-/// Least-squares line `p = a + b y` through `(y, p)` points: returns `(a, b)`.
-fn fit_line(points: &[(f64, f64)]) -> (f64, f64) {
-    let n = points.len() as f64;
-    let (sx, sy) = points
-        .iter()
-        .fold((0.0, 0.0), |(sx, sy), &(x, y)| (sx + x, sy + y));
-    let (sxx, sxy) = points
-        .iter()
-        .fold((0.0, 0.0), |(a, b), &(x, y)| (a + x * x, b + x * y));
-    let slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
-    ((sy - slope * sx) / n, slope)
-}
-
 #[test]
 fn a_tank_at_rest_has_hydrostatic_pressure() {
     // At 22 particles of depth the pressure-free surface layer (one kernel deep) still shifts
@@ -57,7 +44,7 @@ fn a_tank_at_rest_has_hydrostatic_pressure() {
             .map(|p| (p.position_m.y as f64, p.pressure_pa as f64))
             .filter(|&(y, _)| y > h && y < depth - h)
             .collect();
-        let (p0, slope) = fit_line(&bulk);
+        let (p0, slope) = common::fit_line(&bulk);
         profile_sum += p0 / (rho_g * depth);
         slope_sum += -slope / rho_g;
         let bottom: Vec<_> = sim
@@ -109,18 +96,6 @@ fn a_tank_at_rest_has_hydrostatic_pressure() {
     );
 }
 
-/// Koshizuka & Oka 1996: front Z = x/L at T = t √(2g/L).
-const KOSHIZUKA_OKA: [(f64, f64); 8] = [
-    (0.381, 1.111),
-    (0.769, 1.252),
-    (1.153, 1.505),
-    (1.537, 1.892),
-    (1.935, 2.241),
-    (2.323, 2.615),
-    (2.719, 3.003),
-    (3.096, 3.624),
-];
-
 #[test]
 fn the_dam_break_front_follows_the_experiment_and_stays_physical() {
     let setup = common::setup(ScenarioKind::DamBreak, 1000);
@@ -168,7 +143,7 @@ fn the_dam_break_front_follows_the_experiment_and_stays_physical() {
         i = j.max(i + 1);
     }
     // And it follows the experiment within 10% where the experiment has points.
-    for &(t_exp, z_exp) in &KOSHIZUKA_OKA[2..7] {
+    for &(t_exp, z_exp) in &common::KOSHIZUKA_OKA[2..7] {
         let t = t_exp / scale;
         let k = front.iter().position(|&(tt, _)| tt >= t).unwrap();
         let z = front[k].1 as f64 / l;
