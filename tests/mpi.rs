@@ -59,6 +59,43 @@ fn every_rank_count_gives_seqs_bits_on_every_scenario() {
 }
 
 #[test]
+fn dfsph_on_every_rank_count_gives_seqs_bits_and_iterations() {
+    let d = tempfile::tempdir().unwrap();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    let series = |dir: &str| std::fs::read_to_string(Path::new(dir).join("series.csv")).unwrap();
+    for scenario in ["dam-break", "hydrostatic", "drop"] {
+        let run = ["run", "-q", "--scenario", scenario, "--particles", "900"];
+        let run = [&run[..], &["--steps", "60", "--solver", "dfsph"]].concat();
+        let seq_out = p(&format!("{scenario}-seq-out"));
+        common::ok(
+            &[
+                &run[..],
+                &["--backend", "seq", "--save-state", &p("seq"), "--out", &seq_out],
+            ]
+            .concat(),
+        );
+        for ranks in 1..=4 {
+            let state = p(&format!("{scenario}-{ranks}"));
+            let out = p(&format!("{scenario}-{ranks}-out"));
+            sph2d_mpi(
+                ranks,
+                &[
+                    &run[..],
+                    &["--backend", "mpi", "--save-state", &state, "--out", &out],
+                ]
+                .concat(),
+            );
+            assert!(
+                std::fs::read(&state).unwrap() == std::fs::read(p("seq")).unwrap(),
+                "DFSPH {scenario} on {ranks} ranks differs from seq"
+            );
+            // The series, with each row's iterations, is the same file.
+            assert_eq!(series(&out), series(&seq_out), "{scenario} on {ranks} ranks");
+        }
+    }
+}
+
+#[test]
 fn rebalanced_ranks_give_seqs_bits() {
     let d = tempfile::tempdir().unwrap();
     let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
