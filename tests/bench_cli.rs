@@ -76,6 +76,51 @@ fn a_small_sweep_writes_the_csv_and_the_plot() {
 }
 
 #[test]
+fn a_sweep_of_both_solvers_gives_each_its_rows_and_its_simulated_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("s.csv");
+    let o = Command::new(env!("CARGO_BIN_EXE_sph2d"))
+        .args([
+            "bench",
+            "--solvers",
+            "wcsph,dfsph",
+            "--backends",
+            "seq,channels-domains",
+            "--particles",
+            "300",
+            "--workers",
+            "2",
+            "--steps",
+            "3",
+            "--warmup",
+            "1",
+            "--repeat",
+            "1",
+            "-q",
+            "--csv",
+            csv.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 4, "{text}");
+    let simulated = |solver: &str| -> Vec<f64> {
+        rows.iter()
+            .filter(|r| r[col("solver")] == solver)
+            .map(|r| r[col("simulated_s_per_s_median")].parse().unwrap())
+            .collect()
+    };
+    let (wcsph, dfsph) = (simulated("wcsph"), simulated("dfsph"));
+    assert_eq!((wcsph.len(), dfsph.len()), (2, 2));
+    assert!(wcsph.iter().chain(&dfsph).all(|&s| s > 0.0));
+}
+
+#[test]
 fn bad_lists_are_refused() {
     for args in [
         vec!["bench", "--particles", "0"],

@@ -70,7 +70,14 @@ fn dfsph_on_every_rank_count_gives_seqs_bits_and_iterations() {
         common::ok(
             &[
                 &run[..],
-                &["--backend", "seq", "--save-state", &p("seq"), "--out", &seq_out],
+                &[
+                    "--backend",
+                    "seq",
+                    "--save-state",
+                    &p("seq"),
+                    "--out",
+                    &seq_out,
+                ],
             ]
             .concat(),
         );
@@ -90,7 +97,11 @@ fn dfsph_on_every_rank_count_gives_seqs_bits_and_iterations() {
                 "DFSPH {scenario} on {ranks} ranks differs from seq"
             );
             // The series, with each row's iterations, is the same file.
-            assert_eq!(series(&out), series(&seq_out), "{scenario} on {ranks} ranks");
+            assert_eq!(
+                series(&out),
+                series(&seq_out),
+                "{scenario} on {ranks} ranks"
+            );
         }
     }
 }

@@ -166,16 +166,27 @@ fn output_paths_keep_their_lines() {
 }
 
 #[test]
-fn the_template_lists_every_backend() {
+fn the_template_lists_every_backend_and_solver() {
     use clap::ValueEnum;
     let text = template(ScenarioKind::DamBreak);
-    let line = text.lines().find(|l| l.starts_with("kind = ")).unwrap();
+    let kind_in = |section: &str| {
+        text.lines()
+            .skip_while(|l| *l != section)
+            .find(|l| l.starts_with("kind = "))
+            .unwrap()
+            .to_string()
+    };
+    let line = kind_in("[backend]");
     for kind in BackendKind::value_variants() {
         assert!(
             line.contains(kind.name()),
             "{} missing from {line:?}",
             kind.name()
         );
+    }
+    let line = kind_in("[solver]");
+    for kind in crate::solver::SolverKind::ALL {
+        assert!(line.contains(kind.name()), "{kind} missing from {line:?}");
     }
 }
 
