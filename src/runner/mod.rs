@@ -182,6 +182,9 @@ pub struct Schedule {
     pub iterations: IterationTally,
 }
 
+/// How many steps that ran a solve's maximum iterations a run names on stderr.
+const MAXED_STEPS_SAID: u64 = 10;
+
 /// DFSPH's iterations over a run: sums and maxima per solve, and the steps that ran a solve's
 /// maximum.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -558,12 +561,18 @@ impl Runner {
                 self.schedule
                     .iterations
                     .add(outputs::solve_iterations(&self.sim), maxed);
-                if maxed {
+                // The first few such steps are named; all are counted in run.json.
+                if maxed && self.schedule.iterations.maxed_steps <= MAXED_STEPS_SAID {
                     use std::io::Write as _;
                     let (density, divergence) = outputs::solve_iterations(&self.sim);
+                    let more = if self.schedule.iterations.maxed_steps == MAXED_STEPS_SAID {
+                        "; further such steps are counted in run.json, not named"
+                    } else {
+                        ""
+                    };
                     let _ = writeln!(
                         std::io::stderr(),
-                        "step {}: a pressure solve ran its maximum iterations (density {density}, divergence {divergence}) without reaching its tolerance",
+                        "step {}: a pressure solve ran its maximum iterations (density {density}, divergence {divergence}) without reaching its tolerance{more}",
                         self.sim.steps()
                     );
                 }

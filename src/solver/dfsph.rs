@@ -59,8 +59,10 @@ impl Solve {
 
 /// The Jacobi relaxation ω (SPlisHSPlasH's 0.5).
 pub const RELAXATION: f32 = 0.5;
-/// The share of the last step's pressure each solve starts from (SPlisHSPlasH's warm start).
-pub const WARM_START: f32 = 0.5;
+/// The share of the last step's pressure each solve starts from: all of it. SPlisHSPlasH
+/// halves it; here that took more than twice the iterations to the same tolerance
+/// (`docs/bench/dfsph-warm-start.txt`). The pressure is in Pa, so it does not depend on dt.
+pub const WARM_START: f32 = 1.0;
 /// Fewer neighbours than this (fluid and wall, in 2D) and a particle is left out of the
 /// divergence solve: its velocity divergence is not resolved (SPlisHSPlasH's rule in 2D).
 pub const MIN_NEIGHBOURS: u32 = 7;
