@@ -59,10 +59,12 @@ impl Solve {
 
 /// The Jacobi relaxation ω (SPlisHSPlasH's 0.5).
 pub const RELAXATION: f32 = 0.5;
-/// The share of the last step's pressure each solve starts from: all of it. SPlisHSPlasH
-/// halves it; here that took more than twice the iterations to the same tolerance
+/// The share of the last step's pressure each solve starts from: half, as SPlisHSPlasH does.
+/// All of it halved the iterations but left a tank at rest with its pressure 3.5% of ρ0 g H
+/// low: a pressure offset leaves the bulk's residual unchanged, so a mean tolerance does not
+/// correct it, and halving it makes each step rebuild it from the floor and the surface
 /// (`docs/bench/dfsph-warm-start.txt`). The pressure is in Pa, so it does not depend on dt.
-pub const WARM_START: f32 = 1.0;
+pub const WARM_START: f32 = 0.5;
 /// Fewer neighbours than this (fluid and wall, in 2D) and a particle is left out of the
 /// divergence solve: its velocity divergence is not resolved (SPlisHSPlasH's rule in 2D).
 pub const MIN_NEIGHBOURS: u32 = 7;
