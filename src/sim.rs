@@ -41,8 +41,6 @@ pub struct Simulation {
     loops: Vec<(usize, u32)>,
     /// The iterations each loop took in the last step.
     iterations: Vec<u32>,
-    /// Steps in which a loop ran its maximum iterations.
-    maxed_steps: u64,
 }
 
 /// Why a simulation could not start.
@@ -96,13 +94,7 @@ impl Simulation {
     ) -> Result<Self, StartError> {
         let world = Arc::new(setup.world.clone());
         let fluid_particles = particles.len();
-        let loops = program
-            .loops()
-            .map(|(stage, s)| match s {
-                crate::program::Stage::Loop { max, .. } => (stage, *max),
-                crate::program::Stage::Pass(_) => unreachable!("loops() gives loops"),
-            })
-            .collect::<Vec<_>>();
+        let loops: Vec<(usize, u32)> = program.loops().collect();
         // What the last step would have left: the particles as they are.
         let mut reduction = Reduction::default();
         program
@@ -134,7 +126,6 @@ impl Simulation {
             counters: StageCounters::default(),
             iterations: vec![0; loops.len()],
             loops,
-            maxed_steps: 0,
         })
     }
 
@@ -184,14 +175,6 @@ impl Simulation {
                 }
             }
         }
-        if self
-            .loops
-            .iter()
-            .zip(&self.iterations)
-            .any(|((_, max), n)| n >= max)
-        {
-            self.maxed_steps += 1;
-        }
         self.advanced(dt_s);
         Ok(())
     }
@@ -200,11 +183,6 @@ impl Simulation {
     /// order (DFSPH: the divergence solve's, then the density solve's; none for WCSPH).
     pub fn last_iterations(&self) -> &[u32] {
         &self.iterations
-    }
-
-    /// Steps of this simulation in which a loop ran its maximum iterations.
-    pub fn maxed_steps(&self) -> u64 {
-        self.maxed_steps
     }
 
     /// Whether the last step's loops ran their maximum iterations.

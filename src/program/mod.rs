@@ -398,12 +398,12 @@ impl Program {
         .expect("a valid program")
     }
 
-    /// The loops of the program, by stage index, with the solve each iterates (its update's).
-    pub fn loops(&self) -> impl Iterator<Item = (usize, &Stage)> {
-        self.stages
-            .iter()
-            .enumerate()
-            .filter(|(_, s)| matches!(s, Stage::Loop { .. }))
+    /// The program's loops, in order: each one's stage index and maximum iterations.
+    pub fn loops(&self) -> impl Iterator<Item = (usize, u32)> + '_ {
+        self.stages.iter().enumerate().filter_map(|(i, s)| match s {
+            Stage::Loop { max, .. } => Some((i, *max)),
+            Stage::Pass(_) => None,
+        })
     }
 
     /// The loop whose iteration the segment from `at` ends with, if any: its stage index.
