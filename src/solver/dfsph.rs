@@ -11,7 +11,9 @@
 //!
 //! Notation, SI units: `V = m/ρ0` the rest volume of every fluid and wall particle (the walls are
 //! the fluid's lattice continued, with the fluid's mass, so a particle at rest by a wall sees a
-//! full kernel), `∇W_ij` Müller's spiky gradient, `π_i = p_i/ρ_i²`. The pressure acceleration is
+//! full kernel; Akinci's volumes from the walls' own number density, `1/Σ_k W_bk`, would give
+//! the layer facing the water more than its lattice share, its wall neighbours being on one
+//! side only), `∇W_ij` Müller's spiky gradient, `π_i = p_i/ρ_i²`. The pressure acceleration is
 //! the symmetric form `a_i = −m Σ_j (π_i + π_j) ∇W_ij − m Σ_b π_i ∇W_ib` (Monaghan 1992 §3;
 //! divided, as WCSPH's, by the gradient's lattice normalisation, so that it is exact on the
 //! initial lattice and a tank at rest holds `ρ0 g h`;
