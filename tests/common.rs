@@ -141,3 +141,30 @@ pub fn state_bytes(sim: &Simulation) -> Vec<u8> {
     .unwrap();
     std::fs::read(file.path()).unwrap()
 }
+
+/// The `percentile`th percentile of the fluid particles' speeds, in m/s.
+pub fn speed_percentile(sim: &Simulation, percentile: usize) -> f32 {
+    let mut speeds: Vec<f32> = sim
+        .particles()
+        .unwrap()
+        .iter()
+        .map(|p| p.velocity_m_s.length())
+        .collect();
+    speeds.sort_by(f32::total_cmp);
+    speeds[speeds.len() * percentile / 100]
+}
+
+/// A tank at rest's pressure profile, fitted over the bulk (a kernel `h` away from the floor
+/// and from the surface at `depth`): the pressure at the floor / ρ0 g H, and −dp/dy / ρ0 g.
+pub fn hydrostatic_profile(sim: &Simulation, h: f64, depth: f64) -> (f64, f64) {
+    let rho_g = sim.world().rest_density_kg_m3() as f64 * 9.81;
+    let bulk: Vec<(f64, f64)> = sim
+        .particles()
+        .unwrap()
+        .iter()
+        .map(|p| (p.position_m.y as f64, p.pressure_pa as f64))
+        .filter(|&(y, _)| y > h && y < depth - h)
+        .collect();
+    let (p0, slope) = fit_line(&bulk);
+    (p0 / (rho_g * depth), -slope / rho_g)
+}

@@ -146,7 +146,6 @@ fn run_until(
 fn a_tank_at_rest_has_hydrostatic_pressure_and_does_not_drift() {
     let setup = dfsph_setup(ScenarioKind::Hydrostatic, 2500);
     let depth = setup.geometry.blocks[0].max_m.y as f64;
-    let rho_g = 1000.0f64 * 9.81;
     let h = setup.world.support_m as f64;
     let tolerance = setup.world.solver.density_tolerance as f64;
     let centre_y = |sim: &Simulation| {
@@ -163,26 +162,12 @@ fn a_tank_at_rest_has_hydrostatic_pressure_and_does_not_drift() {
         }
         centre_at_1s.get_or_insert_with(|| centre_y(sim));
         max_speed_sum += d.max_speed_m_s as f64;
-        let mut speeds: Vec<f32> = sim
-            .particles()
-            .unwrap()
-            .iter()
-            .map(|p| p.velocity_m_s.length())
-            .collect();
-        speeds.sort_by(f32::total_cmp);
-        p99_peak = p99_peak.max(speeds[speeds.len() * 99 / 100]);
+        p99_peak = p99_peak.max(common::speed_percentile(sim, 99));
         mean_error_sum += d.mean_density_error as f64;
         // Below the surface layer (a kernel deep) and above the floor's.
-        let bulk: Vec<(f64, f64)> = sim
-            .particles()
-            .unwrap()
-            .iter()
-            .map(|p| (p.position_m.y as f64, p.pressure_pa as f64))
-            .filter(|&(y, _)| y > h && y < depth - h)
-            .collect();
-        let (p0, slope) = common::fit_line(&bulk);
-        profile_sum += p0 / (rho_g * depth);
-        slope_sum += -slope / rho_g;
+        let (profile, slope) = common::hydrostatic_profile(sim, h, depth);
+        profile_sum += profile;
+        slope_sum += slope;
         samples += 1;
     });
     let n = samples as f64;

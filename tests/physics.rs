@@ -29,24 +29,10 @@ fn a_tank_at_rest_has_hydrostatic_pressure() {
         }
         max_speed_sum += d.max_speed_m_s as f64;
         max_speed_peak = max_speed_peak.max(d.max_speed_m_s);
-        let mut speeds: Vec<f32> = sim
-            .particles()
-            .unwrap()
-            .iter()
-            .map(|p| p.velocity_m_s.length())
-            .collect();
-        speeds.sort_by(f32::total_cmp);
-        p99_peak = p99_peak.max(speeds[speeds.len() * 99 / 100]);
-        let bulk: Vec<(f64, f64)> = sim
-            .particles()
-            .unwrap()
-            .iter()
-            .map(|p| (p.position_m.y as f64, p.pressure_pa as f64))
-            .filter(|&(y, _)| y > h && y < depth - h)
-            .collect();
-        let (p0, slope) = common::fit_line(&bulk);
-        profile_sum += p0 / (rho_g * depth);
-        slope_sum += -slope / rho_g;
+        p99_peak = p99_peak.max(common::speed_percentile(sim, 99));
+        let (profile, slope) = common::hydrostatic_profile(sim, h, depth);
+        profile_sum += profile;
+        slope_sum += slope;
         let bottom: Vec<_> = sim
             .particles()
             .unwrap()
