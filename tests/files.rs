@@ -210,7 +210,7 @@ fn a_resume_does_not_cut_a_finished_run_short_unless_asked() {
     .concat());
     let early = checkpoints(&out)[0].clone();
     let before = contents(d.path());
-    for target in [&[][..], &["--steps", "30"][..], &["--steps", "60"][..]] {
+    for target in [&[][..], &["--steps", "60"][..]] {
         let err = refused(
             &[&["resume", s(&early), "-q"][..], target].concat(),
             "would cut it short",
@@ -406,4 +406,216 @@ fn run_json_says_how_the_run_ended() {
     ok(&[&SMALL[..], &["5", "--out", s(&out), "--overwrite"]].concat());
     assert_eq!(run_json(&out)["status"], "finished");
     assert!(run_json(&out)["error"].is_null());
+}
+
+/// The step of each of `dir`'s series rows, in order.
+fn series_steps(dir: &Path) -> Vec<u64> {
+    let text = std::fs::read_to_string(dir.join("series.csv")).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect()
+}
+
+fn step_of(checkpoint: &Path) -> u64 {
+    checkpoint.file_stem().unwrap().to_str().unwrap()["checkpoint_".len()..]
+        .parse()
+        .unwrap()
+}
+
+#[test]
+fn no_output_lands_in_another_runs_folder_finished_or_running() {
+    let d = tempfile::tempdir().unwrap();
+    let fin = d.path().join("fin");
+    ok(&[
+        &SMALL[..],
+        &["20", "--out", s(&fin), "--checkpoint-every", "0.001"],
+    ]
+    .concat());
+    let last = checkpoints(&fin).pop().unwrap();
+    let into = |name: &str| fin.join(name).to_str().unwrap().to_string();
+    let before = contents(d.path());
+    for (option, path) in [
+        ("--save-state", into("series.csv")),
+        ("--trace", into("run.json")),
+        ("--save-state", s(&last).to_string()),
+        ("--gif", into("new/a.gif")),
+        ("--vtk", into("checkpoints")),
+        ("--frames", into("")),
+        ("--out", into("inner")),
+    ] {
+        let err = refused(
+            &[&SMALL[..], &["5", option, &path]].concat(),
+            "the folder of another run",
+        );
+        assert!(err.contains(s(&fin)), "{err}");
+        assert_eq!(
+            contents(d.path()),
+            before,
+            "{option} {path} changed nothing"
+        );
+    }
+    // A folder whose lock a running sph2d holds (before it has written its run.json).
+    let live = d.path().join("live");
+    std::fs::create_dir(&live).unwrap();
+    let lock = std::fs::File::open(&live).unwrap();
+    lock.try_lock().unwrap();
+    let state = live.join("x.state");
+    refused(
+        &[&SMALL[..], &["5", "--save-state", s(&state)]].concat(),
+        "the folder of another run",
+    );
+    assert!(!state.exists());
+    drop(lock);
+    // Its own --out is a run's folder to write into.
+    ok(&[
+        &SMALL[..],
+        &["5", "--out", s(&live), "--save-state", s(&state)],
+    ]
+    .concat());
+}
+
+#[test]
+fn overwrite_never_follows_a_link_out_of_the_folder() {
+    let d = tempfile::tempdir().unwrap();
+    let a = d.path().join("a");
+    ok(&[
+        &SMALL[..],
+        &["20", "--out", s(&a), "--checkpoint-every", "0.001"],
+    ]
+    .concat());
+    let c = d.path().join("c");
+    std::fs::create_dir(&c).unwrap();
+    std::os::unix::fs::symlink(a.join("checkpoints"), c.join("checkpoints")).unwrap();
+    let before = contents(&a);
+    for extra in [&["--overwrite"][..], &[]] {
+        let args = [
+            &SMALL[..],
+            &["20", "--out", s(&c), "--checkpoint-every", "0.001"],
+            extra,
+        ]
+        .concat();
+        refused(&args, "is a symbolic link");
+        assert_eq!(contents(&a), before, "a's checkpoints are a's");
+    }
+}
+
+#[test]
+fn a_resume_to_a_new_target_leaves_no_hole_and_no_second_row() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("o");
+    // Fewer steps than series rows: an uninterrupted run has a row at every step.
+    ok(&[
+        &SMALL[..],
+        &["60", "--out", s(&out), "--checkpoint-every", "0.0005"],
+    ]
+    .concat());
+    assert_eq!(series_steps(&out), (0..=60).collect::<Vec<_>>());
+    let middle = checkpoints(&out)[1].clone();
+    assert!(step_of(&middle) < 55, "{middle:?}");
+    ok(&["resume", s(&middle), "-q", "--steps", "100"]);
+    assert_eq!(series_steps(&out), (0..=100).collect::<Vec<_>>());
+    // Step 0, resumed into the run's own series, is not written twice.
+    let zero = d.path().join("z");
+    ok(&[
+        &SMALL[..],
+        &["30", "--out", s(&zero), "--checkpoint-every", "1"],
+    ]
+    .concat());
+    let first = checkpoints(&zero)[0].clone();
+    assert_eq!(step_of(&first), 0);
+    for _ in 0..2 {
+        ok(&["resume", s(&first), "-q", "--steps", "40", "--overwrite"]);
+        assert_eq!(series_steps(&zero), (0..=40).collect::<Vec<_>>());
+    }
+}
+
+#[test]
+fn a_stray_checkpoint_is_named_and_nothing_suggests_deleting_the_run() {
+    let d = tempfile::tempdir().unwrap();
+    let (a, b) = (d.path().join("a"), d.path().join("b"));
+    for dir in [&a, &b] {
+        ok(&[
+            &SMALL[..],
+            &["40", "--out", s(dir), "--checkpoint-every", "0.001"],
+        ]
+        .concat());
+    }
+    let own = checkpoints(&a)[0].clone();
+    let foreign = a.join("checkpoints/checkpoint_0000000001.ckpt");
+    let unreadable = a.join("checkpoints/checkpoint_0000000002.ckpt");
+    std::fs::copy(checkpoints(&b)[0].clone(), &foreign).unwrap();
+    for (stray, why) in [(&foreign, "it is run "), (&unreadable, "cannot be read")] {
+        if stray == &unreadable {
+            std::fs::remove_file(&foreign).unwrap();
+            std::fs::write(&unreadable, b"half a checkpoint").unwrap();
+        }
+        let before = contents(d.path());
+        for extra in [&[][..], &["--overwrite"]] {
+            let args = [&["resume", s(&own), "-q", "--steps", "50"][..], extra].concat();
+            let err = refused(&args, "is not a checkpoint of the run being resumed");
+            assert!(err.contains(s(stray)) && err.contains(why), "{err}");
+            assert!(!err.contains("--overwrite"), "{err}");
+            assert_eq!(contents(d.path()), before, "{extra:?} changed nothing");
+        }
+    }
+}
+
+#[test]
+fn a_moved_run_is_not_recreated_where_it_was() {
+    let d = tempfile::tempdir().unwrap();
+    let (was, now) = (d.path().join("was"), d.path().join("now"));
+    ok(&[
+        &SMALL[..],
+        &["40", "--out", s(&was), "--checkpoint-every", "0.001"],
+    ]
+    .concat());
+    std::fs::rename(&was, &now).unwrap();
+    let checkpoint = checkpoints(&now)[0].clone();
+    let err = refused(
+        &["resume", s(&checkpoint), "-q", "--steps", "50"],
+        "no longer exists",
+    );
+    assert!(err.contains(s(&was)) && err.contains("--out"), "{err}");
+    assert!(!was.exists(), "the old folder was not recreated");
+    ok(&[
+        "resume",
+        s(&checkpoint),
+        "-q",
+        "--steps",
+        "50",
+        "--out",
+        s(&now),
+    ]);
+    assert_eq!(run_json(&now)["summary"]["steps"], 50);
+    assert_eq!(series_steps(&now), (0..=50).collect::<Vec<_>>());
+}
+
+#[test]
+fn a_target_at_or_behind_the_checkpoint_is_refused_even_with_overwrite() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("o");
+    ok(&[
+        &SMALL[..],
+        &["40", "--out", s(&out), "--checkpoint-every", "0.001"],
+    ]
+    .concat());
+    let checkpoint = checkpoints(&out)[1].clone();
+    let step = step_of(&checkpoint);
+    let before = contents(d.path());
+    for target in [step - 1, step] {
+        let target = target.to_string();
+        refused(
+            &[
+                "resume",
+                s(&checkpoint),
+                "-q",
+                "--steps",
+                &target,
+                "--overwrite",
+            ],
+            "at or past the target",
+        );
+        assert_eq!(contents(d.path()), before);
+    }
 }

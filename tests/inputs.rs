@@ -43,9 +43,9 @@ fn a_device_or_a_huge_file_is_refused_after_its_first_bytes() {
     let png = d.path().join("x.png");
     refused(
         &["render", "/dev/zero", "-o", png.to_str().unwrap()],
-        "not an sph2d state file",
+        "not a regular file",
     );
-    refused(&["resume", "/dev/zero", "-q"], "not an sph2d checkpoint");
+    refused(&["resume", "/dev/zero", "-q"], "not a regular file");
     // A state header that declares more particles than the file holds.
     let state = d.path().join("big.state");
     let mut bytes = b"SPH2DST\0".to_vec();
@@ -319,4 +319,69 @@ fn plot_front_refuses_a_run_that_is_not_a_dam_break() {
         svg.to_str().unwrap(),
     ]);
     assert!(svg.exists());
+}
+
+#[test]
+fn a_device_a_fifo_or_a_huge_file_is_refused_as_any_input_without_reading_it() {
+    let d = tempfile::tempdir().unwrap();
+    let path = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    let fifo = path("fifo");
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+    assert!(made.unwrap().success());
+    let png = path("x.png");
+    for input in ["/dev/zero", fifo.as_str()] {
+        refused(&["run", "--config", input, "-q"], "not a regular file");
+        refused(&["render", input, "-o", &png], "not a regular file");
+        refused(&["resume", input, "-q"], "not a regular file");
+    }
+    let big = path("big.toml");
+    std::fs::write(&big, vec![b'#'; 2 << 20]).unwrap();
+    refused(&["run", "--config", &big, "-q"], "longer than");
+    // A run folder whose files lead to a device or a FIFO.
+    let run = path("run");
+    let o = sph2d(&[
+        "run",
+        "--particles",
+        "200",
+        "--steps",
+        "5",
+        "-q",
+        "--out",
+        &run,
+    ]);
+    assert!(o.status.success());
+    for name in ["series.csv", "run.json"] {
+        let file = d.path().join("run").join(name);
+        let kept = std::fs::read(&file).unwrap();
+        for target in ["/dev/zero", fifo.as_str()] {
+            std::fs::remove_file(&file).unwrap();
+            std::os::unix::fs::symlink(target, &file).unwrap();
+            refused(
+                &["plot-front", &run, "-o", &path("f.svg")],
+                "not a regular file",
+            );
+        }
+        std::fs::remove_file(&file).unwrap();
+        std::fs::write(&file, kept).unwrap();
+    }
+    assert!(!d.path().join("f.svg").exists());
+}
+
+#[test]
+fn an_output_whose_folder_cannot_take_a_new_file_is_refused_before_the_run() {
+    // /proc/self/comm can be opened for writing, but nothing can be created beside it, and
+    // every output is written beside its path and renamed over it.
+    let o = sph2d(&[
+        "run",
+        "--particles",
+        "200",
+        "--steps",
+        "5",
+        "-q",
+        "--save-state",
+        "/proc/self/comm",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("cannot write /proc/self/comm"), "{err}");
 }

@@ -288,14 +288,20 @@ pub fn check_blocks(g: &Geometry) -> Result<(), String> {
     Ok(())
 }
 
+/// The longest config read: a config is a page of text.
+const CONFIG_BYTES: u64 = 1 << 20;
+
 /// Reads and validates `path`.
 pub fn load(path: &Path) -> Result<Settings, ConfigError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
+    let cannot = |e: std::io::Error| ConfigError {
         file: file.clone(),
         line: 0,
         what: format!("cannot read: {e}"),
-    })?;
+    };
+    let bytes = crate::io::read_bounded(path, CONFIG_BYTES).map_err(cannot)?;
+    let text = String::from_utf8(bytes)
+        .map_err(|_| cannot(std::io::Error::other("it is not UTF-8 text")))?;
     parse(&text, &file)
 }
 

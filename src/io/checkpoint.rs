@@ -72,8 +72,8 @@ struct Opened {
     name: String,
     /// The rest of the file, read no further than the sizes declared allow.
     reader: std::io::Take<std::io::BufReader<std::fs::File>>,
-    /// The file's length, where it has one (a regular file).
-    length: Option<u64>,
+    /// The file's length (it is a regular file).
+    length: u64,
     /// Everything read so far, for the CRC.
     read: Vec<u8>,
     header_len: usize,
@@ -82,15 +82,8 @@ struct Opened {
 fn open(path: &Path) -> Result<Opened, CheckpointError> {
     let name = path.display().to_string();
     let io = |e| CheckpointError::Io(name.clone(), e);
-    let file = std::fs::File::open(path).map_err(io)?;
-    let meta = file.metadata().map_err(io)?;
-    if meta.is_dir() {
-        return Err(CheckpointError::Io(
-            name.clone(),
-            std::io::Error::other("it is a folder"),
-        ));
-    }
-    let length = meta.is_file().then_some(meta.len());
+    let file = super::open_regular(path).map_err(io)?;
+    let length = file.metadata().map_err(io)?.len();
     let mut reader = std::io::BufReader::new(file).take(16);
     let mut head = Vec::with_capacity(16);
     reader.read_to_end(&mut head).map_err(io)?;
@@ -102,7 +95,7 @@ fn open(path: &Path) -> Result<Opened, CheckpointError> {
         return Err(CheckpointError::Version(name, version));
     }
     let header_len = u32::from_le_bytes(head[12..16].try_into().unwrap()) as usize;
-    if length.is_some_and(|l| l < (16 + header_len + STATE_BYTES + 4) as u64) {
+    if length < (16 + header_len + STATE_BYTES + 4) as u64 {
         return Err(CheckpointError::Corrupt(name, "too short"));
     }
     let mut reader = reader.into_inner().take(header_len as u64);
@@ -160,7 +153,7 @@ pub fn read<H: serde::de::DeserializeOwned>(path: &Path) -> Result<Checkpoint<H>
         .and_then(|r| r.checked_add(4))
         .ok_or_else(|| corrupt("particle count does not match the data"))?;
     let total = (fixed + STATE_BYTES) as u64 + rest;
-    if length.is_some_and(|l| l != total) {
+    if length != total {
         return Err(corrupt("particle count does not match the data"));
     }
     // One byte more than declared, to tell a padded stream from an exact one.

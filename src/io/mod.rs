@@ -21,6 +21,37 @@ pub fn folder_of(path: &Path) -> &Path {
     }
 }
 
+/// Opens `path` for reading if it is a regular file: a folder cannot be read, a FIFO would block
+/// the open until something writes to it, and a device such as `/dev/zero` never ends.
+pub fn open_regular(path: &Path) -> std::io::Result<std::fs::File> {
+    let meta = std::fs::metadata(path)?;
+    if meta.is_dir() {
+        return Err(std::io::Error::other("it is a folder"));
+    }
+    if !meta.is_file() {
+        return Err(std::io::Error::other(
+            "it is not a regular file (a FIFO, socket or device)",
+        ));
+    }
+    std::fs::File::open(path)
+}
+
+/// Reads the regular file at `path` whole, refusing one longer than `limit_bytes` after reading
+/// no more than one byte past it.
+pub fn read_bounded(path: &Path, limit_bytes: u64) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    open_regular(path)?
+        .take(limit_bytes + 1)
+        .read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit_bytes {
+        return Err(std::io::Error::other(format!(
+            "it is longer than {limit_bytes} bytes, more than such a file holds"
+        )));
+    }
+    Ok(bytes)
+}
+
 /// A temporary file beside `path`, for [`publish`] to rename into place.
 pub fn temporary_beside(path: &Path) -> std::io::Result<tempfile::NamedTempFile> {
     tempfile::NamedTempFile::new_in(folder_of(path))
@@ -54,19 +85,15 @@ pub fn write_atomically(
     publish(temp, path)
 }
 
-/// Fails unless a file could be created at `path` (the folder exists and is writable, and the
-/// path is not a folder), without leaving anything behind. The error is the file system's own,
+/// Fails unless a file could be created at `path`'s name (the folder exists and is writable, and
+/// the path is not a folder), without leaving anything behind. The error is the file system's own,
 /// about `path`'s folder, without the name of the probe it made there.
 pub fn check_writable(path: &Path) -> std::io::Result<()> {
     if path.is_dir() {
         return Err(std::io::Error::other("it is a folder"));
     }
-    if path.exists() {
-        return std::fs::OpenOptions::new()
-            .append(true)
-            .open(path)
-            .map(drop);
-    }
+    // Every output is written beside its path and renamed over it, so what must be writable is
+    // the folder, even where the file exists (a writable file in a read-only folder is not).
     static PROBES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let n = PROBES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let probe = folder_of(path).join(format!(".sph2d-probe-{}-{n}", std::process::id()));

@@ -10,6 +10,9 @@ use std::path::Path;
 /// weakly compressible any more (the Tait model is meant for about 1%).
 pub const DENSITY_ERROR_BOUND: f32 = 0.1;
 
+/// The longest run.json read: what sph2d writes is a few kilobytes.
+const RUN_INFO_BYTES: u64 = 1 << 20;
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunInfo {
     /// Names this run; its checkpoints carry it, so a folder's files are known to be one run's.
@@ -136,7 +139,10 @@ impl RunInfo {
     }
 
     pub fn read(path: &Path) -> Result<Self, RunInfoError> {
-        Ok(serde_json::from_slice(&std::fs::read(path)?)?)
+        Ok(serde_json::from_slice(&super::read_bounded(
+            path,
+            RUN_INFO_BYTES,
+        )?)?)
     }
 
     pub fn write(&self, path: &Path) -> std::io::Result<()> {

@@ -73,9 +73,13 @@ pub enum SeriesError {
     Format(#[from] csv::Error),
 }
 
-/// Reads every row of a series.
+/// The longest series.csv read: a run writes a few hundred rows of a few hundred bytes.
+const SERIES_BYTES: u64 = 64 << 20;
+
+/// Reads every row of a series (a file longer than [`SERIES_BYTES`] is refused).
 pub fn read(path: &Path) -> Result<Vec<SeriesRow>, SeriesError> {
-    let mut reader = csv::Reader::from_path(path)?;
+    let bytes = super::read_bounded(path, SERIES_BYTES)?;
+    let mut reader = csv::Reader::from_reader(bytes.as_slice());
     if reader.headers()?.iter().collect::<Vec<_>>().join(",") != header() {
         return Err(SeriesError::Io(std::io::Error::other(
             "it is not an sph2d series.csv of this version (its columns differ)",

@@ -80,6 +80,8 @@ pub enum StateError {
         expected: u64,
         count: u64,
     },
+    #[error("{path} declares {count} particles, more than any file can hold")]
+    Count { path: String, count: u64 },
 }
 
 /// Writes `particles` (in id order) atomically to `path`.
@@ -106,12 +108,8 @@ pub fn read(path: &Path) -> Result<SavedState, StateError> {
         path: name.clone(),
         source,
     };
-    let file = std::fs::File::open(path).map_err(io)?;
-    let meta = file.metadata().map_err(io)?;
-    if meta.is_dir() {
-        return Err(io(std::io::Error::other("it is a folder")));
-    }
-    let length = meta.is_file().then_some(meta.len());
+    let file = super::open_regular(path).map_err(io)?;
+    let length = file.metadata().map_err(io)?.len();
     let mut reader = std::io::BufReader::new(file).take(HEADER_BYTES as u64);
     let mut bytes = Vec::with_capacity(HEADER_BYTES);
     reader.read_to_end(&mut bytes).map_err(io)?;
@@ -131,17 +129,17 @@ pub fn read(path: &Path) -> Result<SavedState, StateError> {
     let expected = count
         .checked_mul(RECORD_BYTES as u64)
         .and_then(|b| b.checked_add(HEADER_BYTES as u64));
+    let Some(expected) = expected else {
+        return Err(StateError::Count { path: name, count });
+    };
     let length_error = |found: u64| StateError::Length {
         path: name.clone(),
         found,
-        expected: expected.unwrap_or(u64::MAX),
+        expected,
         count,
     };
-    let Some(expected) = expected else {
-        return Err(length_error(length.unwrap_or(0)));
-    };
-    if let Some(found) = length.filter(|&l| l != expected) {
-        return Err(length_error(found));
+    if length != expected {
+        return Err(length_error(length));
     }
     // One byte more than declared, to tell a padded stream from an exact one.
     let mut reader = reader.into_inner().take(expected - HEADER_BYTES as u64 + 1);

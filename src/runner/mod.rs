@@ -33,9 +33,14 @@ pub enum Target {
 
 impl Target {
     pub fn reached(self, sim: &Simulation) -> bool {
+        self.reached_at(sim.steps(), sim.time_s())
+    }
+
+    /// Whether a run at `steps` and `time_s` has reached the target.
+    pub fn reached_at(self, steps: u64, time_s: f64) -> bool {
         match self {
-            Target::Until(t) => sim.time_s() >= t,
-            Target::Steps(n) => sim.steps() >= n,
+            Target::Until(t) => time_s >= t,
+            Target::Steps(n) => steps >= n,
         }
     }
 
@@ -197,6 +202,15 @@ pub struct IterationTally {
     pub maxed_steps: u64,
 }
 
+impl Schedule {
+    /// The series' next row after one at `fraction` of the run: the start of the next of
+    /// [`SERIES_ROWS`] equal parts.
+    fn row_after(fraction: f64) -> f64 {
+        let interval = 1.0 / SERIES_ROWS as f64;
+        (fraction / interval).floor() * interval + interval
+    }
+}
+
 impl IterationTally {
     fn add(&mut self, (density, divergence): (u32, u32), maxed: bool) {
         self.steps += 1;
@@ -273,6 +287,18 @@ pub enum RunError {
         "{dir} holds another run's files ({found}); choose a new folder, or pass --overwrite to delete them first"
     )]
     ForeignRun { dir: PathBuf, found: String },
+    #[error(
+        "{role} {path} is inside {run}, the folder of another run, whose files are that run's alone; write it elsewhere"
+    )]
+    InsideRun {
+        role: &'static str,
+        path: PathBuf,
+        run: PathBuf,
+    },
+    #[error(
+        "{path} is a symbolic link, and a run replaces and deletes its run.json, series.csv and checkpoints: through the link it would do so in another folder; remove the link or choose another --out"
+    )]
+    LinkInOut { path: PathBuf },
     #[error("{path} is not a run.json of this sph2d, so {} is not a run's folder to write into: {source}", .path.parent().unwrap_or(Path::new(".")).display())]
     UnknownRunInfo {
         path: PathBuf,
@@ -292,6 +318,22 @@ pub enum RunError {
         steps: u64,
         time_s: f64,
     },
+    #[error(
+        "{checkpoint} is at step {steps} (t = {time_s} s), at or past the target: give a later --until or --steps"
+    )]
+    TargetReached {
+        checkpoint: PathBuf,
+        steps: u64,
+        time_s: f64,
+    },
+    #[error(
+        "the run of {checkpoint} wrote into {out}, which no longer exists; if its folder was moved, continue it where it is now with --out DIR (the folder that holds its checkpoints folder)"
+    )]
+    RunMoved { checkpoint: PathBuf, out: PathBuf },
+    #[error(
+        "{path} is not a checkpoint of the run being resumed ({why}); move it out of that folder and resume again"
+    )]
+    StrayCheckpoint { path: PathBuf, why: String },
     #[error("cannot continue {path}: {source}")]
     BadSeries {
         path: PathBuf,
@@ -332,7 +374,13 @@ impl RunError {
             RunError::Unwritable { path, .. }
             | RunError::Write { path, .. }
             | RunError::BadSeries { path, .. }
-            | RunError::UnknownRunInfo { path, .. } => Some(path),
+            | RunError::UnknownRunInfo { path, .. }
+            | RunError::InsideRun { path, .. }
+            | RunError::LinkInOut { path }
+            | RunError::StrayCheckpoint { path, .. } => Some(path),
+            RunError::TargetReached { checkpoint, .. } | RunError::RunMoved { checkpoint, .. } => {
+                Some(checkpoint)
+            }
             RunError::ForeignRun { dir, .. }
             | RunError::InUse { dir }
             | RunError::WouldShorten { dir, .. } => Some(dir),
@@ -469,7 +517,8 @@ impl Runner {
         if let Some(target) = changes.target {
             spec.target = target;
         }
-        if changes.out.is_some() {
+        let out_given = changes.out.is_some();
+        if out_given {
             spec.outputs.out = changes.out;
         }
         if changes.save_state.is_some() {
@@ -478,6 +527,23 @@ impl Runner {
         spec.outputs.gif = None;
         spec.outputs.trace = None;
         spec.validate()?;
+        if spec.target.reached_at(saved.steps, saved.time_s) {
+            return Err(RunError::TargetReached {
+                checkpoint: path.to_owned(),
+                steps: saved.steps,
+                time_s: saved.time_s,
+            });
+        }
+        // The checkpoint names its run's folder absolutely: a folder moved since is not
+        // recreated where it was.
+        if let (false, Some(out)) = (out_given, &spec.outputs.out)
+            && !out.exists()
+        {
+            return Err(RunError::RunMoved {
+                checkpoint: path.to_owned(),
+                out: out.clone(),
+            });
+        }
         setup.memory.check(backend.memory_cost())?;
         // The checkpoint's particles replace the setup's, which are not kept.
         setup.particles = Vec::new();
@@ -497,13 +563,17 @@ impl Runner {
             inputs: &inputs,
         };
         let outputs = Outputs::open(&spec, &setup, &backend, &opening)?;
+        // Rows fall at fixed fractions of the target, which a resume may have moved: the next
+        // is the one after the checkpoint on the new target (the stored one on the same).
+        let mut schedule = header.schedule;
+        schedule.next_row = Schedule::row_after(spec.target.fraction(&sim));
         Ok(Self {
             spec,
             setup,
             backend,
             sim,
             outputs,
-            schedule: header.schedule,
+            schedule,
             run_id: opening.run_id,
         })
     }
@@ -533,15 +603,15 @@ impl Runner {
         let start = Instant::now();
         let start_steps = self.sim.steps();
         let target = self.spec.target;
-        let row_interval = 1.0 / SERIES_ROWS as f64;
         let (mut last, measured) = match self.sim.diagnostics() {
             Ok(d) => (d, None),
             Err(e) => (Diagnostics::default(), Some(Ending::Failed(e))),
         };
-        if measured.is_none() && self.sim.steps() == 0 {
+        // A resume from step 0 into its own series has that row already.
+        if measured.is_none() && self.sim.steps() == 0 && !self.outputs.has_row(0) {
             self.outputs.row(&self.sim, &last)?;
             self.schedule.max_density_error = last.max_density_error;
-            self.schedule.next_row = row_interval;
+            self.schedule.next_row = Schedule::row_after(0.0);
         }
         self.on_schedule()?;
         let ending = if let Some(failed) = measured {
@@ -578,8 +648,7 @@ impl Runner {
                 }
                 let fraction = target.fraction(&self.sim);
                 if fraction >= self.schedule.next_row || target.reached(&self.sim) {
-                    self.schedule.next_row =
-                        (fraction / row_interval).floor() * row_interval + row_interval;
+                    self.schedule.next_row = Schedule::row_after(fraction);
                     last = match self.sim.diagnostics() {
                         Ok(d) => d,
                         Err(e) => break Ending::Failed(e),

@@ -7,7 +7,7 @@
 //! Only then does it delete what `--overwrite` says to, create `series.csv` and write `run.json`.
 //! Folders it created are removed again if a check fails, so refused input leaves nothing behind.
 
-use super::{CheckpointHeader, OutputSpec, RunError, RunSpec, Target};
+use super::{CheckpointHeader, OutputSpec, RunError, RunSpec};
 use crate::backend::BackendConfig;
 use crate::diagnostics::Diagnostics;
 use crate::io::checkpoint::{self, Checkpoint};
@@ -40,6 +40,8 @@ pub struct Opening<'a> {
 pub(super) struct Outputs {
     dir: Option<PathBuf>,
     series: Option<SeriesWriter>,
+    /// The step of the series' last row, kept or written.
+    last_row_step: Option<u64>,
     info: RunInfo,
     gif: Option<GifTarget>,
     checkpoints: Option<PathBuf>,
@@ -202,13 +204,21 @@ impl Existing {
         self.info.is_none() && !self.series && self.checkpoints.is_empty()
     }
 
-    /// Whether every file here is run `run_id`'s.
-    fn all_of(&self, run_id: &str) -> bool {
-        let checkpoints_ours = self.checkpoints.iter().all(|p| is_checkpoint_of(p, run_id));
-        match &self.info {
-            Some(info) => info.run_id == run_id && checkpoints_ours,
-            None => !self.series && checkpoints_ours,
-        }
+    /// Whether the run files here are run `run_id`'s (its run.json, or a series without one
+    /// is not), and the first checkpoint among them that is not, with why.
+    fn of_run(&self, run_id: &str) -> (bool, Option<(PathBuf, String)>) {
+        let ours = match &self.info {
+            Some(info) => info.run_id == run_id,
+            None => !self.series,
+        };
+        let stray = self.checkpoints.iter().find_map(|p| {
+            match checkpoint::read_header::<CheckpointHeader>(p) {
+                Ok(h) if h.run_id == run_id => None,
+                Ok(h) => Some((p.clone(), format!("it is run {}'s", h.run_id))),
+                Err(e) => Some((p.clone(), format!("it cannot be read: {e}"))),
+            }
+        });
+        (ours, stray)
     }
 
     fn delete(&self, dir: &Path) -> Result<(), RunError> {
@@ -234,12 +244,89 @@ fn is_checkpoint_of(path: &Path, run_id: &str) -> bool {
     checkpoint::read_header::<CheckpointHeader>(path).is_ok_and(|h| h.run_id == run_id)
 }
 
-/// Whether `target` is reached by a run that ended at `steps` and `time_s`.
-fn reached_by(target: Target, steps: u64, time_s: f64) -> bool {
-    match target {
-        Target::Until(t) => time_s >= t,
-        Target::Steps(n) => steps >= n,
+/// Whether `dir` holds a run: a run.json of this sph2d, or a lock a running sph2d holds.
+fn holds_run(dir: &Path) -> bool {
+    let info = dir.join(RUN_JSON);
+    if info.is_file() && RunInfo::read(&info).is_ok() {
+        return true;
     }
+    std::fs::File::open(dir)
+        .is_ok_and(|f| matches!(f.try_lock(), Err(std::fs::TryLockError::WouldBlock)))
+}
+
+/// The folder at or above `start` that holds another run, looking no higher than `own` (this
+/// run's `--out`, whose files are this run's).
+fn run_folder_above(start: &Path, own: Option<&Path>) -> Option<PathBuf> {
+    let start = paths::canonical(start);
+    start
+        .ancestors()
+        .take_while(|dir| Some(*dir) != own)
+        .find(|dir| holds_run(dir))
+        .map(Path::to_path_buf)
+}
+
+/// Refuses an output that would land in another run's folder: whatever is inside a folder that
+/// holds a run is that run's, so no other invocation may write or replace a file there.
+fn check_outside_other_runs(o: &OutputSpec) -> Result<(), RunError> {
+    let own = o.out.as_deref().map(paths::canonical);
+    let inside =
+        |role: &'static str, path: &Path, start: &Path, own: Option<&Path>| match run_folder_above(
+            start, own,
+        ) {
+            Some(run) => Err(RunError::InsideRun {
+                role,
+                path: path.to_owned(),
+                run,
+            }),
+            None => Ok(()),
+        };
+    if let Some(out) = &o.out {
+        inside(
+            "--out",
+            out,
+            crate::io::folder_of(&paths::canonical(out)),
+            None,
+        )?;
+    }
+    for (role, file) in [
+        ("--save-state", &o.save_state),
+        ("--trace", &o.trace),
+        ("--gif", &o.gif),
+    ] {
+        if let Some(file) = file {
+            inside(
+                role,
+                file,
+                crate::io::folder_of(&paths::canonical(file)),
+                own.as_deref(),
+            )?;
+        }
+    }
+    for (role, dir) in [
+        ("--frames", &o.frames),
+        ("--vtk", &o.vtk),
+        ("--csv-particles", &o.csv_particles),
+    ] {
+        if let Some(dir) = dir {
+            inside(role, dir, dir, own.as_deref())?;
+        }
+    }
+    Ok(())
+}
+
+/// Refuses a `--out` whose run files are symbolic links: the run replaces and deletes them, and
+/// through a link it would do so in another folder (another run's checkpoints).
+fn check_no_links(dir: &Path) -> Result<(), RunError> {
+    for name in [RUN_JSON, SERIES_CSV, CHECKPOINTS] {
+        let path = dir.join(name);
+        if path
+            .symlink_metadata()
+            .is_ok_and(|m| m.file_type().is_symlink())
+        {
+            return Err(RunError::LinkInOut { path });
+        }
+    }
+    Ok(())
 }
 
 /// Takes the `--out` folder's lock: an advisory lock on the folder itself, which the kernel
@@ -286,6 +373,10 @@ impl Outputs {
     ) -> Result<Self, RunError> {
         let o = &spec.outputs;
         paths::check(&claims(o, opening.inputs))?;
+        check_outside_other_runs(o)?;
+        if let Some(dir) = &o.out {
+            check_no_links(dir)?;
+        }
         if o.checkpoint_every_s.is_some() && o.out.is_none() {
             return Err(RunError::CheckpointsNeedOut);
         }
@@ -312,7 +403,14 @@ impl Outputs {
             let existing = Existing::read(dir)?;
             let ours = match opening.resumed {
                 None => existing.is_empty(),
-                Some(_) => existing.all_of(&opening.run_id),
+                Some(_) => match existing.of_run(&opening.run_id) {
+                    // The run's own folder with a file that is not its: name the file, since
+                    // `--overwrite` would delete the run's series with it.
+                    (true, Some((path, why))) => {
+                        return Err(RunError::StrayCheckpoint { path, why });
+                    }
+                    (ours, stray) => ours && stray.is_none(),
+                },
             };
             if !ours {
                 if !opening.overwrite {
@@ -324,7 +422,7 @@ impl Outputs {
                 clear = Some(existing);
             } else if let (Some((checkpoint, ..)), Some(info)) = (opening.resumed, &existing.info)
                 && let (RunStatus::Finished, Some(end)) = (info.status, &info.summary)
-                && reached_by(spec.target, end.steps, end.simulated_time_s)
+                && spec.target.reached_at(end.steps, end.simulated_time_s)
                 && !opening.overwrite
             {
                 return Err(RunError::WouldShorten {
@@ -376,6 +474,10 @@ impl Outputs {
             existing.delete(dir)?;
         }
         let info = RunInfo::new(opening.run_id.clone(), setup, backend, spec.fixed_dt_s);
+        let last_row_step = resumed_rows
+            .as_ref()
+            .and_then(|rows| rows.last())
+            .map(|r| r.step);
         let series = match &series_path {
             None => None,
             Some(path) => Some(
@@ -392,6 +494,7 @@ impl Outputs {
         let outputs = Self {
             dir: o.out.clone(),
             series,
+            last_row_step,
             info,
             gif: o.gif.clone().map(GifTarget::Pending),
             checkpoints,
@@ -411,6 +514,11 @@ impl Outputs {
         Ok(())
     }
 
+    /// Whether the series has a row of step `step` (one kept from the run resumed).
+    pub(super) fn has_row(&self, step: u64) -> bool {
+        self.series.is_some() && self.last_row_step == Some(step)
+    }
+
     /// Writes the series' row of `sim`'s state, measured as `d`.
     pub(super) fn row(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), RunError> {
         if let (Some(series), Some(dir)) = (&mut self.series, &self.dir) {
@@ -426,6 +534,7 @@ impl Outputs {
                     path: dir.join(SERIES_CSV),
                     source,
                 })?;
+            self.last_row_step = Some(sim.steps());
         }
         Ok(())
     }
