@@ -20,6 +20,25 @@ pub struct Particle {
     /// Steps in which the wall contact guard had to put this particle back on a wall
     /// (see [`crate::boundary::Boundary::contact`]).
     pub wall_contacts: u32,
+    /// DFSPH's values that stay fixed through a solve, computed once a step for the solve's
+    /// iterations to read (see [`crate::solver::dfsph`]); not saved, as the next step
+    /// recomputes them before any solve reads them.
+    pub solve: SolveConstants,
+}
+
+/// What a pressure solve's iterations read of a particle and do not change.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SolveConstants {
+    /// The denominator `S_i` of the factor α_i, in 1/m², from the step's positions.
+    pub factor_per_m2: f32,
+    /// The part of the solve's residual its pressure does not move: `max(Dρ_i/Dt, 0)/ρ0` (1/s)
+    /// for the divergence solve, negative where the particle is left out of it; `ρ_i/ρ0 + dt
+    /// (Dρ_i/Dt)/ρ0` for the density solve.
+    pub source: f32,
+    /// `Σ_b ∇W_ib` over the wall neighbours, in 1/m (times `V` it is the walls' part of the
+    /// gradient sum), from the step's positions.
+    pub walls_gradient_per_m: glam::Vec2,
 }
 
 impl Particle {

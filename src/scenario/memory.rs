@@ -7,15 +7,17 @@
 //! - a grid cell: its start index in the fluid grid (or the domains' windows of it), and in the
 //!   wall grid of the setup's world and of the running simulation's: 12 bytes;
 //! - a fluid particle, on every backend: the snapshot with its columns and its cell index, the
-//!   scratch buffer, the id-ordered copy an output makes: 148 bytes (the setup's own copy is
-//!   handed to the simulation, not kept), and what the backend adds
-//!   (`BackendConfig::memory_cost` in `backend`);
+//!   scratch buffer, the id-ordered copy an output makes: three particles, the columns and 4
+//!   bytes (the setup's own copy is handed to the simulation, not kept), and what the backend
+//!   adds (`BackendConfig::memory_cost` in `backend`);
 //! - a wall particle: its position, its columns, its cell index and cell entry: 32 bytes.
 
 use super::SetupError;
 
 pub const BYTES_PER_CELL: f64 = 12.0;
-pub const BYTES_PER_FLUID_PARTICLE: f64 = 148.0;
+pub const BYTES_PER_FLUID_PARTICLE: f64 = (3 * std::mem::size_of::<crate::particle::Particle>()
+    + crate::solver::Columns::BYTES_PER_PARTICLE
+    + std::mem::size_of::<u32>()) as f64;
 pub const BYTES_PER_WALL_PARTICLE: f64 = 32.0;
 /// Address space a worker thread reserves beyond what it touches: its stack (2 MiB) and the
 /// allocator's arena (64 MiB with glibc). Counted against `ulimit -v` only.

@@ -29,7 +29,7 @@
 use super::pairs::{self, Pairs, splat};
 use super::{ParticleFault, Phase, Snapshot, StepContext, World};
 use crate::lanes::sum_lanes;
-use crate::particle::Particle;
+use crate::particle::{Particle, SolveConstants};
 use glam::Vec2;
 use wide::f32x8;
 
@@ -72,6 +72,8 @@ pub const WARM_START: f32 = 0.5;
 pub const MIN_NEIGHBOURS: u32 = 7;
 /// Below this `S_i` (in 1/m²) a particle has no neighbours to push and keeps its pressure.
 const S_MIN: f32 = 1e-9;
+/// The divergence solve's source of a particle left out of it (a source is never negative).
+const LEFT_OUT: f32 = -1.0;
 
 /// The neighbour sums of one particle: see the module's notation.
 struct Sums {
@@ -81,10 +83,12 @@ struct Sums {
     gradient_sq: f32,
     /// `Σ_j V (v_i − v_j)·∇W_ij + Σ_b V v_i·∇W_ib` (walls at rest): `(Dρ/Dt)/ρ0`, 1/s.
     velocity_divergence: f32,
-    /// The same for the pressure accelerations (when `ACCELERATION`), 1/s².
-    acceleration_divergence: f32,
     /// Fluid and wall neighbours inside the support.
     neighbours: u32,
+    /// Summation density (when `DENSITY`), kg/m³.
+    density_kg_m3: f32,
+    /// `Σ_b ∇W_ib`, 1/m.
+    walls_gradient_per_m: Vec2,
 }
 
 impl Sums {
@@ -94,20 +98,24 @@ impl Sums {
     }
 }
 
-/// The neighbour sums of `me`; the acceleration's only when `ACCELERATION` (its columns are
-/// those of the last pass that published them).
+/// The neighbour sums of `me`, and in the same pass over the candidates the summation density
+/// when `DENSITY` (the sum [`super::density::summed_density_kg_m3`] takes, in its order, so the
+/// same bits).
 #[inline(always)]
-fn sums<const ACCELERATION: bool>(me: &Particle, snapshot: &Snapshot, world: &World) -> Sums {
+fn sums<const DENSITY: bool>(me: &Particle, snapshot: &Snapshot, world: &World) -> Sums {
     let volume = world.particle_mass_kg / world.rest_density_kg_m3();
     let fluid = &snapshot.columns;
-    let (p, v, a) = (me.position_m, me.velocity_m_s, me.acceleration_m_s2);
+    let (p, v) = (me.position_m, me.velocity_m_s);
     let at = splat(p);
     let (vx, vy) = splat(v);
-    let (ax, ay) = splat(a);
-    let [mut gx, mut gy, mut g2, mut div_v, mut div_a, mut count] = [f32x8::ZERO; 6];
+    let [mut gx, mut gy, mut g2, mut div_v, mut count] = [f32x8::ZERO; 5];
+    let mut density = f32x8::ZERO;
     let one = f32x8::ONE;
     pairs::fluid(snapshot, p, |first, x, y| {
         let pair = Pairs::new(world, at, x, y);
+        if DENSITY {
+            density += world.poly6.shape_r2_lanes(pair.r2);
+        }
         let (wx, wy) = (pair.grad_over_r * pair.dx, pair.grad_over_r * pair.dy);
         gx += wx;
         gy += wy;
@@ -116,15 +124,13 @@ fn sums<const ACCELERATION: bool>(me: &Particle, snapshot: &Snapshot, world: &Wo
         let dvx = pair.masked(vx - fluid.vx_m_s.load(first));
         let dvy = pair.masked(vy - fluid.vy_m_s.load(first));
         div_v += dvx * wx + dvy * wy;
-        if ACCELERATION {
-            let dax = pair.masked(ax - fluid.ax_m_s2.load(first));
-            let day = pair.masked(ay - fluid.ay_m_s2.load(first));
-            div_a += dax * wx + day * wy;
-        }
     });
     let [mut bx, mut by, mut bcount] = [f32x8::ZERO; 3];
     pairs::walls(world, p, |_, x, y| {
         let pair = Pairs::new(world, at, x, y);
+        if DENSITY {
+            density += world.poly6.shape_r2_lanes(pair.r2);
+        }
         bx += pair.grad_over_r * pair.dx;
         by += pair.grad_over_r * pair.dy;
         bcount += pair.masked(one);
@@ -137,13 +143,35 @@ fn sums<const ACCELERATION: bool>(me: &Particle, snapshot: &Snapshot, world: &Wo
         gradient: volume * (fluid_gradient + walls_gradient),
         gradient_sq: volume * volume * sum_lanes(g2),
         velocity_divergence: volume * (sum_lanes(div_v) + v.dot(walls_gradient)),
-        acceleration_divergence: if ACCELERATION {
-            volume * (sum_lanes(div_a) + a.dot(walls_gradient))
+        neighbours: (sum_lanes(count) + sum_lanes(bcount)) as u32,
+        walls_gradient_per_m: walls_gradient,
+        density_kg_m3: if DENSITY {
+            world.particle_mass_kg * world.poly6.norm() * sum_lanes(density)
         } else {
             0.0
         },
-        neighbours: (sum_lanes(count) + sum_lanes(bcount)) as u32,
     }
+}
+
+/// `Σ_j V (a_i − a_j)·∇W_ij + Σ_b V a_i·∇W_ib`, the divergence of the pressure accelerations
+/// in the snapshot's columns (the last pass that published them), in 1/s²: the one sum of a
+/// solve's update that its iterations change (the others are in [`SolveConstants`]).
+#[inline(always)]
+fn acceleration_divergence(me: &Particle, snapshot: &Snapshot, world: &World) -> f32 {
+    let volume = world.particle_mass_kg / world.rest_density_kg_m3();
+    let fluid = &snapshot.columns;
+    let (p, a) = (me.position_m, me.acceleration_m_s2);
+    let at = splat(p);
+    let (ax, ay) = splat(a);
+    let mut div_a = f32x8::ZERO;
+    pairs::fluid(snapshot, p, |first, x, y| {
+        let pair = Pairs::new(world, at, x, y);
+        let (wx, wy) = (pair.grad_over_r * pair.dx, pair.grad_over_r * pair.dy);
+        let dax = pair.masked(ax - fluid.ax_m_s2.load(first));
+        let day = pair.masked(ay - fluid.ay_m_s2.load(first));
+        div_a += dax * wx + day * wy;
+    });
+    volume * (sum_lanes(div_a) + a.dot(me.solve.walls_gradient_per_m))
 }
 
 /// The pressure acceleration of `me` with its own `π_i = pressure_pa/ρ_i²` and the neighbours'
@@ -168,22 +196,14 @@ fn pressure_acceleration(
         sx += term * pair.dx;
         sy += term * pair.dy;
     });
-    let [mut bx, mut by] = [f32x8::ZERO; 2];
-    if pi != 0.0 {
-        pairs::walls(world, p, |_, x, y| {
-            let pair = Pairs::new(world, at, x, y);
-            bx += pair.grad_over_r * pair.dx;
-            by += pair.grad_over_r * pair.dy;
-        });
-    }
     let fluid_sum = Vec2::new(sum_lanes(sx), sum_lanes(sy));
-    let walls_sum = pi * Vec2::new(sum_lanes(bx), sum_lanes(by));
+    let walls_sum = pi * me.solve.walls_gradient_per_m;
     -(world.particle_mass_kg * world.pressure_gradient_normalisation) * (fluid_sum + walls_sum)
 }
 
 /// Summation density (Müller et al. 2003 eq. (3), as WCSPH) and the divergence solve's warm
 /// start: `WARM_START` times the last step's divergence pressure where the velocity field
-/// compresses, 0 elsewhere.
+/// compresses, 0 elsewhere; and the solves' factor `S_i` and the divergence solve's source.
 pub(super) fn density_divergence(
     out: &mut [Particle],
     mine: &[Particle],
@@ -193,18 +213,28 @@ pub(super) fn density_divergence(
 ) -> Result<(), ParticleFault> {
     let phase = Phase::DensityDivergence;
     pairs::each(out, mine, phase, |me| {
-        let mut density = super::density::summed_density_kg_m3(me.position_m, snapshot, world);
+        let sums = sums::<true>(me, snapshot, world);
+        let mut density = sums.density_kg_m3;
         if let Some(fault) = &world.fault {
             fault.apply(phase, ctx, me.id, &mut density);
         }
-        let sums = sums::<false>(me, snapshot, world);
-        let compresses = sums.velocity_divergence > 0.0 && sums.neighbours >= MIN_NEIGHBOURS;
+        let resolved = sums.neighbours >= MIN_NEIGHBOURS;
+        let compresses = sums.velocity_divergence > 0.0 && resolved;
         Particle {
             density_kg_m3: density,
             divergence_pressure_pa: if compresses {
                 WARM_START * me.divergence_pressure_pa
             } else {
                 0.0
+            },
+            solve: SolveConstants {
+                factor_per_m2: sums.s(),
+                source: if resolved {
+                    sums.velocity_divergence.max(0.0)
+                } else {
+                    LEFT_OUT
+                },
+                walls_gradient_per_m: sums.walls_gradient_per_m,
             },
             ..*me
         }
@@ -237,7 +267,8 @@ pub(super) fn acceleration(
 ///   tallied as `max(e_i, 0)`.
 ///
 /// Both tallies are fractions of ρ0, handed to `tally` particle by particle (the engines sum
-/// them exactly, with their count).
+/// them exactly, with their count). Only `∇·a_i` is summed here; the rest of `e_i` and its slope
+/// were computed once, before the solve ([`SolveConstants`]).
 pub(super) fn update(
     solve: Solve,
     out: &mut [Particle],
@@ -252,30 +283,31 @@ pub(super) fn update(
     let rho0_normalised = rho0 * world.pressure_gradient_normalisation;
     let dt = ctx.dt_s;
     pairs::each(out, mine, Phase::PressureUpdate(solve), |me| {
-        let sums = sums::<true>(me, snapshot, world);
+        let SolveConstants {
+            factor_per_m2: s,
+            source,
+            ..
+        } = me.solve;
         let rho = me.density_kg_m3;
         let pressure = solve.pressure_pa(me);
         // Newton's step on the residual `e` whose slope in p_i is `−slope`.
         let step = |e: f32, slope: f32| {
-            if sums.s() > S_MIN {
+            if s > S_MIN {
                 (pressure + RELAXATION * e / slope).max(0.0)
             } else {
                 pressure
             }
         };
         let (next, error) = match solve {
-            Solve::Divergence if sums.neighbours < MIN_NEIGHBOURS => (0.0, 0.0),
+            Solve::Divergence if source < 0.0 => (0.0, 0.0),
             Solve::Divergence => {
-                let e = sums.velocity_divergence.max(0.0) + dt * sums.acceleration_divergence;
-                let slope = dt * rho0_normalised * sums.s() / (rho * rho);
+                let e = source + dt * acceleration_divergence(me, snapshot, world);
+                let slope = dt * rho0_normalised * s / (rho * rho);
                 (step(e, slope), dt * e.max(0.0))
             }
             Solve::Density => {
-                let e = rho / rho0
-                    + dt * sums.velocity_divergence
-                    + dt * dt * sums.acceleration_divergence
-                    - 1.0;
-                let slope = dt * dt * rho0_normalised * sums.s() / (rho * rho);
+                let e = source + dt * dt * acceleration_divergence(me, snapshot, world) - 1.0;
+                let slope = dt * dt * rho0_normalised * s / (rho * rho);
                 (step(e, slope), e.max(0.0))
             }
         };
@@ -342,7 +374,8 @@ pub(super) fn non_pressure(
 }
 
 /// The density solve's warm start: `WARM_START` times the last step's pressure where the
-/// predicted density `ρ_i/ρ0 + dt (Dρ_i/Dt)/ρ0` exceeds 1, 0 elsewhere.
+/// predicted density `ρ_i/ρ0 + dt (Dρ_i/Dt)/ρ0` exceeds 1, 0 elsewhere; that prediction is the
+/// solve's source.
 pub(super) fn density_warm_start(
     out: &mut [Particle],
     mine: &[Particle],
@@ -359,6 +392,10 @@ pub(super) fn density_warm_start(
                 WARM_START * me.pressure_pa
             } else {
                 0.0
+            },
+            solve: SolveConstants {
+                source: predicted,
+                ..me.solve
             },
             ..*me
         }

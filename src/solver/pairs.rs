@@ -51,6 +51,7 @@ pub(super) struct Pairs {
     pub dx: f32x8,
     pub dy: f32x8,
     pub near: f32x8,
+    pub r2: f32x8,
     pub r: f32x8,
     pub grad_over_r: f32x8,
 }
@@ -68,6 +69,7 @@ impl Pairs {
             dx,
             dy,
             near,
+            r2,
             r,
             grad_over_r,
         }
