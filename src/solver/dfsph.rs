@@ -85,7 +85,7 @@ struct Sums {
     velocity_divergence: f32,
     /// Fluid and wall neighbours inside the support.
     neighbours: u32,
-    /// Summation density (when `DENSITY`), kg/m³.
+    /// Summation density, kg/m³.
     density_kg_m3: f32,
     /// `Σ_b ∇W_ib`, 1/m.
     walls_gradient_per_m: Vec2,
@@ -99,10 +99,9 @@ impl Sums {
 }
 
 /// The neighbour sums of `me`, and in the same pass over the candidates the summation density
-/// when `DENSITY` (the sum [`super::density::summed_density_kg_m3`] takes, in its order, so the
-/// same bits).
+/// (the sum [`super::density::summed_density_kg_m3`] takes, in its order, so the same bits).
 #[inline(always)]
-fn sums<const DENSITY: bool>(me: &Particle, snapshot: &Snapshot, world: &World) -> Sums {
+fn sums(me: &Particle, snapshot: &Snapshot, world: &World) -> Sums {
     let volume = world.particle_mass_kg / world.rest_density_kg_m3();
     let fluid = &snapshot.columns;
     let (p, v) = (me.position_m, me.velocity_m_s);
@@ -113,9 +112,7 @@ fn sums<const DENSITY: bool>(me: &Particle, snapshot: &Snapshot, world: &World) 
     let one = f32x8::ONE;
     pairs::fluid(snapshot, p, |first, x, y| {
         let pair = Pairs::new(world, at, x, y);
-        if DENSITY {
-            density += world.poly6.shape_r2_lanes(pair.r2);
-        }
+        density += world.poly6.shape_r2_lanes(pair.r2);
         let (wx, wy) = (pair.grad_over_r * pair.dx, pair.grad_over_r * pair.dy);
         gx += wx;
         gy += wy;
@@ -128,9 +125,7 @@ fn sums<const DENSITY: bool>(me: &Particle, snapshot: &Snapshot, world: &World) 
     let [mut bx, mut by, mut bcount] = [f32x8::ZERO; 3];
     pairs::walls(world, p, |_, x, y| {
         let pair = Pairs::new(world, at, x, y);
-        if DENSITY {
-            density += world.poly6.shape_r2_lanes(pair.r2);
-        }
+        density += world.poly6.shape_r2_lanes(pair.r2);
         bx += pair.grad_over_r * pair.dx;
         by += pair.grad_over_r * pair.dy;
         bcount += pair.masked(one);
@@ -145,12 +140,29 @@ fn sums<const DENSITY: bool>(me: &Particle, snapshot: &Snapshot, world: &World) 
         velocity_divergence: volume * (sum_lanes(div_v) + v.dot(walls_gradient)),
         neighbours: (sum_lanes(count) + sum_lanes(bcount)) as u32,
         walls_gradient_per_m: walls_gradient,
-        density_kg_m3: if DENSITY {
-            world.particle_mass_kg * world.poly6.norm() * sum_lanes(density)
-        } else {
-            0.0
-        },
+        density_kg_m3: world.particle_mass_kg * world.poly6.norm() * sum_lanes(density),
     }
+}
+
+/// `Σ_j V (v_i − v_j)·∇W_ij + Σ_b V v_i·∇W_ib`, `(Dρ_i/Dt)/ρ0` in 1/s, with the velocities in
+/// the snapshot's columns and the walls' gradient of the step ([`SolveConstants`]): the sum
+/// [`sums`] makes, in its order, so the same bits.
+#[inline(always)]
+fn velocity_divergence(me: &Particle, snapshot: &Snapshot, world: &World) -> f32 {
+    let volume = world.particle_mass_kg / world.rest_density_kg_m3();
+    let fluid = &snapshot.columns;
+    let (p, v) = (me.position_m, me.velocity_m_s);
+    let at = splat(p);
+    let (vx, vy) = splat(v);
+    let mut div_v = f32x8::ZERO;
+    pairs::fluid(snapshot, p, |first, x, y| {
+        let pair = Pairs::new(world, at, x, y);
+        let (wx, wy) = (pair.grad_over_r * pair.dx, pair.grad_over_r * pair.dy);
+        let dvx = pair.masked(vx - fluid.vx_m_s.load(first));
+        let dvy = pair.masked(vy - fluid.vy_m_s.load(first));
+        div_v += dvx * wx + dvy * wy;
+    });
+    volume * (sum_lanes(div_v) + v.dot(me.solve.walls_gradient_per_m))
 }
 
 /// `Σ_j V (a_i − a_j)·∇W_ij + Σ_b V a_i·∇W_ib`, the divergence of the pressure accelerations
@@ -213,7 +225,7 @@ pub(super) fn density_divergence(
 ) -> Result<(), ParticleFault> {
     let phase = Phase::DensityDivergence;
     pairs::each(out, mine, phase, |me| {
-        let sums = sums::<true>(me, snapshot, world);
+        let sums = sums(me, snapshot, world);
         let mut density = sums.density_kg_m3;
         if let Some(fault) = &world.fault {
             fault.apply(phase, ctx, me.id, &mut density);
@@ -385,8 +397,8 @@ pub(super) fn density_warm_start(
 ) -> Result<(), ParticleFault> {
     let rho0 = world.rest_density_kg_m3();
     pairs::each(out, mine, Phase::DensityWarmStart, |me| {
-        let sums = sums::<false>(me, snapshot, world);
-        let predicted = me.density_kg_m3 / rho0 + ctx.dt_s * sums.velocity_divergence;
+        let predicted =
+            me.density_kg_m3 / rho0 + ctx.dt_s * velocity_divergence(me, snapshot, world);
         Particle {
             pressure_pa: if predicted > 1.0 {
                 WARM_START * me.pressure_pa

@@ -415,12 +415,24 @@ pub fn run_phase(
     }
 }
 
-/// The fault for a particle whose written values are not all finite.
+/// The fault for a particle whose written values are not all finite. Called for every particle
+/// of every pass: the test has no branch per value (`0 v` is ±0 for a finite `v`, NaN
+/// otherwise), the message is built out of line.
+#[inline(always)]
 fn check_finite(p: &Particle, phase: Phase) -> Result<(), ParticleFault> {
-    if p.values().iter().all(|v| v.is_finite()) {
+    let residue = p.values().iter().fold(0.0f32, |sum, v| sum + v * 0.0);
+    if residue == 0.0 {
         Ok(())
     } else {
-        Err(ParticleFault {
+        Err(not_finite(p, phase))
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn not_finite(p: &Particle, phase: Phase) -> ParticleFault {
+    {
+        ParticleFault {
             particle_id: p.id,
             what: format!(
                 "non-finite value after {phase}: position {} m, velocity {} m/s, density {} kg/m³, pressure {} Pa, divergence pressure {} Pa",
@@ -430,6 +442,6 @@ fn check_finite(p: &Particle, phase: Phase) -> Result<(), ParticleFault> {
                 p.pressure_pa,
                 p.divergence_pressure_pa
             ),
-        })
+        }
     }
 }

@@ -98,8 +98,9 @@ pub(super) fn each(
     mut compute: impl FnMut(&Particle) -> Particle,
 ) -> Result<(), ParticleFault> {
     for (slot, me) in out.iter_mut().zip(mine) {
-        *slot = compute(me);
-        check_finite(slot, phase)?;
+        let written = compute(me);
+        check_finite(&written, phase)?;
+        *slot = written;
     }
     Ok(())
 }
