@@ -619,3 +619,51 @@ fn a_target_at_or_behind_the_checkpoint_is_refused_even_with_overwrite() {
         assert_eq!(contents(d.path()), before);
     }
 }
+
+#[test]
+fn a_run_whose_clock_stops_ends_failed_instead_of_stepping_forever() {
+    use sph2d::backend::{BackendConfig, BackendKind, SnapshotMode};
+    use sph2d::runner::{Ending, OutputSpec, RunSpec, Runner, Target};
+    use sph2d::scenario::{Resolution, ScenarioKind};
+    use sph2d::solver::{FaultInjection, FaultKind, Phase};
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("o");
+    let kind = ScenarioKind::DamBreak;
+    let spec = RunSpec {
+        scenario: kind,
+        geometry: kind.geometry(),
+        physics: kind.physics(),
+        resolution: Resolution::Particles(300),
+        target: Target::Until(0.5),
+        fixed_dt_s: None,
+        outputs: OutputSpec {
+            out: Some(out.clone()),
+            every_s: 0.01,
+            ..OutputSpec::default()
+        },
+    };
+    let backend = BackendConfig {
+        kind: BackendKind::Seq,
+        workers: 1,
+        batches: None,
+        snapshot: SnapshotMode::Arc,
+        domains: None,
+    };
+    let mut runner = Runner::new(spec, backend, &[], false).unwrap();
+    // One particle's acceleration becomes 10³⁰ m/s², finite: its speed makes dt vanish.
+    runner.sim.inject_fault(FaultInjection {
+        step: 3,
+        phase: Phase::ForcesIntegration,
+        particle_id: 7,
+        kind: FaultKind::Huge,
+    });
+    let (ending, _) = runner.run(&|| None, &mut |_, _| {}).unwrap();
+    let Ending::Stalled(stalled) = ending else {
+        panic!("{ending:?}")
+    };
+    assert_eq!(stalled.step, 4, "the step after the runaway: {stalled}");
+    let info = run_json(&out);
+    assert_eq!(info["status"], "failed");
+    let error = info["error"].as_str().unwrap();
+    assert!(error.contains("no longer advances the clock"), "{error}");
+}

@@ -385,3 +385,63 @@ fn an_output_whose_folder_cannot_take_a_new_file_is_refused_before_the_run() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("cannot write /proc/self/comm"), "{err}");
 }
+
+#[test]
+fn a_checkpoint_with_a_particle_no_run_writes_is_refused() {
+    use sph2d::io::checkpoint::{self, Checkpoint};
+    use sph2d::runner::CheckpointHeader;
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("o");
+    let o = sph2d(&[
+        "run",
+        "--particles",
+        "300",
+        "--steps",
+        "20",
+        "-q",
+        "--out",
+        out.to_str().unwrap(),
+        "--checkpoint-every",
+        "0.001",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let good = std::fs::read_dir(out.join("checkpoints"))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let saved: Checkpoint<CheckpointHeader> = checkpoint::read(&good).unwrap();
+    let bad = d.path().join("bad.ckpt");
+    type Edit = fn(&mut sph2d::particle::Particle);
+    let cases: [(Edit, &str); 5] = [
+        (|p| p.velocity_m_s.x = 1e30, "speed 1.000e30 m/s"),
+        (
+            |p| p.pressure_pa = f32::NAN,
+            "a value that is not a finite number",
+        ),
+        (|p| p.density_kg_m3 = -1.0, "density -1 kg/m³"),
+        (|p| p.position_m.y = 1e6, "position ["),
+        (
+            |p| p.divergence_pressure_pa = -5.0,
+            "divergence pressure -5 Pa",
+        ),
+    ];
+    for (edit, needle) in cases {
+        let mut c = saved.clone();
+        let id = c.particles[17].id;
+        edit(&mut c.particles[17]);
+        checkpoint::write(&bad, &c).unwrap();
+        refused(
+            &[
+                "resume",
+                bad.to_str().unwrap(),
+                "-q",
+                "--out",
+                d.path().join("r").to_str().unwrap(),
+            ],
+            &format!("holds particle {id} with {needle}"),
+        );
+    }
+    assert!(!d.path().join("r").exists());
+}

@@ -113,11 +113,11 @@ fn a_run_that_would_not_fit_is_refused_with_the_estimate_and_the_limit() {
         err.starts_with("sph2d: error: huge.toml:3: geometry.tank_height_m"),
         "{err}"
     );
-    // Under an address-space limit of 1 GiB, a 250 m tank (about 1.5 GB) is refused by name,
+    // Under an address-space limit of 1 GiB, a 400 m tank (about 1.8 GiB) is refused by name,
     // where the allocator used to abort with a backtrace.
     std::fs::write(
         d.path().join("big.toml"),
-        "[geometry]\ntank_width_m = 250.0\ntank_height_m = 250.0\n[scenario]\nparticles = 300\n",
+        "[geometry]\ntank_width_m = 400.0\ntank_height_m = 400.0\n[scenario]\nparticles = 300\n",
     )
     .unwrap();
     let o = Command::new("sh")
@@ -169,4 +169,38 @@ fn a_domain_run_holds_each_particle_about_twice() {
             "{backend}: {per_particle:.0} bytes per particle, {held} held"
         );
     }
+}
+
+#[test]
+fn a_run_too_large_for_its_backend_is_refused_before_its_particles_are_built() {
+    // 7,000,000 particles: their 216 bytes each fit under the limit, the domains' 120 more do
+    // not. The refusal must come before the particles (60 bytes each, 420 MB) are allocated.
+    let limit_kib = 2 * 1024 * 1024 + 70 * 1024 * 4;
+    #[allow(clippy::zombie_processes)]
+    let child = Command::new("sh")
+        .args([
+            "-c",
+            &format!(
+                "ulimit -v {limit_kib} && exec {} run -q --particles 7000000 --backend channels-domains --workers 2",
+                env!("CARGO_BIN_EXE_sph2d")
+            ),
+        ])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut status = 0;
+    // SAFETY: an all-zero rusage is a valid value for wait4 to overwrite.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: waits for our own child, writing into the two locals.
+    let pid = unsafe { libc::wait4(child.id() as i32, &mut status, 0, &mut usage) };
+    assert_eq!(pid, child.id() as i32);
+    assert!(
+        libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 2,
+        "{status}"
+    );
+    let peak_mib = usage.ru_maxrss as f64 / 1024.0;
+    assert!(
+        peak_mib < 100.0,
+        "peak {peak_mib:.0} MiB before the refusal"
+    );
 }

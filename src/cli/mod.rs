@@ -59,6 +59,8 @@ pub enum CliError {
     Bench(#[from] crate::bench::BenchError),
     #[error("the run stopped at {0}")]
     Step(#[source] crate::sim::StepError),
+    #[error(transparent)]
+    Stalled(crate::runner::ClockStalled),
     /// SIGINT, SIGTERM or SIGHUP: after writing what the run produced.
     #[error("interrupted by {name}")]
     Interrupted { name: String, number: i32 },
@@ -88,7 +90,8 @@ impl CliError {
             CliError::RunFromConfig(e) if !e.source.is_refusal() => 1,
             CliError::Plot(crate::plot::PlotError::Draw { .. })
             | CliError::Bench(_)
-            | CliError::Step(_) => 1,
+            | CliError::Step(_)
+            | CliError::Stalled(_) => 1,
             CliError::Interrupted { number, .. } => (128 + number) as u8,
             _ => 2,
         }

@@ -389,6 +389,7 @@ fn drive(mut runner: Runner, quiet: bool) -> Result<(), CliError> {
     }
     match ending {
         Ending::Failed(e) => Err(CliError::Step(e)),
+        Ending::Stalled(e) => Err(CliError::Stalled(e)),
         Ending::Interrupted(name) => Err(CliError::Interrupted {
             name,
             number: stop_signal().load(Ordering::SeqCst) as i32,

@@ -13,6 +13,7 @@ use crate::diagnostics::Diagnostics;
 use crate::io::checkpoint::{self, Checkpoint, CheckpointError};
 use crate::io::particles::Collection;
 use crate::io::run_info::{DENSITY_ERROR_BOUND, RunStatus, RunSummary};
+use crate::particle::Particle;
 use crate::render::ColorBy;
 use crate::scenario::{self, Geometry, Physics, Resolution, ScenarioKind, Setup, SetupError};
 use crate::sim::Simulation;
@@ -161,12 +162,19 @@ impl RunSpec {
     }
 
     pub fn build(&self) -> Result<Setup, RunError> {
+        self.build_for(scenario::memory::BackendCost::default())
+    }
+
+    /// The setup, refused before its particles are allocated if a backend that costs
+    /// `backend` could not hold it.
+    pub fn build_for(&self, backend: scenario::memory::BackendCost) -> Result<Setup, RunError> {
         self.validate()?;
-        Ok(scenario::build_with(
+        Ok(scenario::build_checked(
             self.scenario,
             self.geometry.clone(),
             self.resolution,
             self.physics,
+            backend,
         )?)
     }
 }
@@ -334,6 +342,8 @@ pub enum RunError {
         "{path} is not a checkpoint of the run being resumed ({why}); move it out of that folder and resume again"
     )]
     StrayCheckpoint { path: PathBuf, why: String },
+    #[error("{path} holds particle {id} with {why}; refusing to load it")]
+    BadParticle { path: PathBuf, id: u32, why: String },
     #[error("cannot continue {path}: {source}")]
     BadSeries {
         path: PathBuf,
@@ -377,7 +387,8 @@ impl RunError {
             | RunError::UnknownRunInfo { path, .. }
             | RunError::InsideRun { path, .. }
             | RunError::LinkInOut { path }
-            | RunError::StrayCheckpoint { path, .. } => Some(path),
+            | RunError::StrayCheckpoint { path, .. }
+            | RunError::BadParticle { path, .. } => Some(path),
             RunError::TargetReached { checkpoint, .. } | RunError::RunMoved { checkpoint, .. } => {
                 Some(checkpoint)
             }
@@ -397,6 +408,59 @@ pub enum Ending {
     Interrupted(String),
     /// A phase failed: the error names the step, phase, worker and particle.
     Failed(crate::sim::StepError),
+    /// A step did not move the clock: it would never reach its target.
+    Stalled(ClockStalled),
+}
+
+/// A step whose dt, added to the time, leaves it as it was.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error(
+    "step {step}: its time step, {dt_s:e} s, no longer advances the clock at t = {time_s} s (a particle moves far faster than the water can), so the run would never reach its target"
+)]
+pub struct ClockStalled {
+    pub step: u64,
+    pub dt_s: f32,
+    pub time_s: f64,
+}
+
+/// The fastest a particle read from a file may move: ten times the speed of a free fall from
+/// the top of the tank, which water released at rest in the tank cannot reach (its kinetic
+/// energy comes from its fall).
+const SPEED_FACTOR: f32 = 10.0;
+
+/// Why a particle read from `path` is refused: a value no run writes.
+fn check_particles(particles: &[Particle], setup: &Setup) -> Result<(), (u32, String)> {
+    let tank = setup.geometry.tank_m;
+    let g = setup.world.gravity_m_s2.length();
+    let max_speed = SPEED_FACTOR * (2.0 * g * tank.y).sqrt();
+    // A tank on each side: where no particle that left the tank can have got to.
+    let (low, high) = (-tank, 2.0 * tank);
+    for p in particles {
+        let finite = p.values().iter().all(|v| v.is_finite());
+        let why = if !finite {
+            Some("a value that is not a finite number".to_string())
+        } else if p.density_kg_m3 <= 0.0 {
+            Some(format!("density {} kg/m³, not positive", p.density_kg_m3))
+        } else if p.divergence_pressure_pa < 0.0 {
+            Some(format!(
+                "divergence pressure {} Pa, negative",
+                p.divergence_pressure_pa
+            ))
+        } else if p.position_m.cmplt(low).any() || p.position_m.cmpgt(high).any() {
+            Some(format!("position {} m, far outside the tank", p.position_m))
+        } else if p.velocity_m_s.as_dvec2().length() > max_speed as f64 {
+            Some(format!(
+                "speed {:.3e} m/s, more than {SPEED_FACTOR} times a free fall from the top of the tank ({max_speed:.3} m/s)",
+                p.velocity_m_s.as_dvec2().length()
+            ))
+        } else {
+            None
+        };
+        if let Some(why) = why {
+            return Err((p.id, why));
+        }
+    }
+    Ok(())
 }
 
 /// What `sph2d resume` may change.
@@ -447,8 +511,7 @@ impl Runner {
         inputs: &[(&'static str, PathBuf)],
         overwrite: bool,
     ) -> Result<Self, RunError> {
-        let mut setup = spec.build()?;
-        setup.memory.check(backend.memory_cost())?;
+        let mut setup = spec.build_for(backend.memory_cost())?;
         // The simulation takes the particles: the run holds them once.
         let particles = std::mem::take(&mut setup.particles);
         let sim = started(
@@ -498,7 +561,7 @@ impl Runner {
             )));
         }
         let mut spec = header.spec;
-        let mut setup = spec.build()?;
+        let mut setup = spec.build_for(backend.memory_cost())?;
         let w = &setup.world;
         let mut ids: Vec<u32> = saved.particles.iter().map(|p| p.id).collect();
         ids.sort_unstable();
@@ -514,6 +577,11 @@ impl Runner {
                 spacing_m: header.spacing_m,
             });
         }
+        check_particles(&saved.particles, &setup).map_err(|(id, why)| RunError::BadParticle {
+            path: path.to_owned(),
+            id,
+            why,
+        })?;
         if let Some(target) = changes.target {
             spec.target = target;
         }
@@ -544,7 +612,6 @@ impl Runner {
                 out: out.clone(),
             });
         }
-        setup.memory.check(backend.memory_cost())?;
         // The checkpoint's particles replace the setup's, which are not kept.
         setup.particles = Vec::new();
         let restored = Simulation::restore(
@@ -624,8 +691,16 @@ impl Runner {
                 if let Some(reason) = stop() {
                     break Ending::Interrupted(reason);
                 }
+                let before_s = self.sim.time_s();
                 if let Err(e) = self.sim.step() {
                     break Ending::Failed(e);
+                }
+                if self.sim.time_s() == before_s {
+                    break Ending::Stalled(ClockStalled {
+                        step: self.sim.steps() - 1,
+                        dt_s: self.sim.last_dt_s(),
+                        time_s: before_s,
+                    });
                 }
                 let maxed = self.sim.last_step_maxed();
                 self.schedule
@@ -702,6 +777,7 @@ impl Runner {
             Ending::Finished => (RunStatus::Finished, None),
             Ending::Interrupted(reason) => (RunStatus::Interrupted, Some(reason.clone())),
             Ending::Failed(e) => (RunStatus::Failed, Some(format!("the run stopped at {e}"))),
+            Ending::Stalled(e) => (RunStatus::Failed, Some(e.to_string())),
         };
         self.outputs.finish(
             status,

@@ -195,6 +195,24 @@ pub fn build_with(
     resolution: Resolution,
     physics: Physics,
 ) -> Result<Setup, SetupError> {
+    build_checked(
+        kind,
+        geometry,
+        resolution,
+        physics,
+        memory::BackendCost::default(),
+    )
+}
+
+/// [`build_with`], refused before anything is allocated if a backend that costs `backend`
+/// could not hold it.
+pub fn build_checked(
+    kind: ScenarioKind,
+    geometry: Geometry,
+    resolution: Resolution,
+    physics: Physics,
+    backend: memory::BackendCost,
+) -> Result<Setup, SetupError> {
     let fluid_area: f32 = geometry.blocks.iter().map(Block::area_m2).sum();
     let target_spacing = match resolution {
         Resolution::Particles(0) => {
@@ -238,8 +256,8 @@ pub fn build_with(
         boundary_particles: boundary_count,
         cells: cells.x * cells.y,
     };
-    // The grid is allocated next: refuse before, with what any backend needs at least.
-    estimate.check(memory::BackendCost::default())?;
+    // The grid and the particles are allocated next: refuse before.
+    estimate.check(backend)?;
     let grid = Grid::new(-margin, geometry.tank_m + margin, support_m);
     let boundary = Boundary::tank(geometry.tank_m, spacing_m, layers, grid.clone());
 

@@ -360,6 +360,9 @@ pub struct FaultInjection {
 pub enum FaultKind {
     Panic,
     NotANumber,
+    /// A finite value far too large (10³⁰): a particle that runs away without ceasing to be a
+    /// number.
+    Huge,
     /// On the domain backends: domain `domain` stops answering from step `step` on.
     Silent {
         domain: usize,
@@ -377,6 +380,7 @@ impl FaultInjection {
             match self.kind {
                 FaultKind::Panic => panic!("injected fault in particle {particle_id}"),
                 FaultKind::NotANumber => *value = f32::NAN,
+                FaultKind::Huge => *value = 1e30,
                 FaultKind::Silent { .. } | FaultKind::FailGather { .. } => {}
             }
         }
