@@ -110,7 +110,8 @@ fn a_run_that_would_not_fit_is_refused_with_the_estimate_and_the_limit() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("MiB") && err.contains("allows"), "{err}");
     assert!(
-        err.starts_with("sph2d: error: huge.toml:3: geometry.tank_height_m"),
+        err.starts_with("sph2d: error: huge.toml:3: geometry.tank_height_m")
+            && err.contains("the neighbour grid, which covers the whole tank"),
         "{err}"
     );
     // Under an address-space limit of 1 GiB, a 400 m tank (about 1.8 GiB) is refused by name,
@@ -202,5 +203,29 @@ fn a_run_too_large_for_its_backend_is_refused_before_its_particles_are_built() {
     assert!(
         peak_mib < 100.0,
         "peak {peak_mib:.0} MiB before the refusal"
+    );
+}
+
+#[test]
+fn a_grid_past_32_bit_cell_indices_is_refused_for_the_tank() {
+    let d = tempfile::tempdir().unwrap();
+    // A 1000 m tank at a 5 mm spacing: 6·10⁹ cells, past what a u32 cell index reaches.
+    std::fs::write(
+        d.path().join("huge.toml"),
+        "[geometry]\ntank_width_m = 1000.0\ntank_height_m = 1000.0\n[scenario]\nspacing_m = 0.005\n",
+    )
+    .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_sph2d"))
+        .current_dir(d.path())
+        .args(["run", "--config", "huge.toml", "--steps", "1", "-q"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.starts_with("sph2d: error: huge.toml:3: geometry.tank_height_m")
+            && err.contains("32-bit cell indices")
+            && err.contains("covers the whole tank"),
+        "{err}"
     );
 }

@@ -154,13 +154,23 @@ fn a_config_file_sets_the_run_and_options_override_it() {
     // A resolution the machine cannot hold is refused with the file's line too.
     std::fs::write(
         &config,
-        "[scenario]\nname = \"dam-break\"\nparticles = 100000000000\n",
+        "[scenario]\nname = \"dam-break\"\nparticles = 2000000000\n",
     )
     .unwrap();
     let o = sph2d(&["run", "--config", config.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2));
     assert!(err.contains("c.toml:3") && err.contains("MiB"), "{err}");
+    // And one whose grid would pass 32-bit cell indices.
+    std::fs::write(
+        &config,
+        "[scenario]\nname = \"dam-break\"\nparticles = 100000000000\n",
+    )
+    .unwrap();
+    let o = sph2d(&["run", "--config", config.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(err.contains("c.toml:3") && err.contains("32-bit"), "{err}");
     let o = sph2d(&["scenarios"]);
     let list = String::from_utf8_lossy(&o.stdout);
     assert!(list.contains("dam-break") && list.contains("hydrostatic") && list.contains("drop"));
@@ -280,4 +290,44 @@ fn a_damaged_or_foreign_checkpoint_is_refused() {
     let o = sph2d(&["resume", bad.to_str().unwrap(), "-q"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("another scenario"));
+}
+
+#[test]
+fn a_tall_tank_draws_within_a_bounded_picture() {
+    let d = tempfile::tempdir().unwrap();
+    // 200 times taller than wide: the picture's height used to overflow a GIF's 16-bit side.
+    std::fs::write(
+        d.path().join("tall.toml"),
+        "[scenario]\nname = \"hydrostatic\"\nparticles = 200\n[geometry]\ntank_width_m = 0.1\ntank_height_m = 20.0\nblocks = [ { min_m = [0, 0], max_m = [0.1, 0.1] } ]\n",
+    )
+    .unwrap();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    let o = sph2d(&[
+        "run",
+        "--config",
+        &p("tall.toml"),
+        "--steps",
+        "3",
+        "-q",
+        "--gif",
+        &p("a.gif"),
+        "--frames",
+        &p("frames"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let frame = files(&d.path().join("frames"), "png").remove(0);
+    let (width, height) = image_size(&frame);
+    assert!(
+        height <= sph2d::render::MAX_HEIGHT_PX && width < 1000,
+        "{width} x {height}"
+    );
+    assert!(height > 1000, "the tank fills the height: {height}");
+    assert!(d.path().join("a.gif").is_file());
+}
+
+/// A PNG's width and height, from its IHDR chunk.
+fn image_size(png: &Path) -> (u32, u32) {
+    let bytes = std::fs::read(png).unwrap();
+    let be = |at: usize| u32::from_be_bytes(bytes[at..at + 4].try_into().unwrap());
+    (be(16), be(20))
 }

@@ -9,7 +9,7 @@ use crate::io::paths::{self, Claim};
 use crate::io::run_info::RunSummary;
 use crate::render::ColorBy;
 use crate::runner::{Ending, OutputSpec, ResumeChanges, RunError, RunSpec, Runner, Target};
-use crate::scenario::{Resolution, ScenarioKind, SetupError, memory};
+use crate::scenario::{Resolution, ScenarioKind, SetupError};
 use crate::solver::Phase;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -247,9 +247,13 @@ fn located(
     // A setup too large for memory: blame the tank when its grid cells cost more than the
     // particles, else the resolution.
     if let RunError::Setup(setup) = &e {
-        let cells_dominate = matches!(setup, SetupError::TooLarge { particles, cells, .. }
-            if *cells as f64 * memory::BYTES_PER_CELL
-                > *particles as f64 * memory::BYTES_PER_FLUID_PARTICLE);
+        let cells_dominate = matches!(
+            setup,
+            SetupError::TooLarge {
+                grid_costs_more: true,
+                ..
+            } | SetupError::TooManyCells { .. }
+        );
         let line = match (cells_dominate, file.geometry_line, file.resolution_line) {
             (true, Some(geometry), _) => Some(geometry),
             (_, _, Some(resolution)) if resolution_from_file => Some(resolution),

@@ -37,12 +37,22 @@ pub struct Grid {
     cell_of: Vec<u32>,
 }
 
+/// Cells a grid may have: below `u32::MAX`, the sentinel of an item left out.
+pub const MAX_CELLS: usize = u32::MAX as usize;
+
 impl Grid {
     /// A grid covering the box `min_m..max_m` with cells `cell_m` wide (at least one cell).
+    ///
+    /// Cells are indexed in 32 bits, `u32::MAX` marking an item outside a window: a grid of
+    /// [`MAX_CELLS`] or more is a caller's error (a setup refuses it first).
     pub fn new(min_m: Vec2, max_m: Vec2, cell_m: f32) -> Self {
         let extent = (max_m - min_m).max(Vec2::ZERO);
         let columns = ((extent.x / cell_m).ceil() as usize).max(1);
         let rows = ((extent.y / cell_m).ceil() as usize).max(1);
+        assert!(
+            columns.saturating_mul(rows) < MAX_CELLS,
+            "a grid of {columns} x {rows} cells: more than 32-bit cell indices reach"
+        );
         Self {
             origin_m: min_m,
             inv_cell_m: 1.0 / cell_m,
@@ -179,7 +189,8 @@ impl Grid {
                 *slot += 1;
             }
         }
-        // SAFETY: the cursors partition 0..kept, so every element up to kept was written.
+        // SAFETY: the cursors partition 0..kept, so every element up to kept was written (each
+        // cell index fits its u32, as `new` asserts, so no item went to another cell's slot).
         unsafe { dst.set_len(kept) };
         // A cell holds a handful of items, mostly in order already (the last step's): an
         // insertion sort puts them in key order at about one comparison each, and `placed` sees

@@ -45,8 +45,11 @@ impl ColorBy {
     }
 }
 
-/// Width of the picture's tank area in pixels; the height follows the tank's aspect.
+/// Width of the picture's tank area in pixels; the height follows the tank's aspect, up to
+/// [`MAX_HEIGHT_PX`], past which a tall tank is drawn narrower (a frame stays a few MB, and a
+/// GIF's 16-bit sides hold it).
 const WIDTH_PX: f32 = 720.0;
+pub const MAX_HEIGHT_PX: u32 = 1440;
 const BAR_PX: f32 = 110.0;
 const MARGIN_PX: f32 = 12.0;
 
@@ -59,7 +62,8 @@ fn viridis(t: f32) -> Color {
 pub fn draw(particles: &[Particle], world: &World, time_s: f64, color: ColorBy) -> Pixmap {
     let wall_m = world.support_m.max(world.spacing_m);
     let tank = world.boundary.tank_m;
-    let scale = (WIDTH_PX - 2.0 * MARGIN_PX) / (tank.x + 2.0 * wall_m);
+    let scale = ((WIDTH_PX - 2.0 * MARGIN_PX) / (tank.x + 2.0 * wall_m))
+        .min((MAX_HEIGHT_PX as f32 - 2.0 * MARGIN_PX) / (tank.y + 2.0 * wall_m));
     let height = ((tank.y + 2.0 * wall_m) * scale + 2.0 * MARGIN_PX).ceil() as u32;
     let width = (WIDTH_PX + BAR_PX) as u32;
     let mut pixmap = Pixmap::new(width, height.max(160)).expect("a non-empty picture");
@@ -145,7 +149,11 @@ pub struct GifWriter {
 impl GifWriter {
     pub fn create(path: &Path, first: &Pixmap) -> std::io::Result<Self> {
         let temp = crate::io::temporary_beside(path)?;
-        let size = (first.width() as u16, first.height() as u16);
+        let side = |pixels: u32| {
+            u16::try_from(pixels)
+                .map_err(|_| std::io::Error::other("the picture is larger than a GIF can hold"))
+        };
+        let size = (side(first.width())?, side(first.height())?);
         let mut encoder = gif::Encoder::new(std::io::BufWriter::new(temp), size.0, size.1, &[])
             .map_err(std::io::Error::other)?;
         encoder

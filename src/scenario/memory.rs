@@ -57,12 +57,15 @@ impl Estimate {
         let (available, limit) = memory_limit(reserve);
         let particles = self.fluid_particles + self.boundary_particles;
         if particles > u32::MAX as u64 || needed > available as f64 {
+            let grid_costs_more = self.cells * BYTES_PER_CELL
+                > self.fluid_particles as f64 * BYTES_PER_FLUID_PARTICLE;
             return Err(SetupError::TooLarge {
                 particles,
                 cells: self.cells.min(u64::MAX as f64) as u64,
                 needed_mib: (needed / 1048576.0).ceil() as u64,
                 available_mib: available >> 20,
                 limit,
+                grid_costs_more,
             });
         }
         Ok(())

@@ -167,7 +167,12 @@ pub enum SetupError {
     #[error("{0}")]
     Resolution(String),
     #[error(
-        "{particles} particles and {cells} grid cells need about {needed_mib} MiB, but {limit} allows {available_mib} MiB; use fewer --particles, a larger --spacing or a smaller tank"
+        "{particles} particles and {cells} grid cells need about {needed_mib} MiB, but {limit} allows {available_mib} MiB; {}",
+        if *grid_costs_more {
+            "most of it is the neighbour grid, which covers the whole tank, not only the water: use a smaller tank or a larger --spacing"
+        } else {
+            "use fewer --particles, a larger --spacing or a smaller tank"
+        }
     )]
     TooLarge {
         particles: u64,
@@ -176,7 +181,13 @@ pub enum SetupError {
         available_mib: u64,
         /// Which limit: the memory available, the cgroup's limit, or the address-space limit.
         limit: &'static str,
+        /// Whether the grid's cells cost more than the fluid particles: the tank is the cause.
+        grid_costs_more: bool,
     },
+    #[error(
+        "the neighbour grid would have {cells} cells, more than its 32-bit cell indices reach (4,294,967,295): it covers the whole tank in cells of the kernel's support, so use a smaller tank, a larger --spacing or fewer --particles"
+    )]
+    TooManyCells { cells: u64 },
 }
 
 /// Builds `kind` at `resolution`.
@@ -251,6 +262,11 @@ pub fn build_checked(
     let cells = ((geometry.tank_m + 2.0 * margin) / support_m)
         .ceil()
         .as_dvec2();
+    if cells.x * cells.y >= crate::grid::MAX_CELLS as f64 {
+        return Err(SetupError::TooManyCells {
+            cells: (cells.x * cells.y) as u64,
+        });
+    }
     let estimate = memory::Estimate {
         fluid_particles: fluid_count,
         boundary_particles: boundary_count,
