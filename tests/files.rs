@@ -667,3 +667,85 @@ fn a_run_whose_clock_stops_ends_failed_instead_of_stepping_forever() {
     let error = info["error"].as_str().unwrap();
     assert!(error.contains("no longer advances the clock"), "{error}");
 }
+
+#[test]
+fn picture_and_particle_folders_hold_one_runs_files() {
+    let d = tempfile::tempdir().unwrap();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    let outputs = |steps: &str| -> Vec<String> {
+        [
+            &SMALL[..],
+            &[
+                steps,
+                "--every",
+                "0.0002",
+                "--frames",
+                &p("f"),
+                "--vtk",
+                &p("v"),
+                "--csv-particles",
+                &p("c"),
+            ],
+        ]
+        .concat()
+        .iter()
+        .map(|a| a.to_string())
+        .collect()
+    };
+    let args = |v: &[String]| v.iter().map(String::clone).collect::<Vec<_>>();
+    let first = args(&outputs("20"));
+    ok(&first.iter().map(String::as_str).collect::<Vec<_>>());
+    let before = contents(d.path());
+    assert!(before.len() > 10, "frames, VTK and CSV files were written");
+    // A second, shorter run into the same folders: refused, so no collection lists files of two
+    // runs; with --overwrite the earlier files go first.
+    let second = args(&outputs("5"));
+    let second: Vec<&str> = second.iter().map(String::as_str).collect();
+    let err = refused(&second, "files of an earlier run's --frames");
+    assert!(err.contains("--overwrite"), "{err}");
+    assert_eq!(contents(d.path()), before);
+    ok(&[&second[..], &["--overwrite"]].concat());
+    let pvd = std::fs::read_to_string(d.path().join("v/particles.pvd")).unwrap();
+    let vtp: Vec<PathBuf> = std::fs::read_dir(d.path().join("v"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "vtp"))
+        .collect();
+    assert_eq!(pvd.matches("<DataSet").count(), vtp.len(), "{pvd}");
+    for f in &vtp {
+        assert!(
+            pvd.contains(f.file_name().unwrap().to_str().unwrap()),
+            "{f:?}"
+        );
+    }
+}
+
+#[test]
+fn temporaries_a_killed_run_left_are_removed_by_the_next_run_of_those_outputs() {
+    let d = tempfile::tempdir().unwrap();
+    let (vtk, trace) = (d.path().join("v"), d.path().join("t.json"));
+    std::fs::create_dir(&vtk).unwrap();
+    // What a SIGKILL leaves: temporaries named for the outputs they were to become.
+    let stale = [
+        d.path().join(".t.json.a1b2c3.sph2d-tmp"),
+        vtk.join(".particles_00000003.vtp.x9y8z7.sph2d-tmp"),
+        vtk.join(".particles.pvd.q1w2e3.sph2d-tmp"),
+    ];
+    // And files that are not sph2d's temporaries of these outputs.
+    let kept = [
+        d.path().join(".tmpAbC123"),
+        d.path().join(".other.json.a1b2c3.sph2d-tmp"),
+        vtk.join("notes.txt"),
+    ];
+    for f in stale.iter().chain(&kept) {
+        std::fs::write(f, b"x").unwrap();
+    }
+    ok(&[&SMALL[..], &["5", "--vtk", s(&vtk), "--trace", s(&trace)]].concat());
+    for f in &stale {
+        assert!(!f.exists(), "{f:?} removed");
+    }
+    for f in &kept {
+        assert!(f.exists(), "{f:?} kept");
+    }
+    assert!(trace.is_file() && vtk.join("particles.pvd").is_file());
+}

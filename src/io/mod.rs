@@ -52,9 +52,41 @@ pub fn read_bounded(path: &Path, limit_bytes: u64) -> std::io::Result<Vec<u8>> {
     Ok(bytes)
 }
 
+/// How every temporary file sph2d writes ends: `.NAME.RANDOM.sph2d-tmp` beside the file `NAME`
+/// it becomes, so a later run can tell the ones a killed run left of its own outputs.
+const TEMPORARY_SUFFIX: &str = ".sph2d-tmp";
+
 /// A temporary file beside `path`, for [`publish`] to rename into place.
 pub fn temporary_beside(path: &Path) -> std::io::Result<tempfile::NamedTempFile> {
-    tempfile::NamedTempFile::new_in(folder_of(path))
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    tempfile::Builder::new()
+        .prefix(&format!(".{name}."))
+        .suffix(TEMPORARY_SUFFIX)
+        .tempfile_in(folder_of(path))
+}
+
+/// Removes from `dir` the temporary files of outputs whose names `target` accepts, left by a
+/// run that was killed before it could rename or remove them. Other files are never touched.
+pub fn remove_temporaries(dir: &Path, target: impl Fn(&str) -> bool) -> std::io::Result<()> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Ok(());
+    };
+    for entry in entries {
+        let entry = entry?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let of = name
+            .strip_prefix('.')
+            .and_then(|n| n.strip_suffix(TEMPORARY_SUFFIX))
+            .and_then(|n| n.rsplit_once('.'))
+            .map(|(of, _random)| of);
+        if of.is_some_and(&target) && entry.file_type()?.is_file() {
+            std::fs::remove_file(entry.path())?;
+        }
+    }
+    Ok(())
 }
 
 /// Makes a finished temporary file an ordinary file (a temporary file is private, 0600), syncs

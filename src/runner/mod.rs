@@ -342,6 +342,15 @@ pub enum RunError {
         "{path} is not a checkpoint of the run being resumed ({why}); move it out of that folder and resume again"
     )]
     StrayCheckpoint { path: PathBuf, why: String },
+    #[error(
+        "{dir} holds {count} files of an earlier run's {role} (the first {first}); a new run's would mix with them: choose a new folder, or pass --overwrite to delete them first"
+    )]
+    EarlierOutputs {
+        role: &'static str,
+        dir: PathBuf,
+        count: usize,
+        first: PathBuf,
+    },
     #[error("{path} holds particle {id} with {why}; refusing to load it")]
     BadParticle { path: PathBuf, id: u32, why: String },
     #[error("cannot continue {path}: {source}")]
@@ -393,6 +402,7 @@ impl RunError {
                 Some(checkpoint)
             }
             RunError::ForeignRun { dir, .. }
+            | RunError::EarlierOutputs { dir, .. }
             | RunError::InUse { dir }
             | RunError::WouldShorten { dir, .. } => Some(dir),
             _ => None,

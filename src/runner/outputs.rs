@@ -314,6 +314,34 @@ fn check_outside_other_runs(o: &OutputSpec) -> Result<(), RunError> {
     Ok(())
 }
 
+/// The files a folder output writes, as `(prefix, suffix)` of their names.
+type Patterns = &'static [(&'static str, &'static str)];
+const FRAMES: Patterns = &[("frame_", ".png")];
+const VTK: Patterns = &[("particles_", ".vtp"), ("particles.pvd", "")];
+const CSV_PARTICLES: Patterns = &[("particles_", ".csv")];
+
+fn matches(name: &str, patterns: Patterns) -> bool {
+    patterns.iter().any(|(prefix, suffix)| {
+        name.len() >= prefix.len() + suffix.len()
+            && name.starts_with(prefix)
+            && name.ends_with(suffix)
+    })
+}
+
+/// The files in `dir` that an output writing `patterns` would write or mix with.
+fn files_like(dir: &Path, patterns: Patterns) -> Vec<PathBuf> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut found: Vec<PathBuf> = entries
+        .flatten()
+        .filter(|e| matches(&e.file_name().to_string_lossy(), patterns))
+        .map(|e| e.path())
+        .collect();
+    found.sort();
+    found
+}
+
 /// Refuses a `--out` whose run files are symbolic links: the run replaces and deletes them, and
 /// through a link it would do so in another folder (another run's checkpoints).
 fn check_no_links(dir: &Path) -> Result<(), RunError> {
@@ -324,6 +352,35 @@ fn check_no_links(dir: &Path) -> Result<(), RunError> {
             .is_ok_and(|m| m.file_type().is_symlink())
         {
             return Err(RunError::LinkInOut { path });
+        }
+    }
+    Ok(())
+}
+
+/// Removes what a killed run left of these outputs' temporary files: beside each file, and
+/// in each folder output (`--out`'s checkpoints among them).
+fn remove_temporaries(
+    files: &[PathBuf],
+    checkpoints: &Option<PathBuf>,
+    folders: &[(&'static str, Option<&PathBuf>, Patterns)],
+) -> Result<(), RunError> {
+    let failed = |path: &Path| {
+        let path = path.to_owned();
+        move |source| RunError::Write { path, source }
+    };
+    for file in files {
+        let name = file.file_name().map(|n| n.to_string_lossy().into_owned());
+        let folder = crate::io::folder_of(file);
+        crate::io::remove_temporaries(folder, |of| Some(of) == name.as_deref())
+            .map_err(failed(folder))?;
+    }
+    if let Some(dir) = checkpoints {
+        crate::io::remove_temporaries(dir, |of| matches(of, &[("checkpoint_", ".ckpt")]))
+            .map_err(failed(dir))?;
+    }
+    for (_, dir, patterns) in folders {
+        if let Some(dir) = dir {
+            crate::io::remove_temporaries(dir, |of| matches(of, patterns)).map_err(failed(dir))?;
         }
     }
     Ok(())
@@ -433,6 +490,31 @@ impl Outputs {
                 });
             }
         }
+        // A new run's picture and particle folders hold no earlier run's files, which its own
+        // would mix with (a collection listing some of them): refused, or cleared by
+        // --overwrite. A resume continues its own.
+        let folder_outputs: [(&'static str, Option<&PathBuf>, Patterns); 3] = [
+            ("--frames", o.frames.as_ref(), FRAMES),
+            ("--vtk", o.vtk.as_ref(), VTK),
+            ("--csv-particles", o.csv_particles.as_ref(), CSV_PARTICLES),
+        ];
+        let mut earlier_files = Vec::new();
+        if opening.resumed.is_none() {
+            for (role, dir, patterns) in folder_outputs {
+                let found = dir.map(|d| files_like(d, patterns)).unwrap_or_default();
+                if let (Some(dir), Some(first)) = (dir, found.first())
+                    && !opening.overwrite
+                {
+                    return Err(RunError::EarlierOutputs {
+                        role,
+                        dir: dir.clone(),
+                        count: found.len(),
+                        first: first.clone(),
+                    });
+                }
+                earlier_files.extend(found);
+            }
+        }
         let mut files: Vec<PathBuf> = [&o.save_state, &o.trace, &o.gif]
             .into_iter()
             .flatten()
@@ -473,6 +555,13 @@ impl Outputs {
         if let (Some(existing), Some(dir)) = (&clear, &o.out) {
             existing.delete(dir)?;
         }
+        for file in &earlier_files {
+            std::fs::remove_file(file).map_err(|source| RunError::Write {
+                path: file.clone(),
+                source,
+            })?;
+        }
+        remove_temporaries(&files, &checkpoints, &folder_outputs)?;
         let info = RunInfo::new(opening.run_id.clone(), setup, backend, spec.fixed_dt_s);
         let last_row_step = resumed_rows
             .as_ref()

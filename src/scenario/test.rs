@@ -34,7 +34,13 @@ fn bad_resolutions_are_refused() {
         physics,
     )
     .unwrap_err();
-    assert!(matches!(err, SetupError::TooLarge { .. }), "{err}");
+    assert!(
+        matches!(
+            err,
+            SetupError::TooLarge { .. } | SetupError::TooManyCells { .. }
+        ),
+        "{err}"
+    );
 }
 
 #[test]
@@ -110,7 +116,7 @@ fn a_tank_too_large_for_its_grid_is_refused() {
         Physics::default(),
     )
     .unwrap_err();
-    assert!(matches!(err, SetupError::TooLarge { .. }), "{err}");
+    assert!(matches!(err, SetupError::TooManyCells { .. }), "{err}");
 }
 
 #[test]
