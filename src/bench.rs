@@ -36,13 +36,13 @@ pub enum StepBudget {
 /// Why a measurement failed.
 #[derive(Debug, thiserror::Error)]
 pub enum BenchError {
-    #[error("cannot start the {backend} backend: {source}")]
+    #[error("cannot start the {backend} backend")]
     Start {
         backend: &'static str,
         #[source]
         source: crate::sim::StartError,
     },
-    #[error("{backend}: the run stopped at {source}")]
+    #[error("{backend}: the run stopped")]
     Step {
         backend: &'static str,
         #[source]

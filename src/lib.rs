@@ -5,7 +5,8 @@
 //! [`solver`] (the phases), [`program`] (a step as a program of phases), [`boundary`] (walls),
 //! [`scenario`] (presets), [`backend`] (who computes which batch), [`engine`] (who runs a
 //! program: a shared snapshot, or the [`domains`]), [`sim`] (the step driver), [`diagnostics`],
-//! [`stats`] (timing counters), [`io`] (files), [`cli`] (the `sph2d` command).
+//! [`stats`] (timing counters), [`io`] (files), [`report`] (an error and its causes on one
+//! line), [`cli`] (the `sph2d` command).
 
 pub mod backend;
 pub mod bench;
@@ -24,6 +25,7 @@ pub mod particle;
 pub mod plot;
 pub mod program;
 pub mod render;
+pub mod report;
 pub mod runner;
 pub mod scenario;
 pub mod sim;

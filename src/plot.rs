@@ -33,13 +33,13 @@ fn experiment(source: &str) -> Vec<(f64, f64)> {
 /// Why a figure could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}")]
     RunInfo {
         path: PathBuf,
         #[source]
         source: crate::io::run_info::RunInfoError,
     },
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}")]
     Series {
         path: PathBuf,
         #[source]
@@ -49,7 +49,7 @@ pub enum PlotError {
         "{path} is a run of the {scenario} scenario; plot-front draws a dam-break run's front against the dam-break experiments"
     )]
     NotADamBreak { path: PathBuf, scenario: String },
-    #[error("cannot draw {path}: {source}")]
+    #[error("cannot draw {path}")]
     Draw {
         path: PathBuf,
         #[source]

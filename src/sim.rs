@@ -15,7 +15,7 @@ use crate::stats::StageCounters;
 use std::sync::Arc;
 
 #[derive(Debug, thiserror::Error, PartialEq)]
-#[error("step {step}, phase {phase}: {source}{}", .rank.map_or(String::new(), |r| format!(" (MPI rank {r})")))]
+#[error("step {step}, phase {phase}{}", .rank.map_or(String::new(), |r| format!(" (MPI rank {r})")))]
 pub struct StepError {
     pub step: u64,
     pub phase: Phase,
@@ -46,7 +46,7 @@ pub struct Simulation {
 /// Why a simulation could not start.
 #[derive(Debug, thiserror::Error)]
 pub enum StartError {
-    #[error("cannot start the backend's threads: {0}")]
+    #[error("cannot start the backend's threads")]
     Threads(#[from] std::io::Error),
     #[error(transparent)]
     Domains(#[from] crate::domains::DomainsError),

@@ -99,7 +99,7 @@ fn fault_stops_the_run(kind: BackendKind, fault: FaultKind, phase: Phase) {
         "took {:?}",
         start.elapsed()
     );
-    let message = err.to_string();
+    let message = sph2d::report::chain(&err);
     assert_eq!(err.step, 5, "{message}");
     assert_eq!(err.phase, phase, "{message}");
     assert!(message.contains(&format!("particle {target}")), "{message}");

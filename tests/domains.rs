@@ -424,7 +424,7 @@ fn a_domain_that_stops_answering_fails_the_run_within_the_deadline_naming_it() {
             "{kind:?} took {:?}",
             start.elapsed()
         );
-        let message = err.to_string();
+        let message = sph2d::report::chain(&err);
         assert_eq!(err.step, 4, "{message}");
         for part in [
             "step 4",
@@ -483,7 +483,7 @@ fn a_gather_that_fails_fails_the_run_and_leaves_the_checkpoints_before_it() {
     let result = runner.run(&|| None, &mut |_, _| {});
     // A failure of the run, not a refusal of bad input: the command line exits 1 on it.
     let error = match result {
-        Err(e @ RunError::Step(_)) if !e.is_refusal() => e.to_string(),
+        Err(e @ RunError::Step(_)) if !e.is_refusal() => sph2d::report::chain(&e),
         other => panic!("the run went on: {:?}", other.map(|(e, _)| e)),
     };
     assert!(

@@ -57,7 +57,7 @@ pub enum CliError {
     Plot(#[from] crate::plot::PlotError),
     #[error(transparent)]
     Bench(#[from] crate::bench::BenchError),
-    #[error("the run stopped at {0}")]
+    #[error("the run stopped")]
     Step(#[source] crate::sim::StepError),
     #[error(transparent)]
     Stalled(crate::runner::ClockStalled),
@@ -139,7 +139,7 @@ fn command_line() -> ExitCode {
             ExitCode::from(e.exit_status())
         }
         Err(e) => {
-            eprintln!("sph2d: error: {e}");
+            eprintln!("sph2d: error: {}", crate::report::chain(&e));
             ExitCode::from(e.exit_status())
         }
     }

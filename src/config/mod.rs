@@ -142,7 +142,7 @@ pub struct ConfigError {
 /// An error found later (building the scenario, opening an output) about a value that came from
 /// a config file: names the file and the value's line.
 #[derive(Debug, thiserror::Error)]
-#[error("{file}:{line}: {key}: {source}")]
+#[error("{file}:{line}: {key}")]
 pub struct FromConfig<E: std::error::Error + 'static> {
     pub file: String,
     pub line: usize,

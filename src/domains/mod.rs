@@ -58,10 +58,10 @@ use crate::particle::Particle;
 pub enum DomainsError {
     #[error(transparent)]
     Partition(#[from] partition::TooManyDomains),
-    #[error("cannot start the domains: {0}")]
+    #[error("cannot start the domains")]
     Start(#[source] std::io::Error),
     #[cfg(feature = "mpi")]
-    #[error("cannot start the domains over MPI: {0}")]
+    #[error("cannot start the domains over MPI")]
     Mpi(#[source] actors::mesh::mpi_mesh::MpiMeshError),
     #[error("{NO_MPI}")]
     NoMpi,

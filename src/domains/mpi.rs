@@ -19,7 +19,7 @@ pub fn run_rank(job: Job, rank0: impl FnOnce() -> ExitCode) -> ExitCode {
         match catch_unwind(serve::<Domain, DomainSeed>) {
             Ok(Ok(())) => return ExitCode::SUCCESS,
             Ok(Err(e)) => {
-                eprintln!("sph2d: error: rank {rank}: {e}");
+                eprintln!("sph2d: error: rank {rank}: {}", crate::report::chain(&e));
                 job.abort(1)
             }
             // The panic hook has said where.

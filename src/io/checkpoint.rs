@@ -32,7 +32,7 @@ pub struct Checkpoint<H> {
 
 #[derive(Debug, thiserror::Error)]
 pub enum CheckpointError {
-    #[error("cannot read {0}: {1}")]
+    #[error("cannot read {0}")]
     Io(String, #[source] std::io::Error),
     #[error("{0} is not an sph2d checkpoint")]
     NotACheckpoint(String),

@@ -92,9 +92,9 @@ pub struct RunSummary {
 
 #[derive(Debug, thiserror::Error)]
 pub enum RunInfoError {
-    #[error("{0}")]
+    #[error(transparent)]
     Io(#[from] std::io::Error),
-    #[error("it is not an sph2d run.json of this version: {0}")]
+    #[error("it is not an sph2d run.json of this version")]
     Format(#[from] serde_json::Error),
 }
 

@@ -67,9 +67,9 @@ pub fn header() -> String {
 
 #[derive(Debug, thiserror::Error)]
 pub enum SeriesError {
-    #[error("{0}")]
+    #[error(transparent)]
     Io(#[from] std::io::Error),
-    #[error("it is not an sph2d series.csv of this version: {0}")]
+    #[error("it is not an sph2d series.csv of this version")]
     Format(#[from] csv::Error),
 }
 

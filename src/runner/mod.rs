@@ -260,7 +260,7 @@ pub enum RunError {
     Spec(#[from] SpecError),
     #[error(transparent)]
     Checkpoint(#[from] CheckpointError),
-    #[error("the run described in {path} is invalid: {source}")]
+    #[error("the run described in {path} is invalid")]
     InvalidCheckpoint {
         path: PathBuf,
         #[source]
@@ -285,7 +285,7 @@ pub enum RunError {
     #[error("--checkpoint-every needs --out DIR: checkpoints go into DIR/checkpoints")]
     CheckpointsNeedOut,
     /// An output that cannot be written, found before the run starts.
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}")]
     Unwritable {
         path: PathBuf,
         #[source]
@@ -307,7 +307,7 @@ pub enum RunError {
         "{path} is a symbolic link, and a run replaces and deletes its run.json, series.csv and checkpoints: through the link it would do so in another folder; remove the link or choose another --out"
     )]
     LinkInOut { path: PathBuf },
-    #[error("{path} is not a run.json of this sph2d, so {} is not a run's folder to write into: {source}", .path.parent().unwrap_or(Path::new(".")).display())]
+    #[error("{path} is not a run.json of this sph2d, so {} is not a run's folder to write into", .path.parent().unwrap_or(Path::new(".")).display())]
     UnknownRunInfo {
         path: PathBuf,
         #[source]
@@ -353,21 +353,21 @@ pub enum RunError {
     },
     #[error("{path} holds particle {id} with {why}; refusing to load it")]
     BadParticle { path: PathBuf, id: u32, why: String },
-    #[error("cannot continue {path}: {source}")]
+    #[error("cannot continue {path}")]
     BadSeries {
         path: PathBuf,
         #[source]
         source: crate::io::series::SeriesError,
     },
     /// The run failed: its threads could not start.
-    #[error("cannot start the {backend} backend: {source}")]
+    #[error("cannot start the {backend} backend")]
     Start {
         backend: &'static str,
         #[source]
         source: std::io::Error,
     },
     /// The run failed: an output could not be written while it ran.
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}")]
     Write {
         path: PathBuf,
         #[source]
@@ -665,9 +665,9 @@ impl Runner {
         let result = self.run_inner(stop, progress);
         if let Err(e) = &result {
             // Best effort: the run already failed on an output, this may fail too.
-            let _ = self
-                .outputs
-                .finish(RunStatus::Failed, Some(e.to_string()), None, None);
+            let _ =
+                self.outputs
+                    .finish(RunStatus::Failed, Some(crate::report::chain(e)), None, None);
         }
         result
     }
@@ -786,7 +786,10 @@ impl Runner {
         let (status, error) = match &ending {
             Ending::Finished => (RunStatus::Finished, None),
             Ending::Interrupted(reason) => (RunStatus::Interrupted, Some(reason.clone())),
-            Ending::Failed(e) => (RunStatus::Failed, Some(format!("the run stopped at {e}"))),
+            Ending::Failed(e) => (
+                RunStatus::Failed,
+                Some(format!("the run stopped at {}", crate::report::chain(e))),
+            ),
             Ending::Stalled(e) => (RunStatus::Failed, Some(e.to_string())),
         };
         self.outputs.finish(

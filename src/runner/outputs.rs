@@ -215,7 +215,10 @@ impl Existing {
             match checkpoint::read_header::<CheckpointHeader>(p) {
                 Ok(h) if h.run_id == run_id => None,
                 Ok(h) => Some((p.clone(), format!("it is run {}'s", h.run_id))),
-                Err(e) => Some((p.clone(), format!("it cannot be read: {e}"))),
+                Err(e) => Some((
+                    p.clone(),
+                    format!("it cannot be read: {}", crate::report::chain(&e)),
+                )),
             }
         });
         (ours, stray)
