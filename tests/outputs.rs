@@ -331,3 +331,56 @@ fn image_size(png: &Path) -> (u32, u32) {
     let be = |at: usize| u32::from_be_bytes(bytes[at..at + 4].try_into().unwrap());
     (be(16), be(20))
 }
+
+#[test]
+fn a_resume_says_its_gif_and_trace_are_not_continued_and_records_new_ones() {
+    let d = tempfile::tempdir().unwrap();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    ok(&[
+        "run",
+        "--particles",
+        "300",
+        "--steps",
+        "20",
+        "-q",
+        "--backend",
+        "seq",
+        "--out",
+        &p("o"),
+        "--checkpoint-every",
+        "0.0005",
+        "--gif",
+        &p("a.gif"),
+        "--trace",
+        &p("a.json"),
+        "--every",
+        "0.0005",
+    ]);
+    let checkpoint = files(&d.path().join("o/checkpoints"), "ckpt").remove(0);
+    let checkpoint = checkpoint.to_str().unwrap();
+    let o = sph2d(&["resume", checkpoint, "-q", "--steps", "30"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    for option in ["--gif", "--trace"] {
+        assert!(err.contains(&format!("the run's {option}")), "{err}");
+    }
+    let checkpoint = files(&d.path().join("o/checkpoints"), "ckpt").remove(0);
+    let checkpoint = checkpoint.to_str().unwrap();
+    let o = sph2d(&[
+        "resume",
+        checkpoint,
+        "-q",
+        "--steps",
+        "40",
+        "--gif",
+        &p("b.gif"),
+        "--trace",
+        &p("b.json"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).is_empty());
+    assert_eq!(&std::fs::read(p("b.gif")).unwrap()[..3], b"GIF");
+    let trace: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(p("b.json")).unwrap()).unwrap();
+    assert!(trace.as_array().is_some_and(|events| !events.is_empty()));
+}

@@ -205,6 +205,15 @@ pub struct ResumeArgs {
     #[arg(long, value_name = "FILE")]
     pub save_state: Option<PathBuf>,
 
+    /// An animated GIF of the resumed part (a GIF is one process's: the run's earlier one is
+    /// not continued).
+    #[arg(long, value_name = "FILE.gif")]
+    pub gif: Option<PathBuf>,
+
+    /// A Chrome trace of the resumed part (a trace is one process's, as a GIF is).
+    #[arg(long, value_name = "FILE.json")]
+    pub trace: Option<PathBuf>,
+
     /// Let the resume rewrite a run that already finished at or past the target (series.csv
     /// is cut back to the checkpoint, the final state and run.json are replaced), or take an
     /// --out folder that holds another run's files. Without it both are refused.

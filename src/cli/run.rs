@@ -326,25 +326,7 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
     let mut runner = Runner::new(spec, backend, &inputs, args.overwrite)
         .map_err(|e| located(e, &file, args, &from_file))?;
     set_stall(&mut runner, stall);
-    let trace = match &trace_path {
-        Some(path) => {
-            Some(
-                crate::io::trace::Trace::start(path).map_err(|source| RunError::Write {
-                    path: path.clone(),
-                    source,
-                })?,
-            )
-        }
-        None => None,
-    };
-    let result = drive(runner, args.quiet);
-    if let (Some(trace), Some(path)) = (trace, &trace_path) {
-        trace.finish().map_err(|source| RunError::Write {
-            path: path.clone(),
-            source,
-        })?;
-    }
-    result
+    traced(trace_path, || drive(runner, args.quiet))
 }
 
 pub fn resume(args: &ResumeArgs) -> Result<(), CliError> {
@@ -353,12 +335,35 @@ pub fn resume(args: &ResumeArgs) -> Result<(), CliError> {
         target: target(args.steps, args.until)?,
         out: args.out.as_deref().map(absolute),
         save_state: args.save_state.as_deref().map(absolute),
+        gif: args.gif.as_deref().map(absolute),
+        trace: args.trace.as_deref().map(absolute),
         overwrite: args.overwrite,
     };
     let stall = stall_after(&args.backend, &Settings::default())?;
     let mut runner = Runner::resume(&args.checkpoint, backend, changes)?;
     set_stall(&mut runner, stall);
-    drive(runner, args.quiet)
+    let trace_path = runner.spec.outputs.trace.clone();
+    traced(trace_path, || drive(runner, args.quiet))
+}
+
+/// Runs `drive` with a trace recorded into `path`, if one.
+fn traced(
+    path: Option<PathBuf>,
+    drive: impl FnOnce() -> Result<(), CliError>,
+) -> Result<(), CliError> {
+    let written = |path: &PathBuf| {
+        let path = path.clone();
+        move |source| RunError::Write { path, source }
+    };
+    let trace = match &path {
+        Some(path) => Some(crate::io::trace::Trace::start(path).map_err(written(path))?),
+        None => None,
+    };
+    let result = drive();
+    if let (Some(trace), Some(path)) = (trace, &path) {
+        trace.finish().map_err(written(path))?;
+    }
+    result
 }
 
 /// Runs to the end with a progress bar; reports, and maps the ending to an exit status.

@@ -479,6 +479,10 @@ pub struct ResumeChanges {
     pub target: Option<Target>,
     pub out: Option<PathBuf>,
     pub save_state: Option<PathBuf>,
+    /// A GIF and a trace of the resumed part: the run's own are one process's and are not
+    /// continued (the resume says so when the run had them and none is given).
+    pub gif: Option<PathBuf>,
+    pub trace: Option<PathBuf>,
     /// Rewrite a finished run from the checkpoint (or clear another run's files in `out`).
     pub overwrite: bool,
 }
@@ -602,8 +606,21 @@ impl Runner {
         if changes.save_state.is_some() {
             spec.outputs.save_state = changes.save_state;
         }
-        spec.outputs.gif = None;
-        spec.outputs.trace = None;
+        for (option, earlier, given) in [
+            ("--gif", &spec.outputs.gif, &changes.gif),
+            ("--trace", &spec.outputs.trace, &changes.trace),
+        ] {
+            if let (Some(earlier), None) = (earlier, given) {
+                use std::io::Write as _;
+                let _ = writeln!(
+                    std::io::stderr(),
+                    "sph2d: note: the run's {option} {} covered the process that wrote it and is not continued; pass {option} FILE to resume to record this part",
+                    earlier.display()
+                );
+            }
+        }
+        spec.outputs.gif = changes.gif;
+        spec.outputs.trace = changes.trace;
         spec.validate()?;
         if spec.target.reached_at(saved.steps, saved.time_s) {
             return Err(RunError::TargetReached {
