@@ -1,5 +1,8 @@
-//! sph2d: a headless 2D fluid simulator (weakly compressible SPH) whose one step runs, bit for
-//! bit the same, on a sequential loop, rayon, actix actors, or plain-thread actors.
+//! sph2d: a headless 2D fluid simulator (weakly compressible SPH, or divergence-free SPH with
+//! implicit pressure solves) whose one step runs, bit for bit the same, on a sequential loop,
+//! rayon, a coordinator with worker actors (actix, or plain threads with channels), or domain
+//! actors that own slabs of the tank and exchange halos (on threads, on actix, or one per MPI
+//! rank across machines, behind the `mpi` feature).
 //!
 //! Layout, one concept per module: [`kernel`] (smoothing kernels), [`grid`] (neighbour search),
 //! [`solver`] (the phases), [`program`] (a step as a program of phases), [`boundary`] (walls),

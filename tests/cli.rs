@@ -223,20 +223,48 @@ fn a_signal_keeps_the_series_records_the_ending_and_exits_128_plus_its_number() 
 /// README's bench synopsis shows the defaults `sph2d bench --help` states.
 #[test]
 fn readme_states_the_bench_defaults() {
+    // Every `--option value` of README's synopsis whose value is not a placeholder (N, B,...,
+    // FILE.csv) is that option's default in --help.
     let readme = std::fs::read_to_string("README.md").unwrap();
-    let synopsis = readme
-        .lines()
-        .find(|l| l.starts_with("sph2d bench [--backends "))
+    let start = readme
+        .find("sph2d bench [--backends ")
         .expect("README has the bench synopsis");
-    let stated = synopsis["sph2d bench [--backends ".len()..]
-        .split(']')
-        .next()
-        .unwrap();
+    let synopsis = &readme[start..start + readme[start..].find("```").unwrap()];
     let help = String::from_utf8(sph2d(&["bench", "--help"]).stdout).unwrap();
-    assert!(
-        help.contains(&format!("[default: {stated}]")),
-        "README says {stated}; --help says:\n{help}"
-    );
+    let default_of = |option: &str| -> Option<String> {
+        let at = help.find(&format!("      --{option} <"))?;
+        let section = &help[at..];
+        let end = section[1..]
+            .find("\n      --")
+            .map_or(section.len(), |e| e + 1);
+        let section = &section[..end];
+        let d = section.find("[default: ")? + "[default: ".len();
+        Some(section[d..d + section[d..].find(']')?].to_string())
+    };
+    let mut checked = 0;
+    for group in synopsis.split('[').skip(1) {
+        for alternative in group.split(']').next().unwrap().split(" | ") {
+            let Some((option, value)) = alternative.trim().split_once(' ') else {
+                continue;
+            };
+            let option = option.trim_start_matches("--");
+            let placeholder = value
+                .chars()
+                .all(|c| c.is_ascii_uppercase() || ",.".contains(c))
+                || value.starts_with("FILE");
+            if placeholder {
+                continue;
+            }
+            let stated = default_of(option);
+            assert_eq!(
+                stated.as_deref(),
+                Some(value),
+                "README's synopsis says --{option} {value}; --help says {stated:?}"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 7, "{checked} options checked in {synopsis}");
 }
 
 #[test]
@@ -270,4 +298,47 @@ fn a_closed_stdout_is_no_panic() {
         assert!(o.status.success(), "{args:?}: {:?} {stderr}", o.status);
         assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
     }
+}
+
+/// A second signal ends the run at once, with 128 + its number and a word on what was lost.
+#[test]
+fn a_second_signal_says_what_it_cost_and_exits_128_plus_its_number() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    // Steps of many milliseconds: the two signals arrive within one.
+    let child = Command::new(env!("CARGO_BIN_EXE_sph2d"))
+        .args([
+            "run",
+            "--particles",
+            "100000",
+            "--until",
+            "10",
+            "-q",
+            "--backend",
+            "seq",
+        ])
+        .args(["--out", out.to_str().unwrap()])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let series = out.join("series.csv");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while std::fs::read_to_string(&series).map_or(0, |s| s.lines().count()) < 2 {
+        assert!(std::time::Instant::now() < deadline, "the run wrote no row");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let pid = child.id().to_string();
+    for _ in 0..2 {
+        assert!(
+            Command::new("kill")
+                .args(["-INT", &pid])
+                .status()
+                .unwrap()
+                .success()
+        );
+    }
+    let output = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(130), "{err}");
+    assert!(err.contains("a second signal: stopped at once"), "{err}");
 }

@@ -8,13 +8,22 @@ use sph2d::sim::Simulation;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-fn final_state(kind: ScenarioKind, config: &BackendConfig, steps: u64) -> Vec<sph2d::Particle> {
+/// The particles' saved records, in their order: compared as bytes, so that −0.0 and +0.0 (equal
+/// as floats) or two NaNs (never equal) are told apart as the state files tell them.
+fn bytes(particles: &[sph2d::Particle]) -> Vec<u8> {
+    particles
+        .iter()
+        .flat_map(sph2d::io::state::encode)
+        .collect()
+}
+
+fn final_state(kind: ScenarioKind, config: &BackendConfig, steps: u64) -> Vec<u8> {
     let setup = common::setup(kind, 1500);
     let mut sim = Simulation::new(&setup, config, None).unwrap();
     for _ in 0..steps {
         sim.step().unwrap();
     }
-    sim.particles_by_id().unwrap()
+    records(&sim)
 }
 
 fn domains(kind: BackendKind, workers: usize) -> BackendConfig {
@@ -64,7 +73,7 @@ fn a_domain_per_column_and_empty_domains_still_agree() {
         reference.step().unwrap();
         narrow.step().unwrap();
     }
-    assert!(narrow.particles_by_id().unwrap() == reference.particles_by_id().unwrap());
+    assert!(records(&narrow) == records(&reference));
     // One more domain than columns, asked for, is refused by name.
     let too_many = Simulation::new(
         &setup,
@@ -170,15 +179,9 @@ fn rebalancing_moves_the_slabs_and_changes_no_bit() {
         "the slabs were redrawn"
     );
     assert_eq!(off.domains_mut().unwrap().rebalances, 0);
-    let expected = reference.particles_by_id().unwrap();
-    assert!(
-        on.particles_by_id().unwrap() == expected,
-        "rebalanced run differs"
-    );
-    assert!(
-        off.particles_by_id().unwrap() == expected,
-        "unbalanced run differs"
-    );
+    let expected = records(&reference);
+    assert!(records(&on) == expected, "rebalanced run differs");
+    assert!(records(&off) == expected, "unbalanced run differs");
 }
 
 #[test]
@@ -230,7 +233,7 @@ fn the_domains_tallies_and_gathers_match_the_whole_snapshot_from_the_first_step_
             for sim in &runs {
                 assert_eq!(sim.diagnostics().unwrap(), expected, "step {step}");
                 assert!(
-                    sim.particles().unwrap() == seq.particles().unwrap(),
+                    bytes(sim.particles().unwrap()) == bytes(seq.particles().unwrap()),
                     "step {step}"
                 );
                 // Measured on the gathered particles: the same bits as the tally.
@@ -269,11 +272,7 @@ fn more_domains_than_threads_give_the_same_bits() {
 
 /// Every particle's saved record, in id order: the bytes `--save-state` writes.
 fn records(sim: &Simulation) -> Vec<u8> {
-    sim.particles_by_id()
-        .unwrap()
-        .iter()
-        .flat_map(sph2d::io::state::encode)
-        .collect()
+    bytes(&sim.particles_by_id().unwrap())
 }
 
 #[test]

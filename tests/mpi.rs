@@ -233,7 +233,7 @@ fn fault_job(kind: FaultKind) -> ! {
             kind,
         });
         match (0..20).find_map(|_| sim.step().err()) {
-            Some(e) => eprintln!("FAULT target {target}: {e}"),
+            Some(e) => eprintln!("FAULT target {target}: {}", sph2d::report::chain(&e)),
             None => eprintln!("NO FAULT"),
         }
         std::process::ExitCode::FAILURE

@@ -1,5 +1,5 @@
-//! An actix `System` on a thread of its own, with its arbiters: what both actix runtimes (the
-//! fork-join pool and the mesh) start the same way and take down the same way.
+//! An actix `System` on a thread of its own, with its arbiters, for the fork-join pool (the
+//! mesh makes its `System` on the caller's thread instead, which hosts peer 0).
 
 use actix::prelude::*;
 use std::thread::JoinHandle;

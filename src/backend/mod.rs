@@ -43,8 +43,8 @@ pub enum BackendKind {
 
 impl BackendKind {
     /// What `run` computes on unless told: the domain actors on threads, the fastest of the
-    /// actor backends at every size measured, and the one that runs the main job 1.6× faster
-    /// than `seq` on two cores (REPORT §11). The design-card backend is `actix`.
+    /// actor backends where measured, and faster than `seq` on the main job (REPORT §11 has the
+    /// figures). The design-card backend is `actix`.
     pub const DEFAULT: BackendKind = BackendKind::ChannelsDomains;
 
     pub fn name(self) -> &'static str {

@@ -284,18 +284,37 @@ fn stop_signal() -> &'static Arc<AtomicUsize> {
     SIGNAL.get_or_init(Default::default)
 }
 
+/// What a second signal says as it ends the process: written from the signal handler, so a
+/// fixed text (nothing may be formatted or allocated there).
+const SECOND_SIGNAL: &[u8] =
+    b"sph2d: a second signal: stopped at once, without finishing the step; \
+run.json still says running, and a --gif or --trace being written is lost (the next run that \
+writes them removes their temporary files)\n";
+
 /// SIGINT, SIGTERM and SIGHUP all stop the run after its current step, keep what it wrote and
-/// exit with 128 + the signal's number. A second one ends the process at once.
+/// exit with 128 + the signal's number. A second one ends the process at once, saying so, with
+/// the same status.
 fn watch_signals() {
     static INSTALLED: std::sync::Once = std::sync::Once::new();
     INSTALLED.call_once(|| {
         let asked = Arc::new(AtomicBool::new(false));
         use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
         for signal in &[SIGINT, SIGTERM, SIGHUP] {
-            let _ = signal_hook::flag::register_conditional_shutdown(*signal, 1, asked.clone());
-            let _ = signal_hook::flag::register(*signal, asked.clone());
+            let signal = *signal;
+            let first_seen = asked.clone();
+            // SAFETY: the action is async-signal-safe: an atomic load, write(2) of a static
+            // buffer, _exit(2).
+            let _ = unsafe {
+                signal_hook::low_level::register(signal, move || {
+                    if first_seen.load(Ordering::SeqCst) {
+                        libc::write(2, SECOND_SIGNAL.as_ptr().cast(), SECOND_SIGNAL.len());
+                        libc::_exit(128 + signal);
+                    }
+                })
+            };
+            let _ = signal_hook::flag::register(signal, asked.clone());
             let _ =
-                signal_hook::flag::register_usize(*signal, stop_signal().clone(), *signal as usize);
+                signal_hook::flag::register_usize(signal, stop_signal().clone(), signal as usize);
         }
     });
 }

@@ -28,8 +28,8 @@ pub use mpi_mesh::MpiMesh;
 use std::time::Duration;
 
 /// How long a thread waiting for a message polls for it (yielding its core) before it parks: as
-/// long as the MPI mesh's ranks spin. 200 µs parked a domain waiting out a neighbour's slower
-/// phase, and cost that step the wake-up (REPORT §11 measured both).
+/// long as the MPI mesh's ranks spin. A shorter spin parked a domain waiting out a neighbour's
+/// slower phase, and cost that step the wake-up (REPORT §11 has the figures).
 pub const SPIN: Duration = Duration::from_millis(2);
 
 /// How long a mesh of `threads` threads polls: [`SPIN`] while each can have a core of its own, not
