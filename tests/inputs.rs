@@ -445,3 +445,15 @@ fn a_checkpoint_with_a_particle_no_run_writes_is_refused() {
     }
     assert!(!d.path().join("r").exists());
 }
+
+#[test]
+fn a_vanishing_gravity_is_refused_rather_than_stepping_past_any_target() {
+    let d = tempfile::tempdir().unwrap();
+    let config = d.path().join("g.toml");
+    // 10⁻³⁰ m/s² used to give one step of 3.7·10¹¹ s, and exit 0.
+    std::fs::write(&config, "[physics]\ngravity_m_s2 = 1e-30\n").unwrap();
+    refused(
+        &["run", "--config", config.to_str().unwrap(), "-q"],
+        "g.toml:2: physics.gravity_m_s2",
+    );
+}

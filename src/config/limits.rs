@@ -93,9 +93,10 @@ impl Limit {
 }
 
 pub const REST_DENSITY: Limit = Limit::new("physics.rest_density_kg_m3", 1.0, 1e5, false);
-/// Open at 0: the sound speed scales with √g (the flow it must outrun is gravity-driven), so
-/// without gravity there is no sound speed to choose.
-pub const GRAVITY: Limit = Limit::new("physics.gravity_m_s2", 0.0, 1000.0, true);
+/// At least 0.01 m/s² (a thousandth of the Earth's; a small moon's): the sound speed scales
+/// with √g (the flow it must outrun is gravity-driven), and with a vanishing g the time step
+/// grows without bound, one step passing any target (10⁻³⁰ gave one step to 10¹¹ s).
+pub const GRAVITY: Limit = Limit::new("physics.gravity_m_s2", 0.01, 1000.0, false);
 pub const SOUND_SPEED_FACTOR: Limit = Limit::new("physics.sound_speed_factor", 1.0, 1000.0, false);
 pub const VISCOSITY_ALPHA: Limit = Limit::new("physics.viscosity_alpha", 0.0, 10.0, false);
 pub const SUPPORT_FACTOR: Limit = Limit::new("physics.support_factor", 1.5, 6.0, false);

@@ -564,7 +564,7 @@ blocks = [                 # water at rest, each inside the tank
 
 [physics]
 rest_density_kg_m3 = {rho}   # rho0, in [1, 1e5]
-gravity_m_s2 = {g}           # in (0, 1000]; the sound speed scales with its square root
+gravity_m_s2 = {g}           # in [0.01, 1000]; the sound speed scales with its square root
 sound_speed_factor = {c}      # c0 / expected flow speed, in [1, 1000]; >= 10 keeps density within 1%
 viscosity_alpha = {a}        # nu = alpha h c0 / 8, in [0, 10]
 support_factor = {h}         # kernel support / spacing, in [1.5, 6]

@@ -90,7 +90,7 @@ pub fn remove_temporaries(dir: &Path, target: impl Fn(&str) -> bool) -> std::io:
 }
 
 /// Makes a finished temporary file an ordinary file (a temporary file is private, 0600), syncs
-/// it, and renames it to `path`.
+/// it, renames it to `path` and syncs the folder.
 pub fn publish(temp: tempfile::NamedTempFile, path: &Path) -> std::io::Result<()> {
     #[cfg(unix)]
     {
@@ -100,7 +100,9 @@ pub fn publish(temp: tempfile::NamedTempFile, path: &Path) -> std::io::Result<()
     }
     temp.as_file().sync_all()?;
     temp.persist(path).map_err(|e| e.error)?;
-    Ok(())
+    // The rename is the folder's change: synced too, so a crash after this (a pruning of older
+    // checkpoints, say) cannot leave the folder without the new file.
+    std::fs::File::open(folder_of(path))?.sync_all()
 }
 
 /// Writes a file whole and atomically with `write`.

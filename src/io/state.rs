@@ -68,7 +68,9 @@ pub enum StateError {
         #[source]
         source: std::io::Error,
     },
-    #[error("{path} is not an sph2d state file (bad magic)")]
+    #[error(
+        "{path} is not an sph2d state file (it does not begin as one, or ends before its header does)"
+    )]
     NotAState { path: String },
     #[error("{path} has format version {found}; this sph2d reads version {VERSION}")]
     Version { path: String, found: u32 },
