@@ -322,7 +322,16 @@ pub fn parse(text: &str, file: &str) -> Result<Settings, ConfigError> {
             format!("{key}: {}", e.message())
         },
     };
-    let document = toml::Deserializer::parse(text).map_err(|e| toml_error(&e, String::new()))?;
+    let document = toml::Deserializer::parse(text).map_err(|e| {
+        // The parser names no key for a duplicate; its span is the key's text.
+        let key = match e.span() {
+            Some(span) if e.message().starts_with("duplicate key") => {
+                text.get(span).unwrap_or_default().trim().to_string()
+            }
+            _ => String::new(),
+        };
+        toml_error(&e, key)
+    })?;
     // The path to the value a type error is about: `physics.gravity_m_s2: invalid type: …`.
     let config: Config = serde_path_to_error::deserialize(document).map_err(|e| {
         // `Spanned` values add a private segment to the path: not part of the key.

@@ -42,6 +42,11 @@ fn errors_name_the_file_line_key_and_range() {
         ),
         ("[output]\ntrace = \"\"\n", 2, "output.trace is empty"),
         ("[output]\ngif = \"\"\n", 2, "output.gif is empty"),
+        (
+            "[physics]\ngravity_m_s2 = 9\ngravity_m_s2 = 8\n",
+            3,
+            "gravity_m_s2: duplicate key",
+        ),
     ];
     for (text, line, needle) in cases {
         let e = parse(text, "my.toml").unwrap_err();
