@@ -220,15 +220,15 @@ fn a_signal_keeps_the_series_records_the_ending_and_exits_128_plus_its_number() 
     }
 }
 
-/// README's bench synopsis shows the defaults `sph2d bench --help` states.
+/// The guide's bench synopsis shows the defaults `sph2d bench --help` states.
 #[test]
 fn readme_states_the_bench_defaults() {
-    // Every `--option value` of README's synopsis whose value is not a placeholder (N, B,...,
+    // Every `--option value` of the guide's synopsis whose value is not a placeholder (N, B,...,
     // FILE.csv) is that option's default in --help.
-    let readme = std::fs::read_to_string("README.md").unwrap();
+    let readme = std::fs::read_to_string("docs/guide.md").unwrap();
     let start = readme
         .find("sph2d bench [--backends ")
-        .expect("README has the bench synopsis");
+        .expect("the guide has the bench synopsis");
     let synopsis = &readme[start..start + readme[start..].find("```").unwrap()];
     let help = String::from_utf8(sph2d(&["bench", "--help"]).stdout).unwrap();
     let default_of = |option: &str| -> Option<String> {
@@ -259,7 +259,7 @@ fn readme_states_the_bench_defaults() {
             assert_eq!(
                 stated.as_deref(),
                 Some(value),
-                "README's synopsis says --{option} {value}; --help says {stated:?}"
+                "the guide's synopsis says --{option} {value}; --help says {stated:?}"
             );
             checked += 1;
         }

@@ -81,7 +81,7 @@ impl DomainsError {
 }
 
 /// What a build without the `mpi` feature says to `--backend mpi`.
-pub const NO_MPI: &str = "this sph2d was built without MPI: --backend mpi needs `cargo build --release --features mpi` (with OpenMPI and clang installed: `apt-get install libopenmpi-dev openmpi-bin clang libclang-dev`), then `mpirun -np K target/release/sph2d run --backend mpi`; README's \"Running over MPI\" says more";
+pub const NO_MPI: &str = "this sph2d was built without MPI: --backend mpi needs `cargo build --release --features mpi` (with OpenMPI and clang installed: `apt-get install libopenmpi-dev openmpi-bin clang libclang-dev`), then `mpirun -np K target/release/sph2d run --backend mpi`; docs/mpi.md says more";
 
 /// How many of `particles` are in each column of the whole grid `grid`: what the slabs balance.
 fn per_column<'a>(grid: &Grid, particles: impl IntoIterator<Item = &'a Particle>) -> Vec<usize> {
