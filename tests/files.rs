@@ -356,36 +356,48 @@ fn a_refused_run_leaves_every_file_as_it_was_and_names_the_path_that_failed() {
     assert!(!d.path().join("nowhere").exists());
 }
 
-#[test]
-fn run_json_says_how_the_run_ended() {
-    use sph2d::backend::{BackendConfig, BackendKind, SnapshotMode};
-    use sph2d::runner::{Ending, OutputSpec, RunSpec, Runner, Target};
+/// A 300-particle dam break to `target`, writing into `out`, on `backend` with `workers`.
+fn small_runner(
+    out: &Path,
+    target: sph2d::runner::Target,
+    backend: sph2d::backend::BackendKind,
+    workers: usize,
+) -> sph2d::runner::Runner {
+    use sph2d::backend::{BackendConfig, SnapshotMode};
+    use sph2d::runner::{OutputSpec, RunSpec, Runner};
     use sph2d::scenario::{Resolution, ScenarioKind};
-    use sph2d::solver::{FaultInjection, FaultKind, Phase};
-    let d = tempfile::tempdir().unwrap();
-    let out = d.path().join("o");
     let kind = ScenarioKind::DamBreak;
     let spec = RunSpec {
         scenario: kind,
         geometry: kind.geometry(),
         physics: kind.physics(),
         resolution: Resolution::Particles(300),
-        target: Target::Steps(20),
+        target,
         fixed_dt_s: None,
         outputs: OutputSpec {
-            out: Some(out.clone()),
+            out: Some(out.to_owned()),
             every_s: 0.01,
             ..OutputSpec::default()
         },
     };
     let backend = BackendConfig {
-        kind: BackendKind::Channels,
-        workers: 2,
+        kind: backend,
+        workers,
         batches: None,
         snapshot: SnapshotMode::Arc,
         domains: None,
     };
-    let mut runner = Runner::new(spec, backend, &[], false).unwrap();
+    Runner::new(spec, backend, &[], false).unwrap()
+}
+
+#[test]
+fn run_json_says_how_the_run_ended() {
+    use sph2d::backend::BackendKind;
+    use sph2d::runner::{Ending, Target};
+    use sph2d::solver::{FaultInjection, FaultKind, Phase};
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("o");
+    let mut runner = small_runner(&out, Target::Steps(20), BackendKind::Channels, 2);
     let target = runner.sim.particles().unwrap()[7].id;
     runner.sim.inject_fault(FaultInjection {
         step: 3,
@@ -622,34 +634,12 @@ fn a_target_at_or_behind_the_checkpoint_is_refused_even_with_overwrite() {
 
 #[test]
 fn a_run_whose_clock_stops_ends_failed_instead_of_stepping_forever() {
-    use sph2d::backend::{BackendConfig, BackendKind, SnapshotMode};
-    use sph2d::runner::{Ending, OutputSpec, RunSpec, Runner, Target};
-    use sph2d::scenario::{Resolution, ScenarioKind};
+    use sph2d::backend::BackendKind;
+    use sph2d::runner::{Ending, Target};
     use sph2d::solver::{FaultInjection, FaultKind, Phase};
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("o");
-    let kind = ScenarioKind::DamBreak;
-    let spec = RunSpec {
-        scenario: kind,
-        geometry: kind.geometry(),
-        physics: kind.physics(),
-        resolution: Resolution::Particles(300),
-        target: Target::Until(0.5),
-        fixed_dt_s: None,
-        outputs: OutputSpec {
-            out: Some(out.clone()),
-            every_s: 0.01,
-            ..OutputSpec::default()
-        },
-    };
-    let backend = BackendConfig {
-        kind: BackendKind::Seq,
-        workers: 1,
-        batches: None,
-        snapshot: SnapshotMode::Arc,
-        domains: None,
-    };
-    let mut runner = Runner::new(spec, backend, &[], false).unwrap();
+    let mut runner = small_runner(&out, Target::Until(0.5), BackendKind::Seq, 1);
     // One particle's acceleration becomes 10³⁰ m/s², finite: its speed makes dt vanish.
     runner.sim.inject_fault(FaultInjection {
         step: 3,

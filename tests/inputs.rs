@@ -64,12 +64,11 @@ fn a_device_or_a_huge_file_is_refused_after_its_first_bytes() {
     );
 }
 
-#[test]
-fn a_checkpoint_whose_run_is_out_of_range_is_refused_like_a_config() {
-    use sph2d::io::checkpoint::{self, Checkpoint};
-    use sph2d::runner::CheckpointHeader;
-    let d = tempfile::tempdir().unwrap();
-    let out = d.path().join("o");
+/// The first checkpoint of a 20-step run written into `dir/o`.
+fn a_checkpoint(
+    dir: &std::path::Path,
+) -> sph2d::io::checkpoint::Checkpoint<sph2d::runner::CheckpointHeader> {
+    let out = dir.join("o");
     let o = sph2d(&[
         "run",
         "--particles",
@@ -85,13 +84,21 @@ fn a_checkpoint_whose_run_is_out_of_range_is_refused_like_a_config() {
         "0.001",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let good = std::fs::read_dir(out.join("checkpoints"))
+    let first = std::fs::read_dir(out.join("checkpoints"))
         .unwrap()
         .next()
         .unwrap()
         .unwrap()
         .path();
-    let saved: Checkpoint<CheckpointHeader> = checkpoint::read(&good).unwrap();
+    sph2d::io::checkpoint::read(&first).unwrap()
+}
+
+#[test]
+fn a_checkpoint_whose_run_is_out_of_range_is_refused_like_a_config() {
+    use sph2d::io::checkpoint::{self, Checkpoint};
+    use sph2d::runner::CheckpointHeader;
+    let d = tempfile::tempdir().unwrap();
+    let saved = a_checkpoint(d.path());
     let bad = d.path().join("bad.ckpt");
     type Edit = fn(&mut Checkpoint<CheckpointHeader>);
     let cases: [(Edit, &str); 6] = [
@@ -388,30 +395,9 @@ fn an_output_whose_folder_cannot_take_a_new_file_is_refused_before_the_run() {
 
 #[test]
 fn a_checkpoint_with_a_particle_no_run_writes_is_refused() {
-    use sph2d::io::checkpoint::{self, Checkpoint};
-    use sph2d::runner::CheckpointHeader;
+    use sph2d::io::checkpoint;
     let d = tempfile::tempdir().unwrap();
-    let out = d.path().join("o");
-    let o = sph2d(&[
-        "run",
-        "--particles",
-        "300",
-        "--steps",
-        "20",
-        "-q",
-        "--out",
-        out.to_str().unwrap(),
-        "--checkpoint-every",
-        "0.001",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let good = std::fs::read_dir(out.join("checkpoints"))
-        .unwrap()
-        .next()
-        .unwrap()
-        .unwrap()
-        .path();
-    let saved: Checkpoint<CheckpointHeader> = checkpoint::read(&good).unwrap();
+    let saved = a_checkpoint(d.path());
     let bad = d.path().join("bad.ckpt");
     type Edit = fn(&mut sph2d::particle::Particle);
     let cases: [(Edit, &str); 5] = [

@@ -18,22 +18,25 @@ fn peak_rss(dir: &Path, args: &[&str]) -> (f64, serde_json::Value) {
 
 /// Runs `sph2d run -q args` to completion in `dir` and returns its peak resident memory in bytes.
 fn peak_rss_of(dir: &Path, args: &[&str]) -> f64 {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_sph2d"));
+    command.current_dir(dir).args(["run", "-q"]).args(args);
+    let (status, peak) = status_and_peak(command);
+    assert_eq!(status, 0, "{args:?} failed");
+    peak
+}
+
+/// Runs `command` to its end: its wait status and peak resident memory in bytes.
+fn status_and_peak(mut command: Command) -> (i32, f64) {
     // Reaped by wait4 below, which std's Child cannot do, and which reports its peak memory.
     #[allow(clippy::zombie_processes)]
-    let child = Command::new(env!("CARGO_BIN_EXE_sph2d"))
-        .current_dir(dir)
-        .args(["run", "-q"])
-        .args(args)
-        .spawn()
-        .unwrap();
+    let child = command.spawn().unwrap();
     let mut status = 0;
     // SAFETY: an all-zero rusage is a valid value for wait4 to overwrite.
     let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
     // SAFETY: waits for our own child, writing into the two locals.
     let pid = unsafe { libc::wait4(child.id() as i32, &mut status, 0, &mut usage) };
     assert_eq!(pid, child.id() as i32);
-    assert_eq!(status, 0, "{args:?} failed");
-    usage.ru_maxrss as f64 * 1024.0
+    (status, usage.ru_maxrss as f64 * 1024.0)
 }
 
 #[test]
@@ -177,8 +180,8 @@ fn a_run_too_large_for_its_backend_is_refused_before_its_particles_are_built() {
     // 7,000,000 particles: their 216 bytes each fit under the limit, the domains' 120 more do
     // not. The refusal must come before the particles (60 bytes each, 420 MB) are allocated.
     let limit_kib = 2 * 1024 * 1024 + 70 * 1024 * 4;
-    #[allow(clippy::zombie_processes)]
-    let child = Command::new("sh")
+    let mut command = Command::new("sh");
+    command
         .args([
             "-c",
             &format!(
@@ -186,20 +189,13 @@ fn a_run_too_large_for_its_backend_is_refused_before_its_particles_are_built() {
                 env!("CARGO_BIN_EXE_sph2d")
             ),
         ])
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut status = 0;
-    // SAFETY: an all-zero rusage is a valid value for wait4 to overwrite.
-    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
-    // SAFETY: waits for our own child, writing into the two locals.
-    let pid = unsafe { libc::wait4(child.id() as i32, &mut status, 0, &mut usage) };
-    assert_eq!(pid, child.id() as i32);
+        .stderr(std::process::Stdio::null());
+    let (status, peak) = status_and_peak(command);
     assert!(
         libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 2,
         "{status}"
     );
-    let peak_mib = usage.ru_maxrss as f64 / 1024.0;
+    let peak_mib = peak / 1048576.0;
     assert!(
         peak_mib < 100.0,
         "peak {peak_mib:.0} MiB before the refusal"

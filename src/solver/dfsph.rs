@@ -28,7 +28,7 @@
 
 use super::pairs::{self, Pairs, splat};
 use super::{ParticleFault, Phase, Snapshot, StepContext, World};
-use crate::lanes::sum_lanes;
+use crate::lanes::{Column, sum_lanes};
 use crate::particle::{Particle, SolveConstants};
 use glam::Vec2;
 use wide::f32x8;
@@ -144,46 +144,53 @@ fn sums(me: &Particle, snapshot: &Snapshot, world: &World) -> Sums {
     }
 }
 
-/// `Σ_j V (v_i − v_j)·∇W_ij + Σ_b V v_i·∇W_ib`, `(Dρ_i/Dt)/ρ0` in 1/s, with the velocities in
-/// the snapshot's columns and the walls' gradient of the step ([`SolveConstants`]): the sum
-/// [`sums`] makes, in its order, so the same bits.
+/// `Σ_j V (u_i − u_j)·∇W_ij + Σ_b V u_i·∇W_ib` for the vector field `u` whose own value is
+/// `own` and whose neighbours' are the snapshot's columns `(xs, ys)`, with the walls' gradient
+/// of the step ([`SolveConstants`]): the sum [`sums`] makes of the velocities, in its order, so
+/// the same bits.
 #[inline(always)]
-fn velocity_divergence(me: &Particle, snapshot: &Snapshot, world: &World) -> f32 {
+fn divergence(
+    me: &Particle,
+    own: Vec2,
+    (xs, ys): (&Column, &Column),
+    snapshot: &Snapshot,
+    world: &World,
+) -> f32 {
     let volume = world.particle_mass_kg / world.rest_density_kg_m3();
-    let fluid = &snapshot.columns;
-    let (p, v) = (me.position_m, me.velocity_m_s);
+    let p = me.position_m;
     let at = splat(p);
-    let (vx, vy) = splat(v);
-    let mut div_v = f32x8::ZERO;
+    let (ux, uy) = splat(own);
+    let mut div = f32x8::ZERO;
     pairs::fluid(snapshot, p, |first, x, y| {
         let pair = Pairs::new(world, at, x, y);
         let (wx, wy) = (pair.grad_over_r * pair.dx, pair.grad_over_r * pair.dy);
-        let dvx = pair.masked(vx - fluid.vx_m_s.load(first));
-        let dvy = pair.masked(vy - fluid.vy_m_s.load(first));
-        div_v += dvx * wx + dvy * wy;
+        let dux = pair.masked(ux - xs.load(first));
+        let duy = pair.masked(uy - ys.load(first));
+        div += dux * wx + duy * wy;
     });
-    volume * (sum_lanes(div_v) + v.dot(me.solve.walls_gradient_per_m))
+    volume * (sum_lanes(div) + own.dot(me.solve.walls_gradient_per_m))
 }
 
-/// `Σ_j V (a_i − a_j)·∇W_ij + Σ_b V a_i·∇W_ib`, the divergence of the pressure accelerations
-/// in the snapshot's columns (the last pass that published them), in 1/s²: the one sum of a
-/// solve's update that its iterations change (the others are in [`SolveConstants`]).
+/// `(Dρ_i/Dt)/ρ0` in 1/s, from the velocities in the snapshot's columns.
+#[inline(always)]
+fn velocity_divergence(me: &Particle, snapshot: &Snapshot, world: &World) -> f32 {
+    let c = &snapshot.columns;
+    divergence(me, me.velocity_m_s, (&c.vx_m_s, &c.vy_m_s), snapshot, world)
+}
+
+/// The divergence of the pressure accelerations in the snapshot's columns (the last pass that
+/// published them), in 1/s²: the one sum of a solve's update that its iterations change (the
+/// others are in [`SolveConstants`]).
 #[inline(always)]
 fn acceleration_divergence(me: &Particle, snapshot: &Snapshot, world: &World) -> f32 {
-    let volume = world.particle_mass_kg / world.rest_density_kg_m3();
-    let fluid = &snapshot.columns;
-    let (p, a) = (me.position_m, me.acceleration_m_s2);
-    let at = splat(p);
-    let (ax, ay) = splat(a);
-    let mut div_a = f32x8::ZERO;
-    pairs::fluid(snapshot, p, |first, x, y| {
-        let pair = Pairs::new(world, at, x, y);
-        let (wx, wy) = (pair.grad_over_r * pair.dx, pair.grad_over_r * pair.dy);
-        let dax = pair.masked(ax - fluid.ax_m_s2.load(first));
-        let day = pair.masked(ay - fluid.ay_m_s2.load(first));
-        div_a += dax * wx + day * wy;
-    });
-    volume * (sum_lanes(div_a) + a.dot(me.solve.walls_gradient_per_m))
+    let c = &snapshot.columns;
+    divergence(
+        me,
+        me.acceleration_m_s2,
+        (&c.ax_m_s2, &c.ay_m_s2),
+        snapshot,
+        world,
+    )
 }
 
 /// The pressure acceleration of `me` with its own `π_i = pressure_pa/ρ_i²` and the neighbours'
