@@ -95,7 +95,8 @@ fn fault_stops_the_run(kind: BackendKind, fault: FaultKind, phase: Phase) {
         .find_map(|_| sim.step().err())
         .expect("the fault stops the run");
     assert!(
-        start.elapsed() < Duration::from_secs(1),
+        // Bounded, not timed: a stuck backend would never return; a noisy VM can take seconds.
+        start.elapsed() < Duration::from_secs(20),
         "took {:?}",
         start.elapsed()
     );

@@ -144,6 +144,10 @@ fn bad_input_is_refused_with_one_line_and_status_2() {
         vec!["run", "--scenario", "tsunami"],
         vec!["run", "--save-state", missing.to_str().unwrap()],
         vec!["run", "--out", under_file.to_str().unwrap()],
+        // The parser's own refusals.
+        vec!["run", "--particles", "many"],
+        vec!["run", "--no-such-option"],
+        vec!["resume"],
     ];
     // A build without MPI refuses its backend (tests/inputs.rs checks the message).
     #[cfg(not(feature = "mpi"))]
@@ -157,6 +161,7 @@ fn bad_input_is_refused_with_one_line_and_status_2() {
             stderr.to_lowercase().contains("error"),
             "{args:?}: {stderr}"
         );
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
     }
     // Nothing was left behind.
     assert_eq!(files_in(dir.path()), vec!["a-file".to_string()]);

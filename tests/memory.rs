@@ -98,15 +98,20 @@ fn the_estimate_matches_the_measured_peak() {
 #[test]
 fn a_run_that_would_not_fit_is_refused_with_the_estimate_and_the_limit() {
     let d = tempfile::tempdir().unwrap();
-    // A 1000 m tank of 30 cm deep water: few particles, but 4×10⁹ grid cells, some 90 GB.
+    // A 1000 m tank of 30 cm deep water: few particles, but 4×10⁹ grid cells, some 48 GB; under
+    // an 8 GiB address-space limit, so that a machine with more memory refuses it too.
     std::fs::write(
         d.path().join("huge.toml"),
         "[geometry]\ntank_width_m = 1000.0\ntank_height_m = 1000.0\n[scenario]\nspacing_m = 0.006\n",
     )
     .unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_sph2d"))
+    let o = Command::new("sh")
         .current_dir(d.path())
-        .args(["run", "--config", "huge.toml", "--steps", "1", "-q"])
+        .arg("-c")
+        .arg(format!(
+            "ulimit -v 8388608 && exec {} run --config huge.toml --steps 1 -q",
+            env!("CARGO_BIN_EXE_sph2d")
+        ))
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);

@@ -112,9 +112,25 @@ fn command_line() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         // Returned, not exited: under MPI, rank 0 still has to end the job.
+        Err(e) if e.use_stderr() => {
+            // Bad input is one line, as every other refusal: clap's first, without its usage
+            // and tips.
+            let text = e.to_string();
+            let message: Vec<&str> = text
+                .lines()
+                .take_while(|l| !l.trim().is_empty())
+                .map(str::trim)
+                .collect();
+            eprintln!(
+                "sph2d: error: {} (--help lists the options)",
+                message.join(" ").trim_start_matches("error: ")
+            );
+            return ExitCode::from(2);
+        }
+        // --help and --version.
         Err(e) => {
             let _ = e.print();
-            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+            return ExitCode::SUCCESS;
         }
     };
     let result = match cli.command.unwrap_or_default() {
