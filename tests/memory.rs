@@ -230,3 +230,36 @@ fn a_grid_past_32_bit_cell_indices_is_refused_for_the_tank() {
         "{err}"
     );
 }
+
+#[test]
+fn a_trace_is_finished_without_holding_it_in_memory() {
+    // The trace's last pass adds the message arrows: it used to parse the whole recording into
+    // memory, about 14 times its size. Now it streams: the peak stays far below the file.
+    let d = tempfile::tempdir().unwrap();
+    let trace = d.path().join("t.json");
+    let mut command = Command::new(env!("CARGO_BIN_EXE_sph2d"));
+    command.current_dir(d.path()).args([
+        "run",
+        "-q",
+        "--particles",
+        "2000",
+        "--steps",
+        "3000",
+        "--backend",
+        "channels",
+        "--workers",
+        "2",
+        "--trace",
+        "t.json",
+    ]);
+    let (status, peak) = status_and_peak(command);
+    assert_eq!(status, 0);
+    let size = std::fs::metadata(&trace).unwrap().len() as f64;
+    assert!(size > 10e6, "a trace of {:.1} MB", size / 1e6);
+    assert!(
+        peak < 0.75 * size,
+        "peak {:.1} MB for a trace of {:.1} MB",
+        peak / 1e6,
+        size / 1e6
+    );
+}

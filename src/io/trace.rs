@@ -46,28 +46,75 @@ impl Trace {
         })
     }
 
-    /// Flushes the trace and adds a flow event for every message.
+    /// Flushes the trace and adds a flow event for every message. The recording is read twice,
+    /// one event at a time (a trace can be far larger than the run's particles): first for the
+    /// messages' ends and the domains' phases, then to copy each event through.
     pub fn finish(self) -> std::io::Result<()> {
         drop(self.guard);
-        let text = std::fs::read_to_string(self.recording.path())?;
-        let mut events: Vec<serde_json::Value> =
-            serde_json::from_str(&text).map_err(std::io::Error::other)?;
-        // Name each message event by its kind (`send`, `receive`, …) rather than its source line.
-        for e in &mut events {
-            if let Some((_, kind)) = message_end(e) {
-                e["name"] = kind.into();
+        let recording = self.recording.path();
+        let mut ends = std::collections::HashMap::new();
+        let mut domains = DomainTracks::default();
+        for_each_event(recording, |e| {
+            if let Some(key) = message_end(&e) {
+                let number = |field: &str| e[field].as_f64().unwrap_or_default();
+                ends.insert(key, [number("ts"), number("pid"), number("tid")]);
             }
-        }
-        let flows = flow_events(&events);
-        events.extend(flows);
-        let domains = domain_tracks(&events, self.epoch_unix_us);
-        events.retain(|e| e["args"]["start_unix_us"].is_null());
-        events.extend(domains);
+            domains.add(&e, self.epoch_unix_us);
+            Ok(())
+        })?;
         super::write_atomically(&self.path, |out| {
-            serde_json::to_writer(&mut *out, &events)?;
-            out.write_all(b"\n")
+            let mut first = true;
+            let mut write = |out: &mut std::io::BufWriter<&mut std::fs::File>,
+                             e: &serde_json::Value|
+             -> std::io::Result<()> {
+                out.write_all(if first { b"[" } else { b",\n" })?;
+                first = false;
+                serde_json::to_writer(&mut *out, e).map_err(std::io::Error::from)
+            };
+            for_each_event(recording, |mut e| {
+                // Each domain's phases go to its own track, below.
+                if !e["args"]["start_unix_us"].is_null() {
+                    return Ok(());
+                }
+                // A message event is named by its kind (`send`, `receive`, …), not its line.
+                if let Some((_, kind)) = message_end(&e) {
+                    e["name"] = kind.into();
+                }
+                write(out, &e)
+            })?;
+            flow_events(&ends, |e| write(out, &e))?;
+            for e in &domains.finish() {
+                write(out, e)?;
+            }
+            out.write_all(if first { b"[]\n" } else { b"]\n" })
         })
     }
+}
+
+/// Calls `each` with every event of the trace-event array in `path`, in order, holding one at
+/// a time.
+fn for_each_event(
+    path: &Path,
+    each: impl FnMut(serde_json::Value) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    use serde::de::{Deserializer as _, SeqAccess, Visitor};
+    struct Each<F>(F);
+    impl<'de, F: FnMut(serde_json::Value) -> std::io::Result<()>> Visitor<'de> for Each<F> {
+        type Value = ();
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("an array of trace events")
+        }
+        fn visit_seq<A: SeqAccess<'de>>(mut self, mut seq: A) -> Result<(), A::Error> {
+            while let Some(e) = seq.next_element::<serde_json::Value>()? {
+                (self.0)(e).map_err(serde::de::Error::custom)?;
+            }
+            Ok(())
+        }
+    }
+    let file = std::io::BufReader::new(std::fs::File::open(path)?);
+    serde_json::Deserializer::from_reader(file)
+        .deserialize_seq(Each(each))
+        .map_err(std::io::Error::other)
 }
 
 fn unix_us(t: std::time::SystemTime) -> u64 {
@@ -79,36 +126,43 @@ fn unix_us(t: std::time::SystemTime) -> u64 {
 /// Each domain's phases (the `domain span` events its coordinator recorded for it,
 /// [`crate::domains::TraceSpan`]) as slices on a track of the domain's own, named
 /// `domain D` (over MPI, domain D is rank D).
-fn domain_tracks(events: &[serde_json::Value], epoch_unix_us: u64) -> Vec<serde_json::Value> {
+#[derive(Default)]
+struct DomainTracks {
+    tracks: std::collections::BTreeMap<u64, (u64, serde_json::Value)>,
+    slices: Vec<serde_json::Value>,
+}
+
+impl DomainTracks {
     const FIRST_TRACK: u64 = 1_000_000;
-    let field = |e: &serde_json::Value, name: &str| -> Option<u64> {
-        e["args"][name].as_str()?.parse().ok()
-    };
-    let mut tracks = std::collections::BTreeMap::new();
-    let mut slices = Vec::new();
-    for e in events {
+
+    fn add(&mut self, e: &serde_json::Value, epoch_unix_us: u64) {
+        let field = |name: &str| -> Option<u64> { e["args"][name].as_str()?.parse().ok() };
         let (Some(domain), Some(start), Some(duration)) = (
-            field(e, "domain"),
-            field(e, "start_unix_us"),
-            field(e, "duration_us"),
+            field("domain"),
+            field("start_unix_us"),
+            field("duration_us"),
         ) else {
-            continue;
+            return;
         };
-        let tid = FIRST_TRACK + domain;
-        tracks.insert(tid, (domain, e["pid"].clone()));
-        slices.push(serde_json::json!({
+        let tid = Self::FIRST_TRACK + domain;
+        self.tracks.insert(tid, (domain, e["pid"].clone()));
+        self.slices.push(serde_json::json!({
             "name": e["args"]["phase"].as_str().unwrap_or("phase").trim_matches('"'),
             "cat": "domain", "ph": "X", "pid": e["pid"], "tid": tid,
             "ts": start.saturating_sub(epoch_unix_us), "dur": duration,
         }));
     }
-    for (tid, (domain, pid)) in tracks {
-        slices.push(serde_json::json!({
-            "name": "thread_name", "ph": "M", "pid": pid, "tid": tid,
-            "args": { "name": format!("domain {domain}") },
-        }));
+
+    /// The slices, then each track's name.
+    fn finish(mut self) -> Vec<serde_json::Value> {
+        for (tid, (domain, pid)) in self.tracks {
+            self.slices.push(serde_json::json!({
+                "name": "thread_name", "ph": "M", "pid": pid, "tid": tid,
+                "args": { "name": format!("domain {domain}") },
+            }));
+        }
+        self.slices
     }
-    slices
 }
 
 /// The message id and kind of a message event. `tracing-chrome` records field values as text,
@@ -120,18 +174,16 @@ fn message_end(e: &serde_json::Value) -> Option<(u64, String)> {
     Some((msg, kind))
 }
 
+/// A message end's time stamp and track: `[ts, pid, tid]`, as the trace's numbers.
+type End = [f64; 3];
+
 /// For each message, a flow from its `send` to its `receive` and from its `reply` to its
-/// `gathered` instant event.
-fn flow_events(events: &[serde_json::Value]) -> Vec<serde_json::Value> {
-    use std::collections::HashMap;
-    let mut ends: HashMap<(u64, String), &serde_json::Value> = HashMap::new();
-    for e in events {
-        if let Some(key) = message_end(e) {
-            ends.insert(key, e);
-        }
-    }
-    let mut flows = Vec::new();
-    for ((msg, kind), start) in &ends {
+/// `gathered` instant event, handed to `each` one at a time.
+fn flow_events(
+    ends: &std::collections::HashMap<(u64, String), End>,
+    mut each: impl FnMut(serde_json::Value) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    for ((msg, kind), start) in ends {
         let (msg, kind) = (*msg, kind.as_str());
         let (finish_kind, lane, name) = match kind {
             "send" => ("receive", 0, "batch"),
@@ -142,12 +194,12 @@ fn flow_events(events: &[serde_json::Value]) -> Vec<serde_json::Value> {
             continue;
         };
         let id = msg * 2 + lane;
-        for (phase, e) in [("s", start), ("f", finish)] {
-            flows.push(serde_json::json!({
+        for (phase, [ts, pid, tid]) in [("s", start), ("f", finish)] {
+            each(serde_json::json!({
                 "name": name, "cat": "message", "ph": phase, "id": id,
-                "ts": e["ts"], "pid": e["pid"], "tid": e["tid"], "bp": "e",
-            }));
+                "ts": ts, "pid": *pid as u64, "tid": *tid as u64, "bp": "e",
+            }))?;
         }
     }
-    flows
+    Ok(())
 }
