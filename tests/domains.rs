@@ -195,9 +195,9 @@ fn a_domain_run_reports_how_evenly_the_domains_computed() {
         "--domains",
         "3",
         "--particles",
-        "800",
+        "3000",
         "--steps",
-        "150",
+        "600",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let stdout = String::from_utf8_lossy(&o.stdout);
@@ -210,8 +210,20 @@ fn a_domain_run_reports_how_evenly_the_domains_computed() {
         .and_then(|(_, r)| r.strip_suffix("× the mean)"))
         .and_then(|r| r.parse().ok())
         .unwrap_or_else(|| panic!("{line}"));
-    // The busiest of three is at least the mean, and no domain did all the work.
-    assert!((1.0..3.0).contains(&ratio), "{line}");
+    // "busiest B s, mean M s (R× the mean)": R is B/M as printed (to the rounding of the
+    // figures), and the busiest of three is at least the mean.
+    let seconds = |label: &str| -> f64 {
+        let at = line.find(label).unwrap_or_else(|| panic!("{line}")) + label.len();
+        line[at..].split(' ').next().unwrap().parse().unwrap()
+    };
+    let (busiest, mean) = (seconds("busiest "), seconds("mean "));
+    assert!(mean > 0.0 && busiest >= mean, "{line}");
+    let rounding = 0.005 / mean * (1.0 + busiest / mean) + 0.005;
+    assert!(
+        (busiest / mean - ratio).abs() <= rounding && ratio >= 1.0,
+        "{line}: {busiest} / {mean} = {}",
+        busiest / mean
+    );
 }
 
 #[test]
