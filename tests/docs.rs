@@ -1,0 +1,97 @@
+//! What the documents claim is backed: README's measured figures are found in `docs/bench/`,
+//! and every local file README or the guide links exists.
+
+use std::path::Path;
+
+/// The numbers written in `text` (decimal point, optional thousands commas), as they read.
+fn numbers(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut current = String::new();
+    for c in text.chars().chain(std::iter::once(' ')) {
+        if c.is_ascii_digit() || (!current.is_empty() && (c == '.' || c == ',')) {
+            current.push(c);
+        } else if !current.is_empty() {
+            out.push(current.trim_end_matches(['.', ',']).replace(',', ""));
+            current.clear();
+        }
+    }
+    out
+}
+
+/// README's prose outside code blocks.
+fn prose(text: &str) -> String {
+    text.split("```").step_by(2).collect::<Vec<_>>().join(" ")
+}
+
+#[test]
+fn every_timing_and_ratio_readme_quotes_is_in_a_bench_file() {
+    let readme = prose(&std::fs::read_to_string("README.md").unwrap());
+    let mut bench = Vec::new();
+    for entry in std::fs::read_dir("docs/bench").unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "txt") {
+            bench.extend(numbers(&std::fs::read_to_string(&path).unwrap()));
+        }
+    }
+    let bench: Vec<f64> = bench.iter().filter_map(|n| n.parse().ok()).collect();
+    // A measured figure: a number with decimals followed by seconds or a ratio sign, not a
+    // simulated time ("t = 0.25 s").
+    let words: Vec<&str> = readme.split_whitespace().collect();
+    let decimal = |w: &str| {
+        let w = w.trim_start_matches('(');
+        (w.contains('.')
+            && w.replace([',', '.'], "")
+                .chars()
+                .all(|c| c.is_ascii_digit()))
+        .then(|| w.replace(',', ""))
+    };
+    let mut quoted = Vec::new();
+    for (i, word) in words.iter().enumerate() {
+        let after_equals = i > 0 && words[i - 1] == "=";
+        let ratio = word
+            .trim_end_matches(|c: char| ",;:.)".contains(c))
+            .strip_suffix('×')
+            .and_then(decimal);
+        let seconds = words
+            .get(i + 1)
+            .is_some_and(|next| next.trim_end_matches(|c: char| ",;:.)".contains(c)) == "s");
+        let figure = match (ratio, seconds) {
+            (Some(r), _) => Some(r),
+            (None, true) => decimal(word),
+            _ => None,
+        };
+        if let (Some(figure), false) = (figure, after_equals) {
+            quoted.push(figure);
+        }
+    }
+    assert!(quoted.len() >= 4, "README quotes {quoted:?}");
+    for figure in &quoted {
+        let decimals = figure.split('.').nth(1).map_or(0, str::len) as i32;
+        let value: f64 = figure.parse().unwrap();
+        let scale = 10f64.powi(decimals);
+        assert!(
+            bench
+                .iter()
+                .any(|b| ((b * scale).round() - value * scale).abs() < 0.5),
+            "README's {figure} is in no docs/bench/*.txt"
+        );
+    }
+}
+
+#[test]
+fn every_local_file_the_readme_and_the_guide_link_exists() {
+    for document in ["README.md", "docs/guide.md", "docs/mpi.md"] {
+        let text = std::fs::read_to_string(document).unwrap();
+        let folder = Path::new(document).parent().unwrap();
+        for link in text.split("](").skip(1) {
+            let target = link.split(')').next().unwrap().split('#').next().unwrap();
+            if target.is_empty() || target.starts_with("http") {
+                continue;
+            }
+            assert!(
+                folder.join(target).exists(),
+                "{document} links {target}, which does not exist"
+            );
+        }
+    }
+}
