@@ -23,20 +23,10 @@ fn prose(text: &str) -> String {
     text.split("```").step_by(2).collect::<Vec<_>>().join(" ")
 }
 
-#[test]
-fn every_timing_and_ratio_readme_quotes_is_in_a_bench_file() {
-    let readme = prose(&std::fs::read_to_string("README.md").unwrap());
-    let mut bench = Vec::new();
-    for entry in std::fs::read_dir("docs/bench").unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "txt") {
-            bench.extend(numbers(&std::fs::read_to_string(&path).unwrap()));
-        }
-    }
-    let bench: Vec<f64> = bench.iter().filter_map(|n| n.parse().ok()).collect();
-    // A measured figure: a number with decimals followed by seconds or a ratio sign, not a
-    // simulated time ("t = 0.25 s").
-    let words: Vec<&str> = readme.split_whitespace().collect();
+/// The measured figures of `paragraph`: numbers with decimals followed by seconds or a ratio
+/// sign, not simulated times ("t = 0.25 s").
+fn figures(paragraph: &str) -> Vec<String> {
+    let words: Vec<&str> = paragraph.split_whitespace().collect();
     let decimal = |w: &str| {
         let w = w.trim_start_matches('(');
         (w.contains('.')
@@ -45,16 +35,15 @@ fn every_timing_and_ratio_readme_quotes_is_in_a_bench_file() {
                 .all(|c| c.is_ascii_digit()))
         .then(|| w.replace(',', ""))
     };
+    let bare = |w: &str| {
+        w.trim_end_matches(|c: char| ",;:.)".contains(c))
+            .to_string()
+    };
     let mut quoted = Vec::new();
     for (i, word) in words.iter().enumerate() {
         let after_equals = i > 0 && words[i - 1] == "=";
-        let ratio = word
-            .trim_end_matches(|c: char| ",;:.)".contains(c))
-            .strip_suffix('×')
-            .and_then(decimal);
-        let seconds = words
-            .get(i + 1)
-            .is_some_and(|next| next.trim_end_matches(|c: char| ",;:.)".contains(c)) == "s");
+        let ratio = bare(word).strip_suffix('×').and_then(decimal);
+        let seconds = words.get(i + 1).is_some_and(|next| bare(next) == "s");
         let figure = match (ratio, seconds) {
             (Some(r), _) => Some(r),
             (None, true) => decimal(word),
@@ -64,18 +53,53 @@ fn every_timing_and_ratio_readme_quotes_is_in_a_bench_file() {
             quoted.push(figure);
         }
     }
-    assert!(quoted.len() >= 4, "README quotes {quoted:?}");
-    for figure in &quoted {
-        let decimals = figure.split('.').nth(1).map_or(0, str::len) as i32;
-        let value: f64 = figure.parse().unwrap();
-        let scale = 10f64.powi(decimals);
+    quoted
+}
+
+#[test]
+fn every_timing_and_ratio_readme_quotes_is_in_the_bench_file_it_names() {
+    let readme = prose(&std::fs::read_to_string("README.md").unwrap());
+    let mut checked = 0;
+    for paragraph in readme.split("\n\n") {
+        let quoted = figures(paragraph);
+        if quoted.is_empty() {
+            continue;
+        }
+        // The paragraph names the files its figures come from.
+        let files: Vec<String> = paragraph
+            .split("docs/bench/")
+            .skip(1)
+            .map(|rest| {
+                let name: String = rest
+                    .chars()
+                    .take_while(|c| c.is_alphanumeric() || "-_.".contains(*c))
+                    .collect();
+                format!("docs/bench/{}", name.trim_end_matches('.'))
+            })
+            .collect();
         assert!(
-            bench
-                .iter()
-                .any(|b| ((b * scale).round() - value * scale).abs() < 0.5),
-            "README's {figure} is in no docs/bench/*.txt"
+            !files.is_empty(),
+            "README quotes {quoted:?} without naming a docs/bench file: {paragraph}"
         );
+        let mut numbers_there = Vec::new();
+        for file in &files {
+            let text = std::fs::read_to_string(file).unwrap_or_else(|_| panic!("{file}"));
+            numbers_there.extend(numbers(&text).iter().filter_map(|n| n.parse::<f64>().ok()));
+        }
+        for figure in &quoted {
+            let decimals = figure.split('.').nth(1).map_or(0, str::len) as i32;
+            let value: f64 = figure.parse().unwrap();
+            let scale = 10f64.powi(decimals);
+            assert!(
+                numbers_there
+                    .iter()
+                    .any(|b| ((b * scale).round() - value * scale).abs() < 0.5),
+                "README's {figure} is not in {files:?}"
+            );
+            checked += 1;
+        }
     }
+    assert!(checked >= 4, "{checked} figures checked");
 }
 
 #[test]
