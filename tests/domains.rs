@@ -453,6 +453,32 @@ fn a_domain_that_stops_answering_fails_the_run_within_the_deadline_naming_it() {
 }
 
 #[test]
+fn a_silent_domain_is_named_by_its_domain_when_threads_host_several() {
+    use sph2d::solver::{FaultInjection, FaultKind, Phase};
+    let setup = common::setup(ScenarioKind::DamBreak, 800);
+    for kind in [BackendKind::ChannelsDomains, BackendKind::ActixDomains] {
+        // Five domains on two threads: domain 3 lives on thread 1.
+        let mut sim = Simulation::new(&setup, &domains_on(kind, 2, 5), None).unwrap();
+        sim.domains_mut().unwrap().deadline.floor = Duration::from_millis(300);
+        sim.inject_fault(FaultInjection {
+            step: 4,
+            phase: Phase::DensityPressure,
+            particle_id: 0,
+            kind: FaultKind::Silent { domain: 3 },
+        });
+        let err = (0..10)
+            .find_map(|_| sim.step().err())
+            .expect("the silent domain stops the run");
+        let message = sph2d::report::chain(&err);
+        assert!(
+            message.contains("domain 3 gave no answer") && !message.contains("domain 1 gave"),
+            "{kind:?}: {message}"
+        );
+        drop(sim);
+    }
+}
+
+#[test]
 fn a_gather_that_fails_fails_the_run_and_leaves_the_checkpoints_before_it() {
     use sph2d::runner::{OutputSpec, RunError, RunSpec, Runner, Target};
     use sph2d::scenario::Resolution;
