@@ -739,3 +739,17 @@ fn temporaries_a_killed_run_left_are_removed_by_the_next_run_of_those_outputs() 
     }
     assert!(trace.is_file() && vtk.join("particles.pvd").is_file());
 }
+
+#[test]
+fn another_invocations_probe_of_a_folder_is_not_a_run() {
+    // Each invocation probes the folders above its outputs for a running sph2d's lock, with a
+    // shared lock of its own, held for a moment. Another's probe at that moment (a shared
+    // lock, as here, held for the whole run) is not a run: probes used to take the lock
+    // exclusively and see each other.
+    let d = tempfile::tempdir().unwrap();
+    let probe = std::fs::File::open(d.path()).unwrap();
+    probe.try_lock_shared().unwrap();
+    let out = d.path().join("run");
+    ok(&[&SMALL[..], &["2", "--out", s(&out)]].concat());
+    drop(probe);
+}

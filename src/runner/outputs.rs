@@ -247,14 +247,17 @@ fn is_checkpoint_of(path: &Path, run_id: &str) -> bool {
     checkpoint::read_header::<CheckpointHeader>(path).is_ok_and(|h| h.run_id == run_id)
 }
 
-/// Whether `dir` holds a run: a run.json of this sph2d, or a lock a running sph2d holds.
+/// Whether `dir` holds a run: a run.json of this sph2d, or the lock a running sph2d holds.
+/// The probe takes a shared lock, which only a run's exclusive lock refuses: two invocations
+/// probing the same folder (every one probes `/tmp` when it writes there) do not see each
+/// other as runs.
 fn holds_run(dir: &Path) -> bool {
     let info = dir.join(RUN_JSON);
     if info.is_file() && RunInfo::read(&info).is_ok() {
         return true;
     }
     std::fs::File::open(dir)
-        .is_ok_and(|f| matches!(f.try_lock(), Err(std::fs::TryLockError::WouldBlock)))
+        .is_ok_and(|f| matches!(f.try_lock_shared(), Err(std::fs::TryLockError::WouldBlock)))
 }
 
 /// The folder at or above `start` that holds another run, looking no higher than `own` (this
