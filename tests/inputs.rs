@@ -443,3 +443,30 @@ fn a_vanishing_gravity_is_refused_rather_than_stepping_past_any_target() {
         "g.toml:2: physics.gravity_m_s2",
     );
 }
+
+#[test]
+fn a_config_value_that_does_nothing_for_the_backend_is_said() {
+    let d = tempfile::tempdir().unwrap();
+    let config = d.path().join("b.toml");
+    std::fs::write(
+        &config,
+        "[backend]\nkind = \"channels-domains\"\nbatches = 4\n",
+    )
+    .unwrap();
+    let o = sph2d(&[
+        "run",
+        "--config",
+        config.to_str().unwrap(),
+        "--particles",
+        "300",
+        "--steps",
+        "2",
+        "-q",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("backend.batches does nothing on channels-domains"),
+        "{err}"
+    );
+}

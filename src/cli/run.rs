@@ -106,6 +106,24 @@ fn backend(args: &BackendArgs, file: &Settings) -> Result<BackendConfig, CliErro
     if let Some(message) = inert {
         return Err(CliError::Invalid(message));
     }
+    // The same from a config file is said, not refused: a file may serve several backends.
+    let inert_in_file = if kind.is_domains() {
+        (args.batches.is_none() && file.batches.is_some())
+            .then_some("backend.batches")
+            .or(
+                (args.snapshot.is_none() && file.snapshot == Some(SnapshotMode::Copy))
+                    .then_some("backend.snapshot = \"copy\""),
+            )
+    } else {
+        (args.domains.is_none() && file.domains.is_some()).then_some("backend.domains")
+    };
+    if let Some(key) = inert_in_file {
+        eprintln!(
+            "sph2d: note: {}: {key} does nothing on {}, and is not used",
+            file.file,
+            kind.name()
+        );
+    }
     let ranks = crate::backend::mpi_ranks();
     if let Some(d) = domains.filter(|&d| kind == BackendKind::Mpi && d != ranks) {
         return Err(CliError::Invalid(format!(
