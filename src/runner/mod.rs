@@ -859,5 +859,10 @@ mod test {
         let io = source.downcast_ref::<std::io::Error>().unwrap();
         assert_eq!(io.kind(), std::io::ErrorKind::PermissionDenied);
         assert!(e.is_refusal());
+        // The message names the path, the cause follows once in the reported chain.
+        let cause = io.to_string();
+        assert!(!e.to_string().contains(&cause), "{e}");
+        let line = crate::report::chain(&e);
+        assert_eq!(line, format!("cannot write /x/y: {cause}"));
     }
 }
