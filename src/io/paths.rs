@@ -138,11 +138,6 @@ impl Claim {
         if self.folder != other.folder || (self.input && other.input) {
             return false;
         }
-        let matches = |name: &str, prefix: &str, suffix: &str| {
-            name.len() >= prefix.len() + suffix.len()
-                && name.starts_with(prefix)
-                && name.ends_with(suffix)
-        };
         use Name::*;
         match (&self.name, &other.name) {
             (Folder(_), Folder(_)) => false,
@@ -153,7 +148,9 @@ impl Claim {
                 false
             }
             (File(a) | Folder(a), Pattern { prefix, suffix })
-            | (Pattern { prefix, suffix }, File(a) | Folder(a)) => matches(a, prefix, suffix),
+            | (Pattern { prefix, suffix }, File(a) | Folder(a)) => {
+                matches_pattern(a, prefix, suffix)
+            }
             (
                 Pattern {
                     prefix: p1,
@@ -168,6 +165,11 @@ impl Claim {
             }
         }
     }
+}
+
+/// Whether the file name `name` is one of the names `prefix*suffix`.
+pub fn matches_pattern(name: &str, prefix: &str, suffix: &str) -> bool {
+    name.len() >= prefix.len() + suffix.len() && name.starts_with(prefix) && name.ends_with(suffix)
 }
 
 /// Refuses the first pair of claims on one file.

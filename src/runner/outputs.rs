@@ -111,8 +111,8 @@ fn claims(o: &OutputSpec, inputs: &[(&'static str, PathBuf)]) -> Vec<Claim> {
         claims.push(Claim::pattern(
             "--out's checkpoints",
             &dir.join(CHECKPOINTS),
-            "checkpoint_",
-            ".ckpt",
+            CHECKPOINT_FILES[0].0,
+            CHECKPOINT_FILES[0].1,
         ));
     }
     for (role, path) in [
@@ -126,11 +126,11 @@ fn claims(o: &OutputSpec, inputs: &[(&'static str, PathBuf)]) -> Vec<Claim> {
     }
     if let Some(dir) = &o.frames {
         claims.push(Claim::folder("--frames", dir));
-        claims.push(Claim::pattern("--frames", dir, "frame_", ".png"));
+        claims.push(Claim::pattern("--frames", dir, FRAMES[0].0, FRAMES[0].1));
     }
     if let Some(dir) = &o.vtk {
         claims.push(Claim::folder("--vtk", dir));
-        claims.push(Claim::pattern("--vtk", dir, "particles_", ".vtp"));
+        claims.push(Claim::pattern("--vtk", dir, VTK[0].0, VTK[0].1));
         claims.push(Claim::file(
             "--vtk's collection",
             &dir.join("particles.pvd"),
@@ -138,7 +138,12 @@ fn claims(o: &OutputSpec, inputs: &[(&'static str, PathBuf)]) -> Vec<Claim> {
     }
     if let Some(dir) = &o.csv_particles {
         claims.push(Claim::folder("--csv-particles", dir));
-        claims.push(Claim::pattern("--csv-particles", dir, "particles_", ".csv"));
+        claims.push(Claim::pattern(
+            "--csv-particles",
+            dir,
+            CSV_PARTICLES[0].0,
+            CSV_PARTICLES[0].1,
+        ));
     }
     claims
 }
@@ -322,16 +327,15 @@ fn check_outside_other_runs(o: &OutputSpec) -> Result<(), RunError> {
 
 /// The files a folder output writes, as `(prefix, suffix)` of their names.
 type Patterns = &'static [(&'static str, &'static str)];
+const CHECKPOINT_FILES: Patterns = &[("checkpoint_", ".ckpt")];
 const FRAMES: Patterns = &[("frame_", ".png")];
 const VTK: Patterns = &[("particles_", ".vtp"), ("particles.pvd", "")];
 const CSV_PARTICLES: Patterns = &[("particles_", ".csv")];
 
 fn matches(name: &str, patterns: Patterns) -> bool {
-    patterns.iter().any(|(prefix, suffix)| {
-        name.len() >= prefix.len() + suffix.len()
-            && name.starts_with(prefix)
-            && name.ends_with(suffix)
-    })
+    patterns
+        .iter()
+        .any(|(prefix, suffix)| paths::matches_pattern(name, prefix, suffix))
 }
 
 /// The files in `dir` that an output writing `patterns` would write or mix with.
@@ -381,7 +385,7 @@ fn remove_temporaries(
             .map_err(failed(folder))?;
     }
     if let Some(dir) = checkpoints {
-        crate::io::remove_temporaries(dir, |of| matches(of, &[("checkpoint_", ".ckpt")]))
+        crate::io::remove_temporaries(dir, |of| matches(of, CHECKPOINT_FILES))
             .map_err(failed(dir))?;
     }
     for (_, dir, patterns) in folders {
