@@ -36,13 +36,19 @@ impl Coordinates {
     }
 }
 
+/// How many wall particles a wall of `length_m` holds along it, and their spacing there: the
+/// nearest to `spacing_m` that divides the length.
+pub fn along_wall(length_m: f32, spacing_m: f32) -> (usize, f32) {
+    let n = ((length_m / spacing_m).round() as usize).max(1);
+    (n, length_m / n as f32)
+}
+
 impl Boundary {
     /// The walls of a closed tank `tank_m` wide and high, `layers` particles deep, with particles
     /// `spacing_m` apart (along a wall, the spacing is adjusted to divide the wall's length).
     pub fn tank(tank_m: Vec2, spacing_m: f32, layers: usize, grid: Grid) -> Self {
         let along = |length: f32| -> Vec<f32> {
-            let n = ((length / spacing_m).round() as usize).max(1);
-            let step = length / n as f32;
+            let (n, step) = along_wall(length, spacing_m);
             (0..n).map(|i| (i as f32 + 0.5) * step).collect()
         };
         let outside = |k: usize| (k as f32 + 0.5) * spacing_m;
@@ -124,7 +130,7 @@ impl Boundary {
 
     /// How many boundary particles there are in a frame like [`Boundary::tank`]'s.
     pub fn count(tank_m: Vec2, spacing_m: f32, layers: usize) -> usize {
-        let n = |length: f32| ((length / spacing_m).round() as usize).max(1);
+        let n = |length: f32| along_wall(length, spacing_m).0;
         2 * layers * (n(tank_m.x) + 2 * layers) + 2 * layers * n(tank_m.y)
     }
 }

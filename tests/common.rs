@@ -202,3 +202,34 @@ pub fn hydrostatic_profile(sim: &Simulation, h: f64, depth: f64) -> (f64, f64) {
     let (p0, slope) = fit_line(&bulk);
     (p0 / (rho_g * depth), -slope / rho_g)
 }
+
+/// Sensors of the hydrostatic tank, 5 mm faces: on the right wall at 2 and 5 cm, and on the
+/// floor at 0.1 m; and the height of each (0 on the floor).
+pub fn hydrostatic_sensors() -> (Vec<sph2d::sensor::SensorSpec>, [f32; 3]) {
+    use sph2d::sensor::{SensorSpec, Wall};
+    let heights = [0.02f32, 0.05, 0.0];
+    let specs = heights
+        .iter()
+        .enumerate()
+        .map(|(i, &y)| SensorSpec {
+            name: format!("S{i}"),
+            wall: if y > 0.0 { Wall::Right } else { Wall::Floor },
+            at_m: if y > 0.0 { y } else { 0.1 },
+            face_m: 0.005,
+        })
+        .collect();
+    (specs, heights)
+}
+
+/// Asserts that each sensor's mean reading, `sums[k] / samples`, is `ρ0 g (H − y)` at its
+/// height within 3%.
+pub fn assert_hydrostatic_readings(sums: &[f64], samples: u32, heights: &[f32], depth_m: f64) {
+    for (sum, &y) in sums.iter().zip(heights) {
+        let expected = 1000.0 * 9.81 * (depth_m - y as f64);
+        let mean = sum / samples as f64;
+        assert!(
+            (mean / expected - 1.0).abs() < 0.03,
+            "the sensor at {y} m reads {mean} Pa on average, against ρ0 g (H − y) = {expected} Pa"
+        );
+    }
+}

@@ -173,7 +173,15 @@ fn run_until(
 
 #[test]
 fn a_tank_at_rest_has_hydrostatic_pressure_and_does_not_drift() {
-    let setup = dfsph_setup(ScenarioKind::Hydrostatic, 2500);
+    // With sensors on the right wall and the floor: each reads ρ0 g (H − y) at its height.
+    let kind = ScenarioKind::Hydrostatic;
+    let mut geometry = kind.geometry();
+    let (sensors, sensor_heights) = common::hydrostatic_sensors();
+    geometry.sensors = sensors;
+    let mut physics = kind.physics();
+    physics.solver.kind = SolverKind::Dfsph;
+    let setup = scenario::build_with(kind, geometry, Resolution::Particles(2500), physics).unwrap();
+    let mut sensor_sums = [0.0f64; 3];
     let depth = setup.geometry.blocks[0].max_m.y as f64;
     let h = setup.world.support_m as f64;
     let tolerance = setup.world.solver.density_tolerance as f64;
@@ -200,10 +208,22 @@ fn a_tank_at_rest_has_hydrostatic_pressure_and_does_not_drift() {
         let (profile, slope) = common::hydrostatic_profile(sim, h, depth);
         profile_sum += profile;
         slope_sum += slope;
+        for (sum, p) in sensor_sums.iter_mut().zip(sim.sensor_readings_pa()) {
+            *sum += p;
+        }
         samples += 1;
     });
     let n = samples as f64;
     let (profile, slope) = (profile_sum / n, slope_sum / n);
+    eprintln!(
+        "MEASURE sensors / rho0 g (H - y): {:?}",
+        sensor_sums
+            .iter()
+            .zip(sensor_heights)
+            .map(|(s, y)| s / n / (9810.0 * (depth - y as f64)))
+            .collect::<Vec<_>>()
+    );
+    common::assert_hydrostatic_readings(&sensor_sums, samples, &sensor_heights, depth);
     assert!(
         (slope - 1.0).abs() < 0.02,
         "dp/dy / ρ0 g = {slope} over 1..2 s"

@@ -34,17 +34,8 @@ fn hydrostatic_pressure(density_diffusion: DensityDiffusion) {
     // Sensors on the right wall and the floor: each reads ρ0 g (H − y) at its height.
     let kind = ScenarioKind::Hydrostatic;
     let mut geometry = kind.geometry();
-    let sensor_heights = [0.02f32, 0.05, 0.0];
-    geometry.sensors = sensor_heights
-        .iter()
-        .enumerate()
-        .map(|(i, &y)| SensorSpec {
-            name: format!("S{i}"),
-            wall: if y > 0.0 { Wall::Right } else { Wall::Floor },
-            at_m: if y > 0.0 { y } else { 0.1 },
-            face_m: 0.005,
-        })
-        .collect();
+    let (sensors, sensor_heights) = common::hydrostatic_sensors();
+    geometry.sensors = sensors;
     let physics = sph2d::scenario::Physics {
         density_diffusion,
         ..kind.physics()
@@ -92,14 +83,7 @@ fn hydrostatic_pressure(density_diffusion: DensityDiffusion) {
     });
     let n = samples as f64;
     let (profile, row, slope) = (profile_sum / n, row_sum / n, slope_sum / n);
-    for (sum, y) in sensor_sums.iter().zip(sensor_heights) {
-        let expected = rho_g * (depth - y as f64);
-        assert!(
-            (sum / n / expected - 1.0).abs() < 0.03,
-            "the sensor at {y} m reads {} Pa on average, against ρ0 g (H − y) = {expected} Pa",
-            sum / n
-        );
-    }
+    common::assert_hydrostatic_readings(&sensor_sums, samples, &sensor_heights, depth);
     assert!(
         (profile - 1.0).abs() < 0.05,
         "floor pressure from the profile / ρ0 g H = {profile}"

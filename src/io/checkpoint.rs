@@ -15,8 +15,9 @@ use std::path::{Path, PathBuf};
 pub const MAGIC: [u8; 8] = *b"SPH2DCK\0";
 /// Version 2: the header names its run (`run_id`) and the scenario's flow speed scales with
 /// its gravity. Version 4: a sensor reads its face's mean pressure, so a run resumed from an
-/// older checkpoint would continue its `sensors.csv` by another definition.
-pub const VERSION: u32 = 4;
+/// older checkpoint would continue its `sensors.csv` by another definition. Version 5: a sensor
+/// reads the load on the wall particles behind its face, for the same reason.
+pub const VERSION: u32 = 5;
 /// Checkpoints kept in `OUT/checkpoints/`; older ones are removed.
 pub const KEEP: usize = 3;
 
@@ -257,15 +258,15 @@ mod test {
         let dir = tempfile::tempdir().unwrap();
         let path = write_one(dir.path(), 1, "mine");
         let mut bytes = std::fs::read(&path).unwrap();
-        // Version 3's readings of a partly wet sensor face were Shepard's.
-        bytes[8..12].copy_from_slice(&3u32.to_le_bytes());
+        // Version 4's sensors interpolated the fluid's pressure; version 5's read the wall's load.
+        bytes[8..12].copy_from_slice(&4u32.to_le_bytes());
         std::fs::write(&path, &bytes).unwrap();
         let refused = read::<String>(&path).unwrap_err();
-        assert!(matches!(refused, CheckpointError::Version(_, 3)));
+        assert!(matches!(refused, CheckpointError::Version(_, 4)));
         assert!(
             refused
                 .to_string()
-                .ends_with("version 3; this sph2d reads version 4"),
+                .ends_with("version 4; this sph2d reads version 5"),
             "{refused}"
         );
     }

@@ -450,15 +450,7 @@ pub fn build_checked(
         sensors: geometry
             .sensors
             .iter()
-            .map(|s| {
-                Sensor::place(
-                    s,
-                    geometry.tank_m,
-                    support_m,
-                    spacing_m,
-                    particle_mass_kg / physics.rest_density_kg_m3,
-                )
-            })
+            .map(|s| Sensor::place(s, geometry.tank_m, support_m, spacing_m))
             .collect(),
         fault: None,
     };

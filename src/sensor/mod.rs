@@ -2,31 +2,31 @@
 //! wall.
 //!
 //! A sensor is a face of `face_m` on one wall, centred `at_m` along it. It reads what a
-//! transducer of that face reads, the mean pressure over it, a dry part counting as zero, by SPH
-//! interpolation: with `V_j = m/ρ_j` and `w_j` the density kernel `W` averaged over
-//! [`FACE_POINTS`] points of the face, `p = Σ_j p_j V_j w_j / max(Σ_j V_j w_j, K)`, where `K` is
-//! the kernel sum of the face under water (the rest lattice on the fluid's side of the face and
-//! of any wall it meets: about one half on a wall, less in a corner). A wet face is Shepard's
-//! normalisation (Shepard 1968; the form TrixiParticles.jl's `interpolate_line` takes), exact on
-//! a linear field; a face the water covers in part reads that part's share, where Shepard's
-//! would give the few particles over it the whole face, and a face with no fluid reads 0.
+//! transducer of that face reads, the mean normal load over it, in Pa: the pressure forces the
+//! fluid puts on the wall particles behind the face, each the reaction of a pair term of the
+//! step's pressure acceleration ([`crate::solver::wall_pressure_forces`]), so it holds whatever
+//! wall model the solver has. A wall particle stands for its spacing along the wall, and
+//! counts with the share of that segment the face covers; a dry face reads 0, a face the water
+//! covers in part that part's share. Interpolating the fluid's pressure at the wall (Shepard's
+//! sum, TrixiParticles.jl's `interpolate_line`) reads a model whose walls push with a particle's
+//! own pressure once (DFSPH's, Akinci et al. 2012) at the layer by the wall, which carries
+//! twice the pressure to hold the load, so twice too high; the load reads the same tank at rest
+//! as `ρ0 g h` under either solver (REPORT §5.8).
 //!
-//! Each particle's two terms are summed exactly ([`ExactSum`]): a domain sums its own particles,
-//! the coordinator merges the parts, and every backend reads the same bits.
+//! Each wall particle's term is summed exactly ([`ExactSum`]): a domain sums its own fluid
+//! particles' forces, the coordinator merges the parts, and every backend reads the same bits.
 
 #[cfg(test)]
 mod test;
 
 use crate::exact_sum::ExactSum;
-use crate::kernel::Poly6;
 use crate::particle::Particle;
+use crate::solver::{World, wall_pressure_forces};
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
 /// At most this many sensors: their sums travel in every step's reduction.
 pub const MAX_SENSORS: usize = 8;
-/// Points of a face the kernel is averaged over (the midpoints of equal parts).
-pub const FACE_POINTS: usize = 8;
 
 /// A wall of the tank.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -127,118 +127,91 @@ impl SensorSpec {
     }
 }
 
-/// A sensor placed in a world: its face's points.
+/// A sensor placed in a world: its face, and the wall particles' segments along its wall.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Sensor {
     pub name: String,
-    points_m: [Vec2; FACE_POINTS],
-    /// The face's centre, and how far from it a particle can be and still reach a point.
-    centre_m: Vec2,
-    reach_m: f32,
-    /// `Σ_j V_j w_j` of the face under water at rest (`K`): below it the face is partly dry.
-    wet_kernel_sum: f64,
+    wall: Wall,
+    /// The face's ends, along the wall, in m.
+    face_start_m: f32,
+    face_end_m: f32,
+    /// The length of wall one wall particle stands for.
+    segment_m: f32,
+    /// The wall's line across it (`x` of a side wall, `y` of the floor or the roof), and its
+    /// length: the wall particles beyond the corners belong to the other wall.
+    line_m: f32,
+    length_m: f32,
+    /// The box of the fluid particles whose kernels reach a wall particle under the face.
+    low_m: Vec2,
+    high_m: Vec2,
 }
 
 impl Sensor {
-    /// `spec` on the walls of a tank `tank_m`, read with density kernels of support `support_m`,
-    /// for particles of rest volume `volume_m2` on a lattice of `spacing_m`.
-    pub fn place(
-        spec: &SensorSpec,
-        tank_m: Vec2,
-        support_m: f32,
-        spacing_m: f32,
-        volume_m2: f32,
-    ) -> Self {
-        let start = spec.at_m - 0.5 * spec.face_m;
-        let points_m = std::array::from_fn(|k| {
-            let along = start + (k as f32 + 0.5) / FACE_POINTS as f32 * spec.face_m;
-            spec.wall.point(tank_m, along)
-        });
-        let mut sensor = Self {
+    /// `spec` on the walls of a tank `tank_m` whose wall particles lie on a lattice of
+    /// `spacing_m` ([`crate::boundary::Boundary::tank`]), with kernels of support `support_m`.
+    pub fn place(spec: &SensorSpec, tank_m: Vec2, support_m: f32, spacing_m: f32) -> Self {
+        let (_, segment_m) = crate::boundary::along_wall(spec.wall.length_m(tank_m), spacing_m);
+        let (face_start_m, face_end_m) =
+            (spec.at_m - 0.5 * spec.face_m, spec.at_m + 0.5 * spec.face_m);
+        let reach = support_m + segment_m;
+        let (a, b) = (
+            spec.wall.point(tank_m, face_start_m - reach),
+            spec.wall.point(tank_m, face_end_m + reach),
+        );
+        let (line_m, across) = match spec.wall {
+            Wall::Left | Wall::Right => (a.x, Vec2::new(support_m, 0.0)),
+            Wall::Floor | Wall::Roof => (a.y, Vec2::new(0.0, support_m)),
+        };
+        Self {
             name: spec.name.clone(),
-            points_m,
-            centre_m: spec.wall.point(tank_m, spec.at_m),
-            reach_m: 0.5 * spec.face_m + support_m,
-            wet_kernel_sum: 0.0,
-        };
-        let poly6 = Poly6::new(support_m);
-        sensor.wet_kernel_sum = sensor.rest_lattice_sum(tank_m, &poly6, spacing_m, volume_m2);
-        sensor
-    }
-
-    /// `Σ V w` over the rest lattice filling the tank around the face.
-    fn rest_lattice_sum(&self, tank_m: Vec2, poly6: &Poly6, spacing_m: f32, volume_m2: f32) -> f64 {
-        let cells = (tank_m / spacing_m).floor();
-        // A cell wider than the reach each way: positions out of reach weigh 0.
-        let low = ((self.centre_m - self.reach_m) / spacing_m - 1.0)
-            .floor()
-            .max(Vec2::ZERO);
-        let high = ((self.centre_m + self.reach_m) / spacing_m + 1.0)
-            .ceil()
-            .min(cells);
-        // Water at rest lies half a spacing from every wall, and the spacing need not divide
-        // the tank: each axis's lattice is laid from the wall nearer the face.
-        let lattice_x = |i: f32| {
-            if self.centre_m.x > 0.5 * tank_m.x {
-                tank_m.x - (cells.x - i - 0.5) * spacing_m
-            } else {
-                (i + 0.5) * spacing_m
-            }
-        };
-        let lattice_y = |j: f32| {
-            if self.centre_m.y > 0.5 * tank_m.y {
-                tank_m.y - (cells.y - j - 0.5) * spacing_m
-            } else {
-                (j + 0.5) * spacing_m
-            }
-        };
-        let mut sum = 0.0f64;
-        for j in low.y as u32..high.y as u32 {
-            for i in low.x as u32..high.x as u32 {
-                let p = Vec2::new(lattice_x(i as f32), lattice_y(j as f32));
-                sum += (volume_m2 * self.weight(p, poly6)) as f64;
-            }
+            wall: spec.wall,
+            face_start_m,
+            face_end_m,
+            segment_m,
+            line_m,
+            length_m: spec.wall.length_m(tank_m),
+            low_m: a.min(b) - across,
+            high_m: a.max(b) + across,
         }
-        sum
     }
 
-    /// `p`'s kernel weight `w_j`: `W` averaged over the face's points (0 out of reach).
+    /// The normal load on the face of a force `force` on the wall particle at `b`, in N/m: its
+    /// outward component times the share of its segment the face covers (0 off the wall).
     #[inline]
-    fn weight(&self, p: Vec2, poly6: &Poly6) -> f32 {
-        let d = p - self.centre_m;
-        if d.x.abs() > self.reach_m || d.y.abs() > self.reach_m {
+    fn load_n_per_m(&self, b: Vec2, force: Vec2) -> f64 {
+        let (beyond, along, outward) = match self.wall {
+            Wall::Left => (b.x < self.line_m, b.y, -force.x),
+            Wall::Right => (b.x > self.line_m, b.y, force.x),
+            Wall::Floor => (b.y < self.line_m, b.x, -force.y),
+            Wall::Roof => (b.y > self.line_m, b.x, force.y),
+        };
+        let half = 0.5 * self.segment_m;
+        let covered = (along + half).min(self.face_end_m) - (along - half).max(self.face_start_m);
+        if !beyond || along <= 0.0 || along >= self.length_m || covered <= 0.0 {
             return 0.0;
         }
-        let sum: f32 = self
-            .points_m
-            .iter()
-            .map(|s| poly6.value_r2((p - *s).length_squared()))
-            .sum();
-        sum / FACE_POINTS as f32
+        outward as f64 * (covered / self.segment_m) as f64
+    }
+
+    fn face_m(&self) -> f64 {
+        (self.face_end_m - self.face_start_m) as f64
     }
 }
 
-/// One sensor's two exact sums: `Σ p_j V_j w_j` and `Σ V_j w_j`.
+/// One sensor's exact sum: the normal load on its face, in N per metre of depth.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct SensorSum {
-    pressure_weight: ExactSum,
-    weight: ExactSum,
+    load_n_per_m: ExactSum,
 }
 
 impl SensorSum {
-    /// The reading in Pa of `sensor`, whose sums these are: the face's mean pressure.
+    /// The reading in Pa of `sensor`, whose sum this is: the face's mean load.
     pub fn reading_pa(&self, sensor: &Sensor) -> f64 {
-        let weight = self.weight.value().max(sensor.wet_kernel_sum);
-        if weight > 0.0 {
-            self.pressure_weight.value() / weight
-        } else {
-            0.0
-        }
+        self.load_n_per_m.value() / sensor.face_m()
     }
 
     fn merge(&mut self, other: &SensorSum) {
-        self.pressure_weight.merge(other.pressure_weight);
-        self.weight.merge(other.weight);
+        self.load_n_per_m.merge(other.load_n_per_m);
     }
 }
 
@@ -247,13 +220,15 @@ impl SensorSum {
 pub struct SensorSums([SensorSum; MAX_SENSORS]);
 
 impl SensorSums {
-    /// Adds `particles`' terms (their pressure where they are) for `sensors`.
-    pub fn add(&mut self, particles: &[Particle], sensors: &[Sensor], poly6: &Poly6, mass_kg: f32) {
+    /// Adds the pressure forces `particles` put on the walls under `world`'s sensors, by the
+    /// world's solver, with the pressures and positions they hold.
+    pub fn add(&mut self, particles: &[Particle], world: &World) {
+        let sensors = &world.sensors;
         // Most particles are out of every sensor's reach: one test against the box around all
         // of them passes them over.
         let Some((low, high)) = sensors
             .iter()
-            .map(|s| (s.centre_m - s.reach_m, s.centre_m + s.reach_m))
+            .map(|s| (s.low_m, s.high_m))
             .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
         else {
             return;
@@ -263,15 +238,22 @@ impl SensorSums {
             if x.cmplt(low).any() || x.cmpgt(high).any() {
                 continue;
             }
-            for (sum, sensor) in self.0.iter_mut().zip(sensors) {
-                let w = sensor.weight(x, poly6);
-                if w > 0.0 {
-                    let volume_weight = (mass_kg / p.density_kg_m3 * w) as f64;
-                    sum.pressure_weight
-                        .add(p.pressure_pa as f64 * volume_weight);
-                    sum.weight.add(volume_weight);
+            wall_pressure_forces(world, p, |bx, by, fx, fy| {
+                let (bx, by, fx, fy) = (bx.to_array(), by.to_array(), fx.to_array(), fy.to_array());
+                for k in 0..bx.len() {
+                    let force = Vec2::new(fx[k], fy[k]);
+                    if force == Vec2::ZERO {
+                        continue;
+                    }
+                    let b = Vec2::new(bx[k], by[k]);
+                    for (sum, sensor) in self.0.iter_mut().zip(sensors) {
+                        let load = sensor.load_n_per_m(b, force);
+                        if load != 0.0 {
+                            sum.load_n_per_m.add(load);
+                        }
+                    }
                 }
-            }
+            });
         }
     }
 

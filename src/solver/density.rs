@@ -12,6 +12,9 @@ use wide::f32x8;
 /// has a few neighbours, or neighbours along one line, and its inverse would amplify noise.
 const RENORMALISATION_DET_MIN: f32 = 0.01;
 
+/// `η²/h²`, the least `|r_ij|²/h²` the density diffusion divides by ([`density_rate`]).
+pub const DIFFUSION_ETA_SQ_PER_H_SQ: f32 = 0.04;
+
 /// Phase (a): density by summation, or advanced by the continuity equation over the step,
 /// then pressure from the Tait equation of state.
 pub(super) fn density_pressure(
@@ -78,6 +81,14 @@ pub(super) fn summed_density_kg_m3(p: Vec2, snapshot: &Snapshot, world: &World) 
 /// Molteni's), or where `PAIR_GRADIENT` (Antuono's) the mean of `gradient`, the particle's own
 /// renormalised gradient, and the neighbour's in the snapshot's columns. The neighbours'
 /// velocities and densities are the step's start, in the grid's order.
+///
+/// `|r_ij|²` is at least `η² = 0.04 h²` ([`DIFFUSION_ETA_SQ_PER_H_SQ`]): the spiky gradient does
+/// not vanish at `r = 0`, so `(r_ji·∇W)/|r|²` grows as `1/r`, and two particles that the wall
+/// guard lays on a wall's line a few micrometres apart in a thin film would exchange density
+/// without bound in one step. Morris, Fox & Zhu 1997 (J. Comput. Phys. 136, eq. (8)) bound their
+/// Laplacian's `1/r²` the same way with `0.01 h²`; `0.04 h²` is the least that keeps an isolated
+/// pair at the CFL step from reversing its difference (`src/solver/test.rs`). Pairs farther than
+/// `η = 0.2 h` keep their bits.
 #[inline(always)]
 fn density_rate<const PAIR_GRADIENT: bool>(
     me: &Particle,
@@ -93,9 +104,17 @@ fn density_rate<const PAIR_GRADIENT: bool>(
     let rho_lanes = f32x8::splat(rho);
     let (gx, gy) = splat(gradient);
     let half = f32x8::splat(0.5);
+    let h = world.smoothing_length_m();
+    let eta_sq = f32x8::splat(DIFFUSION_ETA_SQ_PER_H_SQ * h * h);
+    let over_eta_sq = f32x8::splat(1.0 / (DIFFUSION_ETA_SQ_PER_H_SQ * h * h));
     let [mut divergence, mut diffusion] = [f32x8::ZERO; 2];
     pairs::fluid(snapshot, p, |first, x, y| {
         let pair = Pairs::new(world, at, x, y);
+        // (dW/dr)/r, the diffusion's (r_ji·∇W)/|r|², is (dW/dr)·r/η² inside η.
+        let diffusion_weight = pair
+            .r2
+            .simd_lt(eta_sq)
+            .select(pair.grad_over_r * pair.r2 * over_eta_sq, pair.grad_over_r);
         let (wx, wy) = (pair.grad_over_r * pair.dx, pair.grad_over_r * pair.dy);
         let dvx = pair.masked(vx - fluid.vx_m_s.load(first));
         let dvy = pair.masked(vy - fluid.vy_m_s.load(first));
@@ -112,7 +131,7 @@ fn density_rate<const PAIR_GRADIENT: bool>(
         };
         // r_ji = −(dx, dy).
         let difference = rho_j - rho_lanes + (hx * pair.dx + hy * pair.dy);
-        diffusion -= pair.masked(difference * pair.grad_over_r / rho_j);
+        diffusion -= pair.masked(difference * diffusion_weight / rho_j);
     });
     let [mut bx, mut by] = [f32x8::ZERO; 2];
     pairs::walls(world, p, |_, x, y| {

@@ -64,9 +64,7 @@ pub(super) fn forces_integration(
         let two = f32x8::splat(2.0);
         pairs::walls(world, p, |_, x, y| {
             let pair = Pairs::new(world, at, x, y);
-            // p_b = p_i + ρ_i g·(r_b − r_i), and r_b − r_i = −(dx, dy).
-            let wall_pressure =
-                (p_lanes - rho_lanes * (gx * pair.dx + gy * pair.dy)).fast_max(f32x8::ZERO);
+            let wall_pressure = adami_wall_pressure(p_lanes, rho_lanes, (gx, gy), &pair);
             let pressure = pair
                 .masked((p_over_rho2 + wall_pressure / (rho_lanes * rho_lanes)) * pair.grad_over_r);
             pressure_x += pressure * pair.dx;
@@ -105,4 +103,17 @@ pub(super) fn forces_integration(
             ..*me
         }
     })
+}
+
+/// Adami's wall pressure of eight pairs of a fluid particle (pressure `p_i`, density `ρ_i`) and
+/// wall particles: `p_b = p_i + ρ_i g·(r_b − r_i)`, clamped at zero like the fluid's.
+#[inline(always)]
+pub(super) fn adami_wall_pressure(
+    p_i: f32x8,
+    rho_i: f32x8,
+    (gx, gy): (f32x8, f32x8),
+    pair: &Pairs,
+) -> f32x8 {
+    // r_b − r_i = −(dx, dy).
+    (p_i - rho_i * (gx * pair.dx + gy * pair.dy)).fast_max(f32x8::ZERO)
 }

@@ -14,6 +14,7 @@ pub mod dfsph;
 pub mod eos;
 mod forces;
 mod pairs;
+mod wall_load;
 
 pub mod timestep;
 
@@ -29,6 +30,7 @@ use glam::Vec2;
 
 pub use dfsph::Solve;
 pub use eos::Tait;
+pub use wall_load::wall_pressure_forces;
 
 /// The particles as they were at the start of a phase, sorted by the grid's cells.
 #[derive(Clone, Debug)]

@@ -156,3 +156,56 @@ fn density_gradients(
     .unwrap();
     (snapshot, out)
 }
+
+/// Two particles of a thin film that the wall guard lays almost on top of each other exchange
+/// density by the diffusion at a bounded rate: one step narrows their difference and never
+/// reverses it, however close they are (the spiky gradient's `(dW/dr)/r` grows as `1/r`; a pair
+/// 62 µm apart on the impact wall of a 90,000-particle Lobovský run once tripled a density in
+/// two steps).
+#[test]
+fn density_diffusion_between_two_close_particles_narrows_their_difference_and_never_reverses_it() {
+    let kind = ScenarioKind::Hydrostatic;
+    let mut physics = kind.physics();
+    physics.density_diffusion = crate::scenario::DensityDiffusion::Molteni;
+    let setup = scenario::build(kind, Resolution::Particles(4000), physics).unwrap();
+    let world = &setup.world;
+    let dt_s = world.dt_for(0.0, 0.0);
+    let h = world.smoothing_length_m();
+    let (light, dense) = (400.0f32, 950.0f32);
+    let mut last_change = f32::INFINITY;
+    for r_over_h in [0.5f32, 0.4, 0.3, 0.2, 0.1, 1e-2, 1e-3, 1e-4] {
+        // At rest, in the middle of the tank, walls and other water out of reach.
+        let at = |x: f32, density_kg_m3: f32, id: u32| crate::particle::Particle {
+            position_m: glam::Vec2::new(x, 0.15),
+            density_kg_m3,
+            id,
+            ..Default::default()
+        };
+        let particles = vec![at(0.1, light, 0), at(0.1 + r_over_h * h, dense, 1)];
+        let mut snapshot = Snapshot::new(particles, world.boundary.grid.clone());
+        snapshot.sort(&mut Vec::new(), |_| {});
+        let mut out = snapshot.particles.clone();
+        let ctx = StepContext { step: 0, dt_s };
+        run_phase(
+            Phase::DensityPressure,
+            &mut out,
+            0,
+            &snapshot,
+            world,
+            ctx,
+            &mut |_| {},
+        )
+        .unwrap();
+        let density = |id: u32| out.iter().find(|p| p.id == id).unwrap().density_kg_m3;
+        let (a, b) = (density(0), density(1));
+        assert!(
+            light <= a && a <= b && b <= dense,
+            "at r = {r_over_h} h: {light} and {dense} kg/m³ became {a} and {b}"
+        );
+        // Closer than η the exchange slows down, as the kernel's weight of the pair does.
+        if r_over_h < 0.1 {
+            assert!(a - light <= last_change, "at r = {r_over_h} h: {a}");
+        }
+        last_change = a - light;
+    }
+}

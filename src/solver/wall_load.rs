@@ -1,0 +1,46 @@
+//! The pressure force the fluid puts on the wall particles, by each solver's own wall model:
+//! what a sensor reads ([`crate::sensor`]).
+
+use super::forces::adami_wall_pressure;
+use super::pairs::{self, Pairs, splat};
+use super::{SolverKind, World};
+use crate::particle::Particle;
+use wide::f32x8;
+
+/// Calls `visit(x, y, fx, fy)` for each chunk of eight wall candidates of `p`: their positions
+/// and the pressure force `p` puts on each, in N per metre of depth (0 on a lane outside its
+/// support). Each is the reaction of a pair term of `p`'s pressure acceleration, so the walls
+/// carry what the step applied: WCSPH's `m² (π_i + p_b/ρ_i²) ∇W_ib` with Adami's `p_b`
+/// ([`super::forces`]), DFSPH's `m² π_i ∇W_ib` with both solves' pressures, each of which
+/// pushed the particle this step ([`super::dfsph`]); times the gradient's normalisation.
+#[inline]
+pub fn wall_pressure_forces(
+    world: &World,
+    p: &Particle,
+    mut visit: impl FnMut(f32x8, f32x8, f32x8, f32x8),
+) {
+    let at = splat(p.position_m);
+    let rho = p.density_kg_m3;
+    let rho_lanes = f32x8::splat(rho);
+    let p_lanes = f32x8::splat(p.pressure_pa);
+    let g = splat(world.gravity_m_s2);
+    let mass = world.particle_mass_kg;
+    let scale = f32x8::splat(mass * mass * world.pressure_gradient_normalisation);
+    let own = match world.solver.kind {
+        SolverKind::Wcsph => p.pressure_pa,
+        SolverKind::Dfsph => p.pressure_pa + p.divergence_pressure_pa,
+    } / (rho * rho);
+    let own = f32x8::splat(own);
+    pairs::walls(world, p.position_m, |_, x, y| {
+        let pair = Pairs::new(world, at, x, y);
+        let coefficient = match world.solver.kind {
+            SolverKind::Wcsph => {
+                own + adami_wall_pressure(p_lanes, rho_lanes, g, &pair) / (rho_lanes * rho_lanes)
+            }
+            SolverKind::Dfsph => own,
+        };
+        // The force on b is −m times b's share of a_i: m² c (∇W/r) (r_i − r_b).
+        let force = pair.masked(coefficient * pair.grad_over_r) * scale;
+        visit(x, y, force * pair.dx, force * pair.dy);
+    });
+}
