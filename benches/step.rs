@@ -106,7 +106,8 @@ fn phases(c: &mut Criterion) {
 }
 
 /// The sensors' share of a step: the lobovsky tank's four sensors tallied over its particles,
-/// beside a whole step of it, warmed up as [`warm`] does, in one run.
+/// beside a whole step of it, in one run, at the first impact (T = 2.5), when the most water
+/// loads their faces.
 fn sensors(c: &mut Criterion) {
     let mut group = c.benchmark_group("sensors");
     group
@@ -117,7 +118,8 @@ fn sensors(c: &mut Criterion) {
     let setup = scenario::build(kind, Resolution::Particles(10_000), kind.physics()).unwrap();
     let seq = config(BackendKind::Seq, 1, SnapshotMode::Arc);
     let mut sim = Simulation::new(&setup, &seq, None).unwrap();
-    for _ in 0..400 {
+    let impact_s = 2.5 * (0.3f64 / 9.81).sqrt();
+    while sim.time_s() < impact_s {
         sim.step().unwrap();
     }
     let particles = sim.particles().unwrap().to_vec();
@@ -125,12 +127,7 @@ fn sensors(c: &mut Criterion) {
     group.bench_function("tally-4-sensors-10k", |b| {
         b.iter(|| {
             let mut sums = sph2d::sensor::SensorSums::default();
-            sums.add(
-                std::hint::black_box(&particles),
-                &world.sensors,
-                &world.poly6,
-                world.particle_mass_kg,
-            );
+            sums.add(std::hint::black_box(&particles), &world);
             sums
         })
     });

@@ -5,7 +5,6 @@ use glam::Vec2;
 use sph2d::boundary::Boundary;
 use sph2d::scenario::DensityDiffusion;
 use sph2d::scenario::{Resolution, ScenarioKind};
-use sph2d::sensor::{SensorSpec, Wall};
 use sph2d::sim::Simulation;
 use sph2d::solver::SolverKind;
 
@@ -16,7 +15,7 @@ fn a_tank_at_rest_has_hydrostatic_pressure() {
 
 #[test]
 fn a_tank_at_rest_has_hydrostatic_pressure_with_density_diffusion() {
-    // Molteni's term reads 7.6% low at the floor (measured): one-sided at the wall, it pulls
+    // Molteni's term leaves the pressure 7.6% low at the floor (measured): one-sided at the wall, it pulls
     // the densest water towards the bulk's density. Fourtakas's removes the hydrostatic part.
     hydrostatic_pressure(DensityDiffusion::Fourtakas);
 }

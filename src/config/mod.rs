@@ -669,8 +669,9 @@ snapshot = "arc"           # arc | copy
 # csv_particles = "particles"    # per-particle CSV files
 # checkpoint_every_s = 0.1       # checkpoints into OUT/checkpoints, > 0
 
-# Pressure sensors: each reads its face's mean pressure (a dry part as 0) every step into
-# OUT/sensors.csv; at most 8 (sensors = [] for none).
+# Pressure sensors: each reads the mean load on its face (the fluid's pressure forces on the
+# wall particles behind it; a dry part as 0) every step into OUT/sensors.csv; at most 8
+# (sensors = [] for none).
 {sensors}"#,
         name = kind.name(),
         until = g.default_until_s,

@@ -202,7 +202,8 @@ pub enum DensityDiffusion {
     /// The continuity equation, `Dρ_i/Dt = Σ_j m (v_i − v_j)·∇W_ij + D_i`, with the diffusive
     /// term of Molteni & Colagrossi 2009, "A simple procedure to improve the pressure evaluation
     /// in hydrodynamic context using the SPH", Comput. Phys. Commun. 180, eq. (9):
-    /// `D_i = 2 δ h c0 Σ_j (ρ_j − ρ_i) (r_ji·∇_i W_ij)/|r_ij|² V_j`, fluid pairs only.
+    /// `D_i = 2 δ h c0 Σ_j (ρ_j − ρ_i) (r_ji·∇_i W_ij)/|r_ij|² V_j`, fluid pairs only, with
+    /// `|r_ij|²` at least `0.04 h²` (`solver::density`).
     Molteni,
     /// Molteni's term less the hydrostatic density difference, `ρ_j − ρ_i − ρ0 g·r_ji/c0²`
     /// (Fourtakas et al. 2019, "Local uniform stencil (LUST) boundary condition for arbitrary
