@@ -127,7 +127,7 @@ fn sensors(c: &mut Criterion) {
     group.bench_function("tally-4-sensors-10k", |b| {
         b.iter(|| {
             let mut sums = sph2d::sensor::SensorSums::default();
-            sums.add(std::hint::black_box(&particles), &world);
+            sph2d::solver::add_sensor_loads(&mut sums, std::hint::black_box(&particles), &world);
             sums
         })
     });

@@ -164,7 +164,7 @@ impl Reduce {
         match self {
             Reduce::Nothing | Reduce::Residual => {}
             Reduce::Motion => {
-                into.sensors.add(read, world);
+                crate::solver::add_sensor_loads(&mut into.sensors, read, world);
                 for p in written {
                     into.speed2_max = into.speed2_max.max(p.velocity_m_s.length_squared());
                     into.acceleration2_max = into

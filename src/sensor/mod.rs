@@ -4,7 +4,7 @@
 //! A sensor is a face of `face_m` on one wall, centred `at_m` along it. It reads what a
 //! transducer of that face reads, the mean normal load over it, in Pa: the pressure forces the
 //! fluid puts on the wall particles behind the face, each the reaction of a pair term of the
-//! step's pressure acceleration ([`crate::solver::wall_pressure_forces`]), so it holds whatever
+//! step's pressure acceleration (`solver::wall_pressure_forces`), so it holds whatever
 //! wall model the solver has. A wall particle stands for its spacing along the wall, and
 //! counts with the share of that segment the face covers; a dry face reads 0, a face the water
 //! covers in part that part's share. Interpolating the fluid's pressure at the wall (Shepard's
@@ -20,8 +20,6 @@
 mod test;
 
 use crate::exact_sum::ExactSum;
-use crate::particle::Particle;
-use crate::solver::{World, wall_pressure_forces};
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
@@ -193,6 +191,15 @@ impl Sensor {
         outward as f64 * (covered / self.segment_m) as f64
     }
 
+    /// The box around every fluid position that can load a face of `sensors` (none without
+    /// sensors).
+    pub fn reach_of(sensors: &[Sensor]) -> Option<(Vec2, Vec2)> {
+        sensors
+            .iter()
+            .map(|s| (s.low_m, s.high_m))
+            .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
+    }
+
     fn face_m(&self) -> f64 {
         (self.face_end_m - self.face_start_m) as f64
     }
@@ -220,40 +227,15 @@ impl SensorSum {
 pub struct SensorSums([SensorSum; MAX_SENSORS]);
 
 impl SensorSums {
-    /// Adds the pressure forces `particles` put on the walls under `world`'s sensors, by the
-    /// world's solver, with the pressures and positions they hold.
-    pub fn add(&mut self, particles: &[Particle], world: &World) {
-        let sensors = &world.sensors;
-        // Most particles are out of every sensor's reach: one test against the box around all
-        // of them passes them over.
-        let Some((low, high)) = sensors
-            .iter()
-            .map(|s| (s.low_m, s.high_m))
-            .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
-        else {
-            return;
-        };
-        for p in particles {
-            let x = p.position_m;
-            if x.cmplt(low).any() || x.cmpgt(high).any() {
-                continue;
+    /// Adds the load of a force `force`, in N/m, on the wall particle at `b` to each of
+    /// `sensors` whose face it is behind.
+    #[inline]
+    pub fn add_load(&mut self, sensors: &[Sensor], b: Vec2, force: Vec2) {
+        for (sum, sensor) in self.0.iter_mut().zip(sensors) {
+            let load = sensor.load_n_per_m(b, force);
+            if load != 0.0 {
+                sum.load_n_per_m.add(load);
             }
-            wall_pressure_forces(world, p, |bx, by, fx, fy| {
-                let (bx, by, fx, fy) = (bx.to_array(), by.to_array(), fx.to_array(), fy.to_array());
-                for k in 0..bx.len() {
-                    let force = Vec2::new(fx[k], fy[k]);
-                    if force == Vec2::ZERO {
-                        continue;
-                    }
-                    let b = Vec2::new(bx[k], by[k]);
-                    for (sum, sensor) in self.0.iter_mut().zip(sensors) {
-                        let load = sensor.load_n_per_m(b, force);
-                        if load != 0.0 {
-                            sum.load_n_per_m.add(load);
-                        }
-                    }
-                }
-            });
         }
     }
 

@@ -1,7 +1,7 @@
 use super::*;
 use crate::particle::Particle;
 use crate::scenario::{self, Resolution, ScenarioKind};
-use crate::solver::SolverKind;
+use crate::solver::{SolverKind, World};
 
 fn tank() -> Vec2 {
     Vec2::new(1.0, 0.5)
@@ -46,7 +46,7 @@ fn tank_of(
 
 fn readings(world: &World, water: &[Particle]) -> Vec<f64> {
     let mut sums = SensorSums::default();
-    sums.add(water, world);
+    crate::solver::add_sensor_loads(&mut sums, water, world);
     sums.readings_pa(&world.sensors)
 }
 
@@ -123,7 +123,7 @@ fn sums_merged_from_any_split_give_the_same_bits() {
             let mut total = SensorSums::default();
             for part in parts.iter().rev() {
                 let mut s = SensorSums::default();
-                s.add(part, &world);
+                crate::solver::add_sensor_loads(&mut s, part, &world);
                 total.merge(&s);
             }
             total

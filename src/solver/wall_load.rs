@@ -5,6 +5,8 @@ use super::forces::adami_wall_pressure;
 use super::pairs::{self, Pairs, splat};
 use super::{SolverKind, World};
 use crate::particle::Particle;
+use crate::sensor::{Sensor, SensorSums};
+use glam::Vec2;
 use wide::f32x8;
 
 /// Calls `visit(x, y, fx, fy)` for each chunk of eight wall candidates of `p`: their positions
@@ -43,4 +45,30 @@ pub fn wall_pressure_forces(
         let force = pair.masked(coefficient * pair.grad_over_r) * scale;
         visit(x, y, force * pair.dx, force * pair.dy);
     });
+}
+
+/// Adds the loads `particles` put on the faces of `world`'s sensors to `sums`, with the
+/// pressures and positions they hold.
+pub fn add_sensor_loads(sums: &mut SensorSums, particles: &[Particle], world: &World) {
+    let sensors = &world.sensors;
+    // Most particles are out of every sensor's reach: one test against the box around all of
+    // them passes them over.
+    let Some((low, high)) = Sensor::reach_of(sensors) else {
+        return;
+    };
+    for p in particles {
+        let x = p.position_m;
+        if x.cmplt(low).any() || x.cmpgt(high).any() {
+            continue;
+        }
+        wall_pressure_forces(world, p, |bx, by, fx, fy| {
+            let (bx, by, fx, fy) = (bx.to_array(), by.to_array(), fx.to_array(), fy.to_array());
+            for k in 0..bx.len() {
+                let force = Vec2::new(fx[k], fy[k]);
+                if force != Vec2::ZERO {
+                    sums.add_load(sensors, Vec2::new(bx[k], by[k]), force);
+                }
+            }
+        });
+    }
 }
