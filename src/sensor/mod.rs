@@ -8,10 +8,10 @@
 //! wall model the solver has. A wall particle stands for its spacing along the wall, and
 //! counts with the share of that segment the face covers; a dry face reads 0, a face the water
 //! covers in part that part's share. Interpolating the fluid's pressure at the wall (Shepard's
-//! sum, TrixiParticles.jl's `interpolate_line`) reads a model whose walls push with a particle's
-//! own pressure once (DFSPH's, Akinci et al. 2012) at the layer by the wall, which carries
-//! twice the pressure to hold the load, so twice too high; the load reads the same tank at rest
-//! as `ρ0 g h` under either solver (REPORT §5.8).
+//! sum, TrixiParticles.jl's `interpolate_line`) reads high a model whose walls push with a
+//! particle's own pressure once (DFSPH's, after Akinci et al. 2012): the layer by the wall
+//! carries twice the pressure to hold the load. The load reads a tank at rest as `ρ0 g h` under
+//! either solver (REPORT §5.8).
 //!
 //! Each wall particle's term is summed exactly ([`ExactSum`]): a domain sums its own fluid
 //! particles' forces, the coordinator merges the parts, and every backend reads the same bits.

@@ -30,7 +30,7 @@ use glam::Vec2;
 
 pub use dfsph::Solve;
 pub use eos::Tait;
-pub use wall_load::{add_sensor_loads, wall_pressure_forces};
+pub use wall_load::add_sensor_loads;
 
 /// The particles as they were at the start of a phase, sorted by the grid's cells.
 #[derive(Clone, Debug)]

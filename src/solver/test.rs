@@ -137,23 +137,21 @@ fn density_gradients(
     particles: Vec<crate::particle::Particle>,
     world: &super::World,
 ) -> (Snapshot, Vec<crate::particle::Particle>) {
+    one_pass(Phase::DensityGradient, particles, world, 1e-4)
+}
+
+/// The snapshot of `particles` in the grid's order, and `phase`'s results over a step `dt_s`.
+fn one_pass(
+    phase: Phase,
+    particles: Vec<crate::particle::Particle>,
+    world: &super::World,
+    dt_s: f32,
+) -> (Snapshot, Vec<crate::particle::Particle>) {
     let mut snapshot = Snapshot::new(particles, world.boundary.grid.clone());
     snapshot.sort(&mut Vec::new(), |_| {});
     let mut out = snapshot.particles.clone();
-    let ctx = StepContext {
-        step: 0,
-        dt_s: 1e-4,
-    };
-    run_phase(
-        Phase::DensityGradient,
-        &mut out,
-        0,
-        &snapshot,
-        world,
-        ctx,
-        &mut |_| {},
-    )
-    .unwrap();
+    let ctx = StepContext { step: 0, dt_s };
+    run_phase(phase, &mut out, 0, &snapshot, world, ctx, &mut |_| {}).unwrap();
     (snapshot, out)
 }
 
@@ -182,20 +180,7 @@ fn density_diffusion_between_two_close_particles_narrows_their_difference_and_ne
             ..Default::default()
         };
         let particles = vec![at(0.1, light, 0), at(0.1 + r_over_h * h, dense, 1)];
-        let mut snapshot = Snapshot::new(particles, world.boundary.grid.clone());
-        snapshot.sort(&mut Vec::new(), |_| {});
-        let mut out = snapshot.particles.clone();
-        let ctx = StepContext { step: 0, dt_s };
-        run_phase(
-            Phase::DensityPressure,
-            &mut out,
-            0,
-            &snapshot,
-            world,
-            ctx,
-            &mut |_| {},
-        )
-        .unwrap();
+        let (_, out) = one_pass(Phase::DensityPressure, particles, world, dt_s);
         let density = |id: u32| out.iter().find(|p| p.id == id).unwrap().density_kg_m3;
         let (a, b) = (density(0), density(1));
         assert!(

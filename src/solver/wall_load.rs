@@ -16,7 +16,7 @@ use wide::f32x8;
 /// ([`super::forces`]), DFSPH's `m² π_i ∇W_ib` with both solves' pressures, each of which
 /// pushed the particle this step ([`super::dfsph`]); times the gradient's normalisation.
 #[inline]
-pub fn wall_pressure_forces(
+fn wall_pressure_forces(
     world: &World,
     p: &Particle,
     mut visit: impl FnMut(f32x8, f32x8, f32x8, f32x8),
