@@ -148,7 +148,8 @@ impl Sensor {
     /// `spec` on the walls of a tank `tank_m` whose wall particles lie on a lattice of
     /// `spacing_m` ([`crate::boundary::Boundary::tank`]), with kernels of support `support_m`.
     pub fn place(spec: &SensorSpec, tank_m: Vec2, support_m: f32, spacing_m: f32) -> Self {
-        let (_, segment_m) = crate::boundary::along_wall(spec.wall.length_m(tank_m), spacing_m);
+        let length_m = spec.wall.length_m(tank_m);
+        let (_, segment_m) = crate::boundary::along_wall(length_m, spacing_m);
         let (face_start_m, face_end_m) =
             (spec.at_m - 0.5 * spec.face_m, spec.at_m + 0.5 * spec.face_m);
         let reach = support_m + segment_m;
@@ -167,7 +168,7 @@ impl Sensor {
             face_end_m,
             segment_m,
             line_m,
-            length_m: spec.wall.length_m(tank_m),
+            length_m,
             low_m: a.min(b) - across,
             high_m: a.max(b) + across,
         }

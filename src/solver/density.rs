@@ -13,7 +13,7 @@ use wide::f32x8;
 const RENORMALISATION_DET_MIN: f32 = 0.01;
 
 /// `η²/h²`, the least `|r_ij|²/h²` the density diffusion divides by ([`density_rate`]).
-pub const DIFFUSION_ETA_SQ_PER_H_SQ: f32 = 0.04;
+const DIFFUSION_ETA_SQ_PER_H_SQ: f32 = 0.04;
 
 /// Phase (a): density by summation, or advanced by the continuity equation over the step,
 /// then pressure from the Tait equation of state.

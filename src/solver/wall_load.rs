@@ -28,18 +28,19 @@ fn wall_pressure_forces(
     let g = splat(world.gravity_m_s2);
     let mass = world.particle_mass_kg;
     let scale = f32x8::splat(mass * mass * world.pressure_gradient_normalisation);
-    let own = match world.solver.kind {
-        SolverKind::Wcsph => p.pressure_pa,
-        SolverKind::Dfsph => p.pressure_pa + p.divergence_pressure_pa,
-    } / (rho * rho);
-    let own = f32x8::splat(own);
+    // WCSPH's wall mirrors the particle's pressure with Adami's hydrostatic term; DFSPH's pushes
+    // with the particle's own pressure alone.
+    let (own_pa, adami) = match world.solver.kind {
+        SolverKind::Wcsph => (p.pressure_pa, true),
+        SolverKind::Dfsph => (p.pressure_pa + p.divergence_pressure_pa, false),
+    };
+    let own = f32x8::splat(own_pa / (rho * rho));
     pairs::walls(world, p.position_m, |_, x, y| {
         let pair = Pairs::new(world, at, x, y);
-        let coefficient = match world.solver.kind {
-            SolverKind::Wcsph => {
-                own + adami_wall_pressure(p_lanes, rho_lanes, g, &pair) / (rho_lanes * rho_lanes)
-            }
-            SolverKind::Dfsph => own,
+        let coefficient = if adami {
+            own + adami_wall_pressure(p_lanes, rho_lanes, g, &pair) / (rho_lanes * rho_lanes)
+        } else {
+            own
         };
         // The force on b is −m times b's share of a_i: m² c (∇W/r) (r_i − r_b).
         let force = pair.masked(coefficient * pair.grad_over_r) * scale;
