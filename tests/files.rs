@@ -753,3 +753,181 @@ fn another_invocations_probe_of_a_folder_is_not_a_run() {
     ok(&[&SMALL[..], &["2", "--out", s(&out)]].concat());
     drop(probe);
 }
+
+#[test]
+fn no_command_writes_into_another_runs_folder() {
+    // render, plot-front, plot-pressure and bench went through their own checks, which left
+    // out the run folders: a run's series.csv could become an SVG.
+    let d = tempfile::tempdir().unwrap();
+    let (run, state) = (d.path().join("v"), d.path().join("s.state"));
+    ok(&[
+        &SMALL[..],
+        &[
+            "20",
+            "--out",
+            s(&run),
+            "--checkpoint-every",
+            "0.001",
+            "--save-state",
+            s(&state),
+        ],
+    ]
+    .concat());
+    let last = checkpoints(&run).pop().unwrap();
+    let into = |name: &str| run.join(name).to_str().unwrap().to_string();
+    let (series, json, nested) = (into("series.csv"), into("run.json"), into("new/b.svg"));
+    // A folder a running sph2d holds the lock of, before it has written its run.json.
+    let live = d.path().join("live");
+    std::fs::create_dir(&live).unwrap();
+    let lock = std::fs::File::open(&live).unwrap();
+    lock.try_lock().unwrap();
+    let in_live = live.join("x.svg").to_str().unwrap().to_string();
+    let before = contents(d.path());
+    let bench = [
+        "bench",
+        "--particles",
+        "300",
+        "--backends",
+        "seq",
+        "--steps",
+        "1",
+    ];
+    let cases: Vec<Vec<&str>> = vec![
+        vec!["render", s(&state), "-o", s(&last)],
+        vec!["render", s(&state), "-o", &in_live],
+        vec!["plot-front", s(&run), "-o", s(&last)],
+        vec!["plot-front", s(&run), "-o", &in_live],
+        vec!["plot-pressure", s(&run), "-o", &series],
+        [&bench[..], &["--csv", &json]].concat(),
+        [&bench[..], &["--plot", &nested]].concat(),
+        [&bench[..], &["--csv", &in_live]].concat(),
+    ];
+    for args in cases {
+        refused(&args, "the folder of another run");
+        assert_eq!(contents(d.path()), before, "{args:?} changed nothing");
+    }
+    drop(lock);
+}
+
+#[test]
+fn a_resume_keeps_the_first_parts_gif_and_trace_unless_told_to_replace_them() {
+    let d = tempfile::tempdir().unwrap();
+    let (out, gif, trace) = (
+        d.path().join("o"),
+        d.path().join("a.gif"),
+        d.path().join("t.json"),
+    );
+    let run = [
+        "--out",
+        s(&out),
+        "--checkpoint-every",
+        "0.001",
+        "--gif",
+        s(&gif),
+        "--every",
+        "0.0005",
+    ];
+    ok(&[&SMALL[..], &["20"], &run[..], &["--trace", s(&trace)]].concat());
+    let first = checkpoints(&out)[0].clone();
+    let before = contents(d.path());
+    for (option, path) in [("--gif", &gif), ("--trace", &trace)] {
+        // The run's own paths, given as another spelling of the same file.
+        let same = d.path().join("o/../").join(path.file_name().unwrap());
+        let err = refused(
+            &["resume", s(&first), "-q", "--steps", "30", option, s(&same)],
+            "the part of the run before the checkpoint",
+        );
+        assert!(err.contains("--overwrite"), "{err}");
+        assert_eq!(contents(d.path()), before, "{option} changed nothing");
+    }
+    let other = d.path().join("b.gif");
+    ok(&[
+        "resume",
+        s(&first),
+        "-q",
+        "--steps",
+        "30",
+        "--gif",
+        s(&other),
+    ]);
+    assert_eq!(
+        std::fs::read(&gif).unwrap(),
+        before[&gif],
+        "the first part's GIF"
+    );
+    assert!(other.is_file());
+    let first = checkpoints(&out)[0].clone();
+    let args = ["resume", s(&first), "-q", "--steps", "40", "--gif", s(&gif)];
+    ok(&[&args[..], &["--overwrite"]].concat());
+    assert_ne!(
+        std::fs::read(&gif).unwrap(),
+        before[&gif],
+        "replaced as asked"
+    );
+}
+
+#[test]
+fn a_live_run_holds_the_lock_of_every_folder_it_writes_into() {
+    // Two runs started at once with the same --frames, --vtk or --csv-particles folder mixed
+    // their files: only --out was locked.
+    let d = tempfile::tempdir().unwrap();
+    let folders = ["f", "v", "c", "o"].map(|n| d.path().join(n));
+    let mut live = Command::new(env!("CARGO_BIN_EXE_sph2d"))
+        .args([
+            "run",
+            "--particles",
+            "300",
+            "--until",
+            "50",
+            "-q",
+            "--every",
+            "0.001",
+        ])
+        .args(["--frames", s(&folders[0]), "--vtk", s(&folders[1])])
+        .args(["--csv-particles", s(&folders[2]), "--out", s(&folders[3])])
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    while std::fs::read_dir(&folders[2]).map_or(0, |e| e.count()) < 2 {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the live run wrote no files"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let locked: Vec<bool> = folders
+        .iter()
+        .map(|f| {
+            let folder = std::fs::File::open(f).unwrap();
+            matches!(folder.try_lock(), Err(std::fs::TryLockError::WouldBlock))
+        })
+        .collect();
+    // A second run given one of its folders is refused, --overwrite or not.
+    let second = [
+        &SMALL[..],
+        &["5", "--overwrite", "--frames", s(&folders[0])],
+    ]
+    .concat();
+    let o = sph2d(&second);
+    live.kill().unwrap();
+    live.wait().unwrap();
+    assert_eq!(locked, [true; 4], "--frames, --vtk, --csv-particles, --out");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("the folder of another run"), "{err}");
+    // Two outputs sharing one folder lock it once.
+    let shared = d.path().join("shared");
+    ok(&[
+        &SMALL[..],
+        &[
+            "5",
+            "--every",
+            "0.001",
+            "--frames",
+            s(&shared),
+            "--vtk",
+            s(&shared),
+        ],
+    ]
+    .concat());
+}

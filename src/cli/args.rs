@@ -226,7 +226,7 @@ pub struct ResumeArgs {
     pub save_state: Option<PathBuf>,
 
     /// An animated GIF of the resumed part (a GIF is one process's: the run's earlier one is
-    /// not continued).
+    /// not continued, and its path is refused without --overwrite).
     #[arg(long, value_name = "FILE.gif")]
     pub gif: Option<PathBuf>,
 
@@ -235,8 +235,9 @@ pub struct ResumeArgs {
     pub trace: Option<PathBuf>,
 
     /// Let the resume rewrite a run that already finished at or past the target (series.csv
-    /// is cut back to the checkpoint, the final state and run.json are replaced), or take an
-    /// --out folder that holds another run's files. Without it both are refused.
+    /// is cut back to the checkpoint, the final state and run.json are replaced), take an
+    /// --out folder that holds another run's files, or replace the earlier part's --gif or
+    /// --trace with the resumed part's. Without it all three are refused.
     #[arg(long)]
     pub overwrite: bool,
 

@@ -4,7 +4,8 @@
 use super::{BenchArgs, CliError};
 use crate::backend::BackendKind;
 use crate::bench::{self, Measurement, Row, us_per_step};
-use crate::io::paths::{self, Claim};
+use crate::io::ownership;
+use crate::io::paths::Claim;
 use crate::runner::RunError;
 use crate::scenario::{self, DensityDiffusion, Resolution, ScenarioKind};
 use crate::solver::SolverKind;
@@ -57,10 +58,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         .into_iter()
         .filter_map(|(role, path)| Some(Claim::file(role, path.as_ref()?)))
         .collect();
-    paths::check(&outputs)?;
-    for path in args.csv.iter().chain(&args.plot) {
-        super::check_writable(path)?;
-    }
+    ownership::check_files(&outputs)?;
     let kind = ScenarioKind::DamBreak;
     let build = |n: u64, (solver, diffusion): Model| {
         let mut physics = kind.physics();

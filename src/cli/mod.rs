@@ -27,6 +27,8 @@ pub use args::{
 };
 
 use crate::config::{ConfigError, FromConfig};
+use crate::io::ownership;
+use crate::io::paths::Claim;
 use crate::runner::RunError;
 use clap::Parser;
 use std::process::ExitCode;
@@ -48,7 +50,7 @@ pub enum CliError {
     #[error(transparent)]
     RunFromConfig(Box<FromConfig<RunError>>),
     #[error(transparent)]
-    Collision(#[from] crate::io::paths::Collision),
+    Refused(#[from] crate::io::ownership::Refusal),
     #[error(transparent)]
     State(#[from] crate::io::state::StateError),
     #[error(transparent)]
@@ -164,49 +166,30 @@ fn command_line() -> ExitCode {
 
 /// `sph2d plot-front`: the runs' files are inputs, which the SVG may not replace.
 fn plot_front(args: &PlotFrontArgs) -> Result<(), CliError> {
-    use crate::io::paths::{self, Claim};
-    let inputs: Vec<_> = args
+    let mut claims: Vec<Claim> = args
         .run_dirs
         .iter()
         .flat_map(|run| {
             [
-                ("a run's run.json", run.join(crate::runner::RUN_JSON)),
-                ("a run's series.csv", run.join(crate::runner::SERIES_CSV)),
+                Claim::input("a run's run.json", &run.join(crate::runner::RUN_JSON)),
+                Claim::input("a run's series.csv", &run.join(crate::runner::SERIES_CSV)),
             ]
         })
         .collect();
-    let mut claims: Vec<_> = inputs
-        .iter()
-        .map(|&(what, ref path)| Claim::input(what, path))
-        .collect();
     claims.push(Claim::file("-o", &args.output));
-    paths::check(&claims)?;
-    check_writable(&args.output)?;
+    ownership::check_files(&claims)?;
     Ok(crate::plot::plot_front(&args.run_dirs, &args.output)?)
 }
 
 /// `sph2d plot-pressure`: the run's sensors.csv is an input, which the SVG may not replace.
 fn plot_pressure(args: &PlotPressureArgs) -> Result<(), CliError> {
-    use crate::io::paths::{self, Claim};
     let run = &args.run_dir;
-    paths::check(&[
+    ownership::check_files(&[
         Claim::input(
             "the run's sensors.csv",
             &run.join(crate::runner::SENSORS_CSV),
         ),
         Claim::file("-o", &args.output),
     ])?;
-    check_writable(&args.output)?;
     Ok(crate::plot::plot_pressure(run, &args.output)?)
-}
-
-/// Refuses an output file that cannot be created, naming it (not a temporary file).
-fn check_writable(path: &std::path::Path) -> Result<(), CliError> {
-    crate::io::check_writable(path).map_err(|source| {
-        RunError::Unwritable {
-            path: path.to_owned(),
-            source,
-        }
-        .into()
-    })
 }

@@ -5,6 +5,7 @@ use super::{BackendArgs, CliError, RenderArgs, ResumeArgs, RunArgs};
 use crate::backend::{BackendConfig, BackendKind, SnapshotMode};
 use crate::config::limits::{self, Limit};
 use crate::config::{FromConfig, Located, Settings};
+use crate::io::ownership;
 use crate::io::paths::{self, Claim};
 use crate::io::run_info::RunSummary;
 use crate::render::ColorBy;
@@ -625,11 +626,10 @@ fn print_summary(runner: &Runner, s: &RunSummary) {
 }
 
 pub fn render(args: &RenderArgs) -> Result<(), CliError> {
-    paths::check(&[
+    ownership::check_files(&[
         Claim::input("the state", &args.state),
         Claim::file("-o", &args.output),
     ])?;
-    super::check_writable(&args.output)?;
     let checkpoint = crate::io::checkpoint::read::<crate::runner::CheckpointHeader>(&args.state);
     let (setup, particles, time_s) = match checkpoint {
         Ok(c) => (c.header.spec.build()?, c.particles, c.time_s),

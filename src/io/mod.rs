@@ -3,6 +3,7 @@
 //! same folder, synced, then renamed, so a failed or interrupted write never leaves half a file.
 
 pub mod checkpoint;
+pub mod ownership;
 pub mod particles;
 pub mod paths;
 pub mod run_info;

@@ -288,8 +288,9 @@ pub enum RunError {
         particles: usize,
         spacing_m: f32,
     },
+    /// An output another run owns, or two outputs on one file.
     #[error(transparent)]
-    Collision(#[from] crate::io::paths::Collision),
+    Refused(#[from] crate::io::ownership::Refusal),
     /// Domains that cannot be cut or started as asked (too many, no MPI).
     #[error(transparent)]
     Domains(crate::domains::DomainsError),
@@ -310,14 +311,6 @@ pub enum RunError {
     )]
     ForeignRun { dir: PathBuf, found: String },
     #[error(
-        "{role} {path} is inside {run}, the folder of another run, whose files are that run's alone; write it elsewhere"
-    )]
-    InsideRun {
-        role: &'static str,
-        path: PathBuf,
-        run: PathBuf,
-    },
-    #[error(
         "{path} is a symbolic link, and a run replaces and deletes its run.json, series.csv and checkpoints: through the link it would do so in another folder; remove the link or choose another --out"
     )]
     LinkInOut { path: PathBuf },
@@ -327,10 +320,6 @@ pub enum RunError {
         #[source]
         source: crate::io::run_info::RunInfoError,
     },
-    #[error(
-        "{dir} is in use by a running sph2d (its lock is held); wait for it to end or choose another folder"
-    )]
-    InUse { dir: PathBuf },
     #[error(
         "the run in {dir} finished at step {steps} (t = {time_s} s), and resuming {checkpoint} to that target or an earlier one would cut it short; give a later --until or --steps, or pass --overwrite to rewrite it from the checkpoint"
     )]
@@ -365,6 +354,10 @@ pub enum RunError {
         count: usize,
         first: PathBuf,
     },
+    #[error(
+        "{option} {path} holds the part of the run before the checkpoint, which the resumed part's would replace; give another path, or pass --overwrite to replace it"
+    )]
+    EarlierPart { option: &'static str, path: PathBuf },
     #[error("{path} holds particle {id} with {why}; refusing to load it")]
     BadParticle { path: PathBuf, id: u32, why: String },
     #[error("cannot continue {path}")]
@@ -415,8 +408,8 @@ impl RunError {
             | RunError::BadSeries { path, .. }
             | RunError::BadSensors { path, .. }
             | RunError::UnknownRunInfo { path, .. }
-            | RunError::InsideRun { path, .. }
             | RunError::LinkInOut { path }
+            | RunError::EarlierPart { path, .. }
             | RunError::StrayCheckpoint { path, .. }
             | RunError::BadParticle { path, .. } => Some(path),
             RunError::TargetReached { checkpoint, .. } | RunError::RunMoved { checkpoint, .. } => {
@@ -424,8 +417,8 @@ impl RunError {
             }
             RunError::ForeignRun { dir, .. }
             | RunError::EarlierOutputs { dir, .. }
-            | RunError::InUse { dir }
             | RunError::WouldShorten { dir, .. } => Some(dir),
+            RunError::Refused(refusal) => refusal.path(),
             _ => None,
         }
     }
@@ -645,17 +638,30 @@ impl Runner {
         if changes.save_state.is_some() {
             spec.outputs.save_state = changes.save_state;
         }
+        // Said once the resume is sure to run, so that a refusal stays one line.
+        let mut notes = Vec::new();
         for (option, earlier, given) in [
             ("--gif", &spec.outputs.gif, &changes.gif),
             ("--trace", &spec.outputs.trace, &changes.trace),
         ] {
-            if let (Some(earlier), None) = (earlier, given) {
-                use std::io::Write as _;
-                let _ = writeln!(
-                    std::io::stderr(),
+            match (earlier, given) {
+                // The first part's file would be replaced by the resumed part's alone.
+                (Some(earlier), Some(given))
+                    if !changes.overwrite
+                        && given.exists()
+                        && crate::io::paths::canonical(earlier)
+                            == crate::io::paths::canonical(given) =>
+                {
+                    return Err(RunError::EarlierPart {
+                        option,
+                        path: given.clone(),
+                    });
+                }
+                (Some(earlier), None) => notes.push(format!(
                     "sph2d: note: the run's {option} {} covered the process that wrote it and is not continued; pass {option} FILE to resume to record this part",
                     earlier.display()
-                );
+                )),
+                _ => {}
             }
         }
         spec.outputs.gif = changes.gif;
@@ -696,6 +702,10 @@ impl Runner {
             inputs: &inputs,
         };
         let outputs = Outputs::open(&spec, &setup, &backend, &opening)?;
+        for note in notes {
+            use std::io::Write as _;
+            let _ = writeln!(std::io::stderr(), "{note}");
+        }
         // Rows fall at fixed fractions of the target, which a resume may have moved: the next
         // is the one after the checkpoint on the new target (the stored one on the same).
         let mut schedule = header.schedule;

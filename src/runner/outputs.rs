@@ -11,6 +11,7 @@ use super::{CheckpointHeader, OutputSpec, RunError, RunSpec};
 use crate::backend::BackendConfig;
 use crate::diagnostics::Diagnostics;
 use crate::io::checkpoint::{self, Checkpoint};
+use crate::io::ownership;
 use crate::io::particles::{self, Collection};
 use crate::io::paths::{self, Claim};
 use crate::io::run_info::{RunInfo, RunStatus, RunSummary};
@@ -22,7 +23,7 @@ use crate::sim::Simulation;
 use std::path::{Path, PathBuf};
 
 /// The names a run writes in its `--out` folder.
-pub const RUN_JSON: &str = "run.json";
+pub use crate::io::ownership::RUN_JSON;
 pub const SERIES_CSV: &str = "series.csv";
 pub const CHECKPOINTS: &str = "checkpoints";
 pub const SENSORS_CSV: &str = "sensors.csv";
@@ -49,8 +50,8 @@ pub(super) struct Outputs {
     info: RunInfo,
     gif: Option<GifTarget>,
     checkpoints: Option<PathBuf>,
-    /// Holds the `--out` folder's lock while the run lives.
-    _lock: Option<std::fs::File>,
+    /// Holds the locks of `--out` and the folder outputs while the run lives.
+    _locks: Vec<std::fs::File>,
 }
 
 /// The GIF is created with its first frame, which fixes its size.
@@ -265,79 +266,6 @@ fn is_checkpoint_of(path: &Path, run_id: &str) -> bool {
     checkpoint::read_header::<CheckpointHeader>(path).is_ok_and(|h| h.run_id == run_id)
 }
 
-/// Whether `dir` holds a run: a run.json of this sph2d, or the lock a running sph2d holds.
-/// The probe takes a shared lock, which only a run's exclusive lock refuses: two invocations
-/// probing the same folder (every one probes `/tmp` when it writes there) do not see each
-/// other as runs.
-fn holds_run(dir: &Path) -> bool {
-    let info = dir.join(RUN_JSON);
-    if info.is_file() && RunInfo::read(&info).is_ok() {
-        return true;
-    }
-    std::fs::File::open(dir)
-        .is_ok_and(|f| matches!(f.try_lock_shared(), Err(std::fs::TryLockError::WouldBlock)))
-}
-
-/// The folder at or above `start` that holds another run, looking no higher than `own` (this
-/// run's `--out`, whose files are this run's).
-fn run_folder_above(start: &Path, own: Option<&Path>) -> Option<PathBuf> {
-    let start = paths::canonical(start);
-    start
-        .ancestors()
-        .take_while(|dir| Some(*dir) != own)
-        .find(|dir| holds_run(dir))
-        .map(Path::to_path_buf)
-}
-
-/// Refuses an output that would land in another run's folder: whatever is inside a folder that
-/// holds a run is that run's, so no other invocation may write or replace a file there.
-fn check_outside_other_runs(o: &OutputSpec) -> Result<(), RunError> {
-    let own = o.out.as_deref().map(paths::canonical);
-    let inside =
-        |role: &'static str, path: &Path, start: &Path, own: Option<&Path>| match run_folder_above(
-            start, own,
-        ) {
-            Some(run) => Err(RunError::InsideRun {
-                role,
-                path: path.to_owned(),
-                run,
-            }),
-            None => Ok(()),
-        };
-    if let Some(out) = &o.out {
-        inside(
-            "--out",
-            out,
-            crate::io::folder_of(&paths::canonical(out)),
-            None,
-        )?;
-    }
-    for (role, file) in [
-        ("--save-state", &o.save_state),
-        ("--trace", &o.trace),
-        ("--gif", &o.gif),
-    ] {
-        if let Some(file) = file {
-            inside(
-                role,
-                file,
-                crate::io::folder_of(&paths::canonical(file)),
-                own.as_deref(),
-            )?;
-        }
-    }
-    for (role, dir) in [
-        ("--frames", &o.frames),
-        ("--vtk", &o.vtk),
-        ("--csv-particles", &o.csv_particles),
-    ] {
-        if let Some(dir) = dir {
-            inside(role, dir, dir, own.as_deref())?;
-        }
-    }
-    Ok(())
-}
-
 /// The files a folder output writes, as `(prefix, suffix)` of their names.
 type Patterns = &'static [(&'static str, &'static str)];
 const CHECKPOINT_FILES: Patterns = &[("checkpoint_", ".ckpt")];
@@ -409,25 +337,6 @@ fn remove_temporaries(
     Ok(())
 }
 
-/// Takes the `--out` folder's lock: an advisory lock on the folder itself, which the kernel
-/// releases when the process ends however it ends, so a killed run leaves nothing stuck.
-fn lock(dir: &Path) -> Result<std::fs::File, RunError> {
-    let folder = std::fs::File::open(dir).map_err(|source| RunError::Unwritable {
-        path: dir.to_owned(),
-        source,
-    })?;
-    match folder.try_lock() {
-        Ok(()) => Ok(folder),
-        Err(std::fs::TryLockError::WouldBlock) => Err(RunError::InUse {
-            dir: dir.to_owned(),
-        }),
-        Err(std::fs::TryLockError::Error(source)) => Err(RunError::Unwritable {
-            path: dir.to_owned(),
-            source,
-        }),
-    }
-}
-
 impl Outputs {
     /// Checks and opens every output of `spec`.
     pub(super) fn open(
@@ -452,11 +361,11 @@ impl Outputs {
         created: &mut Created,
     ) -> Result<Self, RunError> {
         let o = &spec.outputs;
-        paths::check(&claims(o, opening.inputs))?;
-        check_outside_other_runs(o)?;
+        // A link is named as such before it is followed into the folder it leads to.
         if let Some(dir) = &o.out {
             check_no_links(dir)?;
         }
+        ownership::check(&claims(o, opening.inputs), o.out.as_deref())?;
         if o.checkpoint_every_s.is_some() && o.out.is_none() {
             return Err(RunError::CheckpointsNeedOut);
         }
@@ -477,7 +386,13 @@ impl Outputs {
         for dir in &folders {
             created.dir(dir)?;
         }
-        let lock = o.out.as_deref().map(lock).transpose()?;
+        // Every folder the run writes into is its alone while it lives.
+        let locks = ownership::lock_all(
+            [&o.out, &o.frames, &o.vtk, &o.csv_particles]
+                .into_iter()
+                .flatten()
+                .map(PathBuf::as_path),
+        )?;
         let mut clear = None;
         if let Some(dir) = &o.out {
             let existing = Existing::read(dir)?;
@@ -648,7 +563,7 @@ impl Outputs {
             info,
             gif: o.gif.clone().map(GifTarget::Pending),
             checkpoints,
-            _lock: lock,
+            _locks: locks,
         };
         outputs.write_info()?;
         Ok(outputs)
