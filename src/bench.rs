@@ -163,6 +163,7 @@ pub struct Row {
     pub solver: crate::solver::SolverKind,
     /// WCSPH's density diffusion (`none` under DFSPH).
     pub diffusion: crate::scenario::DensityDiffusion,
+    pub kernel: crate::kernel::KernelKind,
     pub config: BackendConfig,
     pub particles: usize,
     pub steps: u64,
@@ -173,6 +174,17 @@ pub struct Row {
 }
 
 impl Row {
+    /// The row's solver, diffusion and kernel.
+    pub fn model(
+        &self,
+    ) -> (
+        crate::solver::SolverKind,
+        crate::scenario::DensityDiffusion,
+        crate::kernel::KernelKind,
+    ) {
+        (self.solver, self.diffusion, self.kernel)
+    }
+
     pub fn stats(&self) -> (f64, f64, f64) {
         median_min_max(&self.steps_per_s)
     }
@@ -239,6 +251,7 @@ impl Row {
             worker_bytes_per_step: per_worker(&|w| w.bytes as f64),
             solver: self.solver.name(),
             density_diffusion: self.diffusion.name(),
+            kernel: self.kernel.name(),
             simulated_s_per_s_median: self.median.simulated_s_per_s,
         }
     }
@@ -284,6 +297,7 @@ pub struct CsvRecord {
     pub worker_bytes_per_step: String,
     pub solver: &'static str,
     pub density_diffusion: &'static str,
+    pub kernel: &'static str,
     /// Simulated seconds per second, of the median measurement.
     pub simulated_s_per_s_median: f64,
 }

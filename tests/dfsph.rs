@@ -173,12 +173,29 @@ fn run_until(
 
 #[test]
 fn a_tank_at_rest_has_hydrostatic_pressure_and_does_not_drift() {
+    tank_at_rest(sph2d::kernel::KernelKind::Muller);
+}
+
+#[test]
+fn a_tank_at_rest_has_hydrostatic_pressure_with_wendlands_kernel() {
+    // The predicted density and the pressure acceleration take one ∇W, with no lattice
+    // constant. The cubic spline is left out: its gradient vanishes as r → 0, and this tank's
+    // solves run to their maximum from step 780 and blow it up near t = 1 s (measured; the
+    // pairing instability Wendland's kernels are free of, Dehnen & Aly 2012).
+    tank_at_rest(sph2d::kernel::KernelKind::WendlandC2);
+}
+
+fn tank_at_rest(kernel: sph2d::kernel::KernelKind) {
     // With sensors on the right wall and the floor: each reads ρ0 g (H − y) at its height.
     let kind = ScenarioKind::Hydrostatic;
     let mut geometry = kind.geometry();
     let (sensors, sensor_heights) = common::hydrostatic_sensors();
     geometry.sensors = sensors;
-    let mut physics = kind.physics();
+    let mut physics = sph2d::config::PhysicsOverrides {
+        kernel: Some(kernel),
+        ..Default::default()
+    }
+    .apply(kind.physics());
     physics.solver.kind = SolverKind::Dfsph;
     let setup = scenario::build_with(kind, geometry, Resolution::Particles(2500), physics).unwrap();
     let mut sensor_sums = [0.0f64; 3];
@@ -216,7 +233,7 @@ fn a_tank_at_rest_has_hydrostatic_pressure_and_does_not_drift() {
     let n = samples as f64;
     let (profile, slope) = (profile_sum / n, slope_sum / n);
     eprintln!(
-        "MEASURE sensors / rho0 g (H - y): {:?}",
+        "MEASURE {kernel}: floor {profile}, slope {slope}, sensors / rho0 g (H - y): {:?}",
         sensor_sums
             .iter()
             .zip(sensor_heights)

@@ -3,6 +3,7 @@ mod common;
 
 use glam::Vec2;
 use sph2d::boundary::Boundary;
+use sph2d::kernel::KernelKind;
 use sph2d::scenario::DensityDiffusion;
 use sph2d::scenario::{Resolution, ScenarioKind};
 use sph2d::sim::Simulation;
@@ -10,24 +11,32 @@ use sph2d::solver::SolverKind;
 
 #[test]
 fn a_tank_at_rest_has_hydrostatic_pressure() {
-    hydrostatic_pressure(DensityDiffusion::None);
+    hydrostatic_pressure(DensityDiffusion::None, KernelKind::Muller);
+}
+
+#[test]
+fn a_tank_at_rest_has_hydrostatic_pressure_with_each_consistent_kernel() {
+    // No lattice constant: the kernel's own gradient holds the water's weight.
+    for kernel in [KernelKind::WendlandC2, KernelKind::CubicSpline] {
+        hydrostatic_pressure(DensityDiffusion::None, kernel);
+    }
 }
 
 #[test]
 fn a_tank_at_rest_has_hydrostatic_pressure_with_density_diffusion() {
     // Molteni's term leaves the pressure 7.6% low at the floor (measured): one-sided at the wall, it pulls
     // the densest water towards the bulk's density. Fourtakas's removes the hydrostatic part.
-    hydrostatic_pressure(DensityDiffusion::Fourtakas);
+    hydrostatic_pressure(DensityDiffusion::Fourtakas, KernelKind::Muller);
 }
 
 #[test]
 fn a_tank_at_rest_has_hydrostatic_pressure_with_antuonos_diffusion() {
     // Antuono's term leaves the density difference along the measured gradient alone: the
     // hydrostatic one, without being told g.
-    hydrostatic_pressure(DensityDiffusion::Antuono);
+    hydrostatic_pressure(DensityDiffusion::Antuono, KernelKind::Muller);
 }
 
-fn hydrostatic_pressure(density_diffusion: DensityDiffusion) {
+fn hydrostatic_pressure(density_diffusion: DensityDiffusion, kernel: KernelKind) {
     // At 22 particles of depth the pressure-free surface layer (one kernel deep) still shifts
     // the profile by ~10%; at 45 it is within a few percent.
     // Sensors on the right wall and the floor: each reads ρ0 g (H − y) at its height.
@@ -35,12 +44,15 @@ fn hydrostatic_pressure(density_diffusion: DensityDiffusion) {
     let mut geometry = kind.geometry();
     let (sensors, sensor_heights) = common::hydrostatic_sensors();
     geometry.sensors = sensors;
-    let physics = sph2d::scenario::Physics {
-        density_diffusion,
-        ..kind.physics()
-    };
+    let physics = sph2d::config::PhysicsOverrides {
+        density_diffusion: Some(density_diffusion),
+        kernel: Some(kernel),
+        ..Default::default()
+    }
+    .apply(kind.physics());
     let setup =
         sph2d::scenario::build_with(kind, geometry, Resolution::Particles(4000), physics).unwrap();
+    assert_eq!(setup.world.kernel.kind(), kernel);
     let depth = setup.geometry.blocks[0].max_m.y as f64;
     let mut sensor_sums = [0.0f64; 3];
     let rho_g = 1000.0f64 * 9.81;

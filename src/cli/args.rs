@@ -73,6 +73,14 @@ pub struct RunArgs {
     #[arg(long, value_enum)]
     pub density_diffusion: Option<crate::scenario::DensityDiffusion>,
 
+    /// The smoothing kernel every operator uses: muller (Müller et al. 2003's three, poly6 for
+    /// density, spiky for forces, the viscosity kernel's Laplacian: the seed's), wendland-c2 or
+    /// cubic-spline (one kernel for W, ∇W and the viscous Laplacian, as DualSPHysics and
+    /// TrixiParticles.jl write them; support 2.83 spacings unless physics.support_factor is
+    /// given) [default: muller].
+    #[arg(long, value_enum)]
+    pub kernel: Option<crate::kernel::KernelKind>,
+
     /// A TOML file describing the run (`sph2d config` prints one); options override it.
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,
@@ -321,6 +329,10 @@ pub struct BenchArgs {
     /// WCSPH's density diffusions to compare (DFSPH runs without).
     #[arg(long, value_enum, value_delimiter = ',', default_value = "none")]
     pub density_diffusions: Vec<crate::scenario::DensityDiffusion>,
+
+    /// Kernels to compare (each with its default support).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "muller")]
+    pub kernels: Vec<crate::kernel::KernelKind>,
 
     /// Fluid particle counts (comma-separated).
     #[arg(long, value_delimiter = ',', default_value = "400,10000")]

@@ -6,6 +6,7 @@ use crate::backend::BackendKind;
 use crate::bench::{self, Measurement, Row, us_per_step};
 use crate::io::ownership;
 use crate::io::paths::Claim;
+use crate::kernel::KernelKind;
 use crate::runner::RunError;
 use crate::scenario::{self, DensityDiffusion, Resolution, ScenarioKind};
 use crate::solver::SolverKind;
@@ -60,8 +61,13 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         .collect();
     ownership::check_files(&outputs)?;
     let kind = ScenarioKind::DamBreak;
-    let build = |n: u64, (solver, diffusion): Model| {
-        let mut physics = kind.physics();
+    let build = |n: u64, (solver, diffusion, kernel): Model| {
+        // A kernel brings its own support, as on `run`'s command line.
+        let mut physics = crate::config::PhysicsOverrides {
+            kernel: Some(kernel),
+            ..Default::default()
+        }
+        .apply(kind.physics());
         physics.solver.kind = solver;
         physics.density_diffusion = diffusion;
         scenario::build(kind, Resolution::Particles(n), physics)
@@ -73,16 +79,19 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         !args.density_diffusions.is_empty(),
         "must name a diffusion",
     )?;
-    // Every solver with every diffusion, DFSPH once (its density is summed).
+    check("--kernels", !args.kernels.is_empty(), "must name a kernel")?;
+    // Every kernel with every solver and diffusion, DFSPH once a kernel (its density is summed).
     let mut solvers: Vec<Model> = Vec::new();
-    for &solver in &args.solvers {
-        for &diffusion in &args.density_diffusions {
-            let model = match solver {
-                SolverKind::Dfsph => (solver, DensityDiffusion::None),
-                SolverKind::Wcsph => (solver, diffusion),
-            };
-            if !solvers.contains(&model) {
-                solvers.push(model);
+    for &kernel in &args.kernels {
+        for &solver in &args.solvers {
+            for &diffusion in &args.density_diffusions {
+                let model = match solver {
+                    SolverKind::Dfsph => (solver, DensityDiffusion::None, kernel),
+                    SolverKind::Wcsph => (solver, diffusion, kernel),
+                };
+                if !solvers.contains(&model) {
+                    solvers.push(model);
+                }
             }
         }
     }
@@ -91,7 +100,14 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
     let sizes: Vec<usize> = args
         .particles
         .iter()
-        .map(|&n| Ok(build(n, (SolverKind::Wcsph, DensityDiffusion::None))?.fluid_particles()))
+        .map(|&n| {
+            let model = (
+                SolverKind::Wcsph,
+                DensityDiffusion::None,
+                KernelKind::Muller,
+            );
+            Ok(build(n, model)?.fluid_particles())
+        })
         .collect::<Result<_, RunError>>()?;
     let batches: Vec<Option<usize>> = if args.batches.is_empty() {
         vec![None]
@@ -168,6 +184,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
             Row {
                 solver: solvers[k].0,
                 diffusion: solvers[k].1,
+                kernel: solvers[k].2,
                 config: configs[c],
                 particles: sizes[s],
                 steps: closest_steps,
@@ -193,24 +210,26 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// A solver and, for WCSPH, its density diffusion.
-type Model = (SolverKind, DensityDiffusion);
+/// A solver, for WCSPH its density diffusion, and the kernel.
+type Model = (SolverKind, DensityDiffusion, KernelKind);
 
-/// `wcsph`, `wcsph+fourtakas`, `dfsph`.
-fn model_name((solver, diffusion): Model) -> String {
-    match diffusion {
+/// `wcsph`, `wcsph+fourtakas`, `dfsph`; with another kernel than Müller's, `dfsph/wendland-c2`.
+fn model_name((solver, diffusion, kernel): Model) -> String {
+    let mut name = match diffusion {
         DensityDiffusion::None => solver.name().to_string(),
         d => format!("{}+{}", solver.name(), d.name()),
+    };
+    if kernel != KernelKind::Muller {
+        name = format!("{name}/{}", kernel.name());
     }
+    name
 }
 
-/// The median steps/s of `seq` with the same solver, diffusion and particles.
+/// The median steps/s of `seq` with the same model and particles.
 fn sequential(rows: &[Row], model: Model, particles: usize) -> Option<f64> {
     rows.iter()
         .find(|r| {
-            r.config.kind == BackendKind::Seq
-                && (r.solver, r.diffusion) == model
-                && r.particles == particles
+            r.config.kind == BackendKind::Seq && r.model() == model && r.particles == particles
         })
         .map(|r| r.stats().0)
 }
@@ -238,12 +257,12 @@ fn table(rows: &[Row]) -> String {
         let (median, min, max) = r.stats();
         let c = &r.median.counters;
         let overhead = us_per_step(c.overhead(), c.steps);
-        let speedup = sequential(rows, (r.solver, r.diffusion), r.particles)
+        let speedup = sequential(rows, r.model(), r.particles)
             .map_or("".into(), |seq| format!("{:.2}×", median / seq));
         let _ = writeln!(
             s,
             "{:<15} {:<16} {:<5} {:>7} {:>7} {:>9} {:>11.1} {:>19} {:>14.3e} {:>8} {:>9} {:>11.1} {:>9.2e}",
-            model_name((r.solver, r.diffusion)),
+            model_name(r.model()),
             r.config.kind.name(),
             r.config.snapshot.name(),
             r.median.layout.threads,

@@ -87,6 +87,7 @@ pub struct PhysicsSection {
     pub walls: Option<crate::scenario::WallSlip>,
     pub density_diffusion: Option<crate::scenario::DensityDiffusion>,
     pub diffusion_delta: Option<Spanned<f64>>,
+    pub kernel: Option<crate::kernel::KernelKind>,
 }
 
 /// The pressure solver and its settings (`[solver]`).
@@ -213,6 +214,7 @@ pub struct PhysicsOverrides {
     pub walls: Option<crate::scenario::WallSlip>,
     pub density_diffusion: Option<crate::scenario::DensityDiffusion>,
     pub diffusion_delta: Option<f32>,
+    pub kernel: Option<crate::kernel::KernelKind>,
     pub solver: SolverOverrides,
 }
 
@@ -257,7 +259,12 @@ impl PhysicsOverrides {
             gravity_m_s2: self.gravity_m_s2.unwrap_or(p.gravity_m_s2),
             sound_speed_factor: self.sound_speed_factor.unwrap_or(p.sound_speed_factor),
             viscosity_alpha: self.viscosity_alpha.unwrap_or(p.viscosity_alpha),
-            support_factor: self.support_factor.unwrap_or(p.support_factor),
+            // Another kernel than the preset's brings its own support unless one is given.
+            support_factor: self.support_factor.unwrap_or(match self.kernel {
+                Some(kernel) if kernel != p.kernel => kernel.default_support_factor(),
+                _ => p.support_factor,
+            }),
+            kernel: self.kernel.unwrap_or(p.kernel),
             cfl_factor: self.cfl_factor.unwrap_or(p.cfl_factor),
             walls: self.walls.unwrap_or(p.walls),
             density_diffusion: self.density_diffusion.unwrap_or(p.density_diffusion),
@@ -445,6 +452,7 @@ pub fn parse(text: &str, file: &str) -> Result<Settings, ConfigError> {
         walls: ph.walls,
         density_diffusion: ph.density_diffusion,
         diffusion_delta: single(limits::DIFFUSION_DELTA, &ph.diffusion_delta)?,
+        kernel: ph.kernel,
         solver: SolverOverrides {
             kind: config.solver.kind,
             density_tolerance: single(limits::DENSITY_TOLERANCE, &config.solver.density_tolerance)?,
@@ -640,7 +648,8 @@ rest_density_kg_m3 = {rho}   # rho0, in [1, 1e5]
 gravity_m_s2 = {g}           # in [0.01, 1000]; the sound speed scales with its square root
 sound_speed_factor = {c}      # c0 / expected flow speed, in [1, 1000]; >= 10 keeps density within 1%
 viscosity_alpha = {a}        # nu = alpha h c0 / 8, in [0, 10]
-support_factor = {h}         # kernel support / spacing, in [1.5, 6]
+kernel = "{kernel}"          # muller (poly6 density, spiky gradient, viscosity Laplacian) | wendland-c2 | cubic-spline (one kernel for every operator)
+support_factor = {h}         # kernel support / spacing, in [1.5, 6] (another kernel's default: muller 2.6, wendland-c2 and cubic-spline 2.83)
 cfl_factor = {cfl}           # CFL number, in (0, 1]
 walls = "{walls}"          # no-slip | free-slip | mirror: how the viscosity acts against the walls
 density_diffusion = "{diffusion}"     # wcsph: none (summation density) | molteni | fourtakas | antuono (continuity + diffusion)
@@ -687,6 +696,7 @@ snapshot = "arc"           # arc | copy
         c = p.sound_speed_factor,
         a = p.viscosity_alpha,
         h = p.support_factor,
+        kernel = p.kernel.name(),
         cfl = p.cfl_factor,
         walls = p.walls.name(),
         diffusion = p.density_diffusion.name(),

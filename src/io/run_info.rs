@@ -25,6 +25,9 @@ pub struct RunInfo {
     pub spacing_m: f32,
     pub support_radius_m: f32,
     pub smoothing_length_m: f32,
+    /// The kernel every operator used (absent from runs before it was a choice: Müller's).
+    #[serde(default)]
+    pub kernel: crate::kernel::KernelKind,
     pub particle_mass_kg: f32,
     pub sound_speed_m_s: f32,
     pub rest_density_kg_m3: f32,
@@ -135,6 +138,7 @@ impl RunInfo {
             spacing_m: w.spacing_m,
             support_radius_m: w.support_m,
             smoothing_length_m: w.smoothing_length_m(),
+            kernel: w.kernel.kind(),
             particle_mass_kg: w.particle_mass_kg,
             sound_speed_m_s: w.eos.sound_speed_m_s,
             rest_density_kg_m3: w.rest_density_kg_m3(),

@@ -172,3 +172,136 @@ fn the_eight_lane_forms_give_the_scalar_values() {
         }
     }
 }
+
+/// Each kernel of the [`Kernel`] interface, by name.
+fn kernels() -> Vec<(&'static str, Kernels)> {
+    KernelKind::ALL
+        .iter()
+        .map(|k| (k.name(), k.build(H)))
+        .collect()
+}
+
+#[test]
+fn every_kernel_of_the_interface_integrates_to_one_and_vanishes_at_its_support() {
+    for (name, k) in kernels() {
+        let integral = radial_integral(|r| k.value_r2(r * r));
+        assert!(
+            (integral - 1.0).abs() < 1e-4,
+            "{name} integrates to {integral}"
+        );
+        for r in [H, 1.0001 * H, 3.0 * H] {
+            assert_eq!(k.value_r2(r * r), 0.0, "{name} at {r}");
+            assert_eq!(k.grad_over_r(r), 0.0, "{name} at {r}");
+        }
+        // Continuous there: just inside, W and ∇W are nearly zero.
+        let r = 0.999 * H;
+        assert!(k.value_r2(r * r) < 1e-5 * k.value_r2(0.0), "{name}");
+    }
+}
+
+#[test]
+fn every_kernels_gradient_is_the_derivative_of_its_w_and_falls_with_distance() {
+    for (name, k) in kernels() {
+        for i in 1..40 {
+            let r = H * i as f32 / 40.0;
+            let eps = 1e-3 * H;
+            let (w_plus, w_minus) = (
+                k.value_r2((r + eps) * (r + eps)) as f64,
+                k.value_r2((r - eps) * (r - eps)) as f64,
+            );
+            let fd = (w_plus - w_minus) / (2.0 * eps as f64);
+            let dw_dr = k.grad_over_r(r) as f64 * r as f64;
+            // Müller's gradient is the spiky kernel's, not poly6's W: the others only.
+            if k.kind() != KernelKind::Muller {
+                assert!(
+                    (dw_dr - fd).abs() <= 2e-3 * fd.abs().max(1e-3 * k.norm() as f64 / H as f64),
+                    "{name} at r = {r}: dW/dr {dw_dr} against {fd}"
+                );
+            }
+            assert!(dw_dr < 0.0, "{name} at r = {r}: W falls with distance");
+        }
+    }
+}
+
+#[test]
+fn every_kernels_eight_lane_forms_give_its_scalar_values() {
+    use wide::f32x8;
+    let distances: Vec<f32> = (0..=96).map(|i| H * (i as f32 + 0.5) / 64.0).collect();
+    for (name, kernels) in kernels() {
+        with_kernel!(&kernels, |k| {
+            for r in distances.chunks(8).filter(|c| c.len() == 8) {
+                let lanes = f32x8::new(r.try_into().unwrap());
+                let shape = k.shape_r2_lanes(lanes * lanes).to_array();
+                let grad = k.grad_over_r_lanes(lanes).to_array();
+                for j in 0..8 {
+                    let (w, g) = (k.value_r2(r[j] * r[j]), k.grad_over_r(r[j]));
+                    let close = |a: f32, b: f32| (a - b).abs() <= 1e-5 * b.abs().max(1e-30);
+                    assert!(close(k.norm() * shape[j], w), "{name} W at {}", r[j]);
+                    assert!(close(grad[j], g), "{name} ∇W at {}", r[j]);
+                }
+            }
+        });
+    }
+}
+
+/// Sums `term(offset)` over a square lattice of spacing `dx` around a particle, itself left out.
+fn lattice_sum(dx: f32, reach: i32, term: impl Fn(Vec2) -> f64) -> f64 {
+    let mut sum = 0.0;
+    for i in -reach..=reach {
+        for j in -reach..=reach {
+            if (i, j) != (0, 0) {
+                sum += term(Vec2::new(i as f32, j as f32) * dx);
+            }
+        }
+    }
+    sum
+}
+
+#[test]
+fn the_consistent_kernels_sum_to_one_and_differentiate_exactly_on_the_rest_lattice() {
+    // At its default support a kernel whose ∇W is W's own needs no lattice constant: the
+    // lattice's Σ V W and first moment −Σ V r_x ∂W/∂x are 1 within 2% (Wendland's moment
+    // 0.992, the spline's 1.016; Müller's spiky gradient's 0.94 is why it has one).
+    for kind in [KernelKind::WendlandC2, KernelKind::CubicSpline] {
+        let k = kind.build(H);
+        let dx = H / kind.default_support_factor();
+        let volume = (dx * dx) as f64;
+        let reach = kind.default_support_factor().ceil() as i32;
+        let density = volume * (k.value_r2(0.0) as f64)
+            + lattice_sum(dx, reach, |r| {
+                volume * k.value_r2(r.length_squared()) as f64
+            });
+        let moment = lattice_sum(dx, reach, |r| {
+            -volume * (r.x * k.grad_over_r(r.length()) * r.x) as f64
+        });
+        assert!((density - 1.0).abs() < 0.02, "{kind}: Σ V W = {density}");
+        assert!(
+            (moment - 1.0).abs() < 0.02,
+            "{kind}: the gradient's moment {moment}"
+        );
+    }
+}
+
+#[test]
+fn every_kernels_laplacian_is_exact_for_a_quadratic_field_on_the_lattice() {
+    // ∇²(x² + y²) = 4: the viscous operator on a field it must get right. Morris's form, not
+    // Müller's analytic Laplacian of the viscosity kernel (7% high on this lattice).
+    use wide::f32x8;
+    for kind in [KernelKind::WendlandC2, KernelKind::CubicSpline] {
+        let kernels = kind.build(H);
+        let dx = H / kind.default_support_factor();
+        let volume = (dx * dx) as f64;
+        let reach = kind.default_support_factor().ceil() as i32;
+        let laplacian = with_kernel!(&kernels, |k| {
+            lattice_sum(dx, reach, |r| {
+                let (r2, len) = (f32x8::splat(r.length_squared()), f32x8::splat(r.length()));
+                let weight = k.laplacian_lanes(len, r2).to_array()[0] as f64;
+                volume * r.length_squared() as f64 * weight
+            })
+        });
+        assert!(
+            (laplacian / 4.0 - 1.0).abs() < 0.05,
+            "{kind}: ∇²(x² + y²) = {laplacian}"
+        );
+    }
+}

@@ -12,7 +12,7 @@ pub mod memory;
 
 use crate::boundary::Boundary;
 use crate::grid::Grid;
-use crate::kernel::{Poly6, Spiky, Viscosity};
+use crate::kernel::{KernelKind, Kernels};
 use crate::particle::Particle;
 use crate::sensor::{Sensor, SensorSpec};
 use crate::solver::{DiffusionCorrection, Tait, World, timestep::TimeStepRule};
@@ -165,6 +165,10 @@ pub struct Physics {
     pub viscosity_alpha: f32,
     /// Kernel support radius as a multiple of the spacing: 2.6 is a smoothing length of 1.3 Δx.
     pub support_factor: f32,
+    /// The kernel every operator uses (absent from the files of runs before it was a choice:
+    /// Müller's).
+    #[serde(default)]
+    pub kernel: KernelKind,
     /// Whether the viscosity acts between the fluid and the walls (absent from the files of
     /// runs before it was a choice: no-slip).
     #[serde(default)]
@@ -188,7 +192,8 @@ impl Default for Physics {
             gravity_m_s2: 9.81,
             sound_speed_factor: 10.0,
             viscosity_alpha: 0.1,
-            support_factor: 2.6,
+            support_factor: KernelKind::Muller.default_support_factor(),
+            kernel: KernelKind::Muller,
             walls: WallSlip::NoSlip,
             density_diffusion: DensityDiffusion::None,
             diffusion_delta: default_diffusion_delta(),
@@ -396,21 +401,24 @@ pub fn build_checked(
     let grid = Grid::new(-margin, geometry.tank_m + margin, support_m);
     let boundary = Boundary::tank(geometry.tank_m, spacing_m, layers, grid.clone());
 
-    let poly6 = Poly6::new(support_m);
+    let kernel = physics.kernel.build(support_m);
     let particle_mass_kg =
-        physics.rest_density_kg_m3 / lattice_density_sum(&poly6, support_m, spacing_m);
-    let spiky = Spiky::new(support_m);
-    let pressure_gradient_normalisation = 1.0
-        / lattice_gradient_sum(
-            &spiky,
+        physics.rest_density_kg_m3 / lattice_density_sum(&kernel, support_m, spacing_m);
+    let pressure_gradient_normalisation = if kernel.lattice_normalised_gradient() {
+        1.0 / lattice_gradient_sum(
+            &kernel,
             support_m,
             spacing_m,
             particle_mass_kg / physics.rest_density_kg_m3,
-        );
+        )
+    } else {
+        1.0
+    };
     // Poly6's 4/(π h⁸) is the first constant to overflow as the spacing shrinks (below a
-    // support of about 17 µm); the spiky and viscosity kernels' 1/h⁵ go later.
+    // support of about 17 µm); the spiky and viscosity kernels' 1/h⁵ go later, and the other
+    // kernels' 1/h⁴ later still.
     let finite = |x: f32| x.is_finite() && x > 0.0;
-    if !(finite(poly6.norm() * particle_mass_kg) && finite(pressure_gradient_normalisation)) {
+    if !(finite(kernel.norm() * particle_mass_kg) && finite(pressure_gradient_normalisation)) {
         return Err(SetupError::Resolution(format!(
             "the particle spacing ({spacing_m:e} m) is too fine for 32-bit kernel sums: the density kernel's 4/(π h⁸) overflows below a support of about 17 µm; use fewer --particles, a larger --spacing or a larger tank"
         )));
@@ -460,10 +468,8 @@ pub fn build_checked(
                 },
             },
         },
-        poly6,
-        spiky,
+        kernel,
         pressure_gradient_normalisation,
-        viscosity: Viscosity::new(support_m),
         boundary,
         time_step: TimeStepRule {
             smoothing_length_m,
@@ -494,7 +500,7 @@ pub fn build_checked(
 /// `Σ_j W(r_ij) / m` for a particle inside an infinite square lattice of spacing `Δx`: the mass
 /// `ρ0 / Σ W` makes the summation density of the initial lattice exactly `ρ0`, so the water
 /// starts at rest pressure instead of with a discretisation error of a few percent.
-fn lattice_density_sum(kernel: &Poly6, support_m: f32, spacing_m: f32) -> f32 {
+fn lattice_density_sum(kernel: &Kernels, support_m: f32, spacing_m: f32) -> f32 {
     let reach = (support_m / spacing_m).ceil() as i32;
     let mut sum = 0.0f64;
     for i in -reach..=reach {
@@ -513,14 +519,18 @@ fn lattice_density_sum(kernel: &Poly6, support_m: f32, spacing_m: f32) -> f32 {
 /// discrete pressure gradient is 6% weak, and a tank at rest would need 6% too much pressure to
 /// hold its weight. Dividing by it (one constant, so the pair forces stay antisymmetric and
 /// conserve momentum) makes the gradient exact on the initial lattice.
-fn lattice_gradient_sum(kernel: &Spiky, support_m: f32, spacing_m: f32, volume_m2: f32) -> f32 {
+fn lattice_gradient_sum(kernel: &Kernels, support_m: f32, spacing_m: f32, volume_m2: f32) -> f32 {
     let reach = (support_m / spacing_m).ceil() as i32;
     let mut sum = 0.0f64;
     for i in -reach..=reach {
         for j in -reach..=reach {
             let r = Vec2::new(i as f32, j as f32) * spacing_m;
+            let length = r.length();
+            if length == 0.0 {
+                continue;
+            }
             // ∂W/∂x_i at x_i − x_j = −r is −∇W(r).x; the term is −V r.x (−∇W(r).x).
-            sum += (volume_m2 * r.x * kernel.gradient(r).x) as f64;
+            sum += (volume_m2 * r.x * (kernel.grad_over_r(length) * r.x)) as f64;
         }
     }
     -sum as f32

@@ -52,7 +52,7 @@ fn the_lattice_mass_gives_rest_density() {
     )
     .unwrap();
     let w = &setup.world;
-    let sum = lattice_density_sum(&w.poly6, w.support_m, w.spacing_m);
+    let sum = lattice_density_sum(&w.kernel, w.support_m, w.spacing_m);
     assert!((w.particle_mass_kg * sum / 1000.0 - 1.0).abs() < 1e-6);
     // And the mass is close to ρ0 Δx², the lattice's area per particle.
     let naive = 1000.0 * w.spacing_m * w.spacing_m;

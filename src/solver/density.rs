@@ -2,6 +2,7 @@ use super::pairs::{self, Pairs, splat};
 use super::{
     DensityModel, DiffusionCorrection, ParticleFault, Phase, Snapshot, StepContext, World,
 };
+use crate::kernel::Kernel;
 use crate::lanes::sum_lanes;
 use crate::particle::{Particle, StepScratch};
 use glam::Vec2;
@@ -17,27 +18,33 @@ const DIFFUSION_ETA_SQ_PER_H_SQ: f32 = 0.04;
 
 /// Phase (a): density by summation, or advanced by the continuity equation over the step,
 /// then pressure from the Tait equation of state.
-pub(super) fn density_pressure(
+pub(super) fn density_pressure<K: Kernel>(
     out: &mut [Particle],
     mine: &[Particle],
     snapshot: &Snapshot,
+    kernel: &K,
     world: &World,
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
     pairs::each(out, mine, Phase::DensityPressure, |me| {
         let mut density = match world.density_model {
-            DensityModel::Summation => summed_density_kg_m3(me.position_m, snapshot, world),
+            DensityModel::Summation => summed_density_kg_m3(me.position_m, snapshot, kernel, world),
             DensityModel::Diffusive {
                 diffusion_m2_s,
                 correction,
             } => {
                 let rate = match correction {
-                    DiffusionCorrection::Fixed(gradient) => {
-                        density_rate::<false>(me, snapshot, world, diffusion_m2_s, gradient)
-                    }
+                    DiffusionCorrection::Fixed(gradient) => density_rate::<K, false>(
+                        me,
+                        snapshot,
+                        kernel,
+                        world,
+                        diffusion_m2_s,
+                        gradient,
+                    ),
                     DiffusionCorrection::Renormalised => {
                         let own = me.scratch.density_gradient_kg_m4();
-                        density_rate::<true>(me, snapshot, world, diffusion_m2_s, own)
+                        density_rate::<K, true>(me, snapshot, kernel, world, diffusion_m2_s, own)
                     }
                 };
                 me.density_kg_m3 + ctx.dt_s * rate
@@ -59,8 +66,12 @@ pub(super) fn density_pressure(
 /// particles are a lattice of the same mass, so a particle at a wall sees a full kernel).
 /// Candidates are taken eight at a time ([`crate::lanes`]), in the grid's fixed order.
 #[inline(always)]
-pub(super) fn summed_density_kg_m3(p: Vec2, snapshot: &Snapshot, world: &World) -> f32 {
-    let kernel = &world.poly6;
+pub(super) fn summed_density_kg_m3<K: Kernel>(
+    p: Vec2,
+    snapshot: &Snapshot,
+    kernel: &K,
+    world: &World,
+) -> f32 {
     let mass_norm = world.particle_mass_kg * kernel.norm();
     let (px, py) = splat(p);
     let mut sum = f32x8::ZERO;
@@ -90,9 +101,10 @@ pub(super) fn summed_density_kg_m3(p: Vec2, snapshot: &Snapshot, world: &World) 
 /// pair at the CFL step from reversing its difference (`src/solver/test.rs`). Pairs farther than
 /// `η = 0.2 h` keep their bits.
 #[inline(always)]
-fn density_rate<const PAIR_GRADIENT: bool>(
+fn density_rate<K: Kernel, const PAIR_GRADIENT: bool>(
     me: &Particle,
     snapshot: &Snapshot,
+    kernel: &K,
     world: &World,
     diffusion_m2_s: f32,
     gradient: Vec2,
@@ -109,7 +121,7 @@ fn density_rate<const PAIR_GRADIENT: bool>(
     let over_eta_sq = f32x8::splat(1.0 / (DIFFUSION_ETA_SQ_PER_H_SQ * h * h));
     let [mut divergence, mut diffusion] = [f32x8::ZERO; 2];
     pairs::fluid(snapshot, p, |first, x, y| {
-        let pair = Pairs::new(world, at, x, y);
+        let pair = Pairs::new(kernel, at, x, y);
         // (dW/dr)/r, the diffusion's (r_ji·∇W)/|r|², is (dW/dr)·r/η² inside η.
         let diffusion_weight = pair
             .r2
@@ -135,7 +147,7 @@ fn density_rate<const PAIR_GRADIENT: bool>(
     });
     let [mut bx, mut by] = [f32x8::ZERO; 2];
     pairs::walls(world, p, |_, x, y| {
-        let pair = Pairs::new(world, at, x, y);
+        let pair = Pairs::new(kernel, at, x, y);
         bx += pair.grad_over_r * pair.dx;
         by += pair.grad_over_r * pair.dy;
     });
@@ -153,21 +165,28 @@ fn density_rate<const PAIR_GRADIENT: bool>(
 /// `V = m/ρ0` (no division), where Antuono's `m/ρ_j` would change the result by the density's
 /// few per cent and cost a division per pair. Zero where the matrix is nearly singular
 /// ([`RENORMALISATION_DET_MIN`]): the pairs there diffuse as Molteni's do.
-pub(super) fn density_gradient(
+pub(super) fn density_gradient<K: Kernel>(
     out: &mut [Particle],
     mine: &[Particle],
     snapshot: &Snapshot,
+    kernel: &K,
     world: &World,
 ) -> Result<(), ParticleFault> {
     pairs::each(out, mine, Phase::DensityGradient, |me| Particle {
-        scratch: StepScratch::density_gradient(renormalised_density_gradient(me, snapshot, world)),
+        scratch: StepScratch::density_gradient(renormalised_density_gradient(
+            me, snapshot, kernel, world,
+        )),
         ..*me
     })
 }
 
 #[inline(always)]
-fn renormalised_density_gradient(me: &Particle, snapshot: &Snapshot, world: &World) -> Vec2 {
-    let kernel = &world.poly6;
+fn renormalised_density_gradient<K: Kernel>(
+    me: &Particle,
+    snapshot: &Snapshot,
+    kernel: &K,
+    world: &World,
+) -> Vec2 {
     let fluid = &snapshot.columns;
     let p = me.position_m;
     let (px, py) = splat(p);
@@ -178,7 +197,7 @@ fn renormalised_density_gradient(me: &Particle, snapshot: &Snapshot, world: &Wor
     let [mut xx, mut xy, mut yy, mut sx, mut sy] = [f32x8::ZERO; 5];
     pairs::fluid(snapshot, p, |first, x, y| {
         let (dx, dy) = (px - x, py - y);
-        let w = kernel.gradient_shape_r2_lanes(dx * dx + dy * dy);
+        let w = kernel.renormalisation_gradient_shape_lanes(dx * dx + dy * dy);
         let (wx, wy) = (w * dx, w * dy);
         xx -= dx * wx;
         xy -= dx * wy;
@@ -188,7 +207,8 @@ fn renormalised_density_gradient(me: &Particle, snapshot: &Snapshot, world: &Wor
         sx += difference * wx;
         sy += difference * wy;
     });
-    let scale = -6.0 * kernel.norm() * world.particle_mass_kg / world.rest_density_kg_m3();
+    let scale = kernel.renormalisation_gradient_scale() * world.particle_mass_kg
+        / world.rest_density_kg_m3();
     let [xx, xy, yy] = [xx, xy, yy].map(|v| scale * sum_lanes(v));
     let (sx, sy) = (scale * sum_lanes(sx), scale * sum_lanes(sy));
     let det = xx * yy - xy * xy;

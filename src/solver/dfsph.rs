@@ -28,6 +28,7 @@
 
 use super::pairs::{self, Pairs, splat};
 use super::{ParticleFault, Phase, Snapshot, StepContext, WallSlip, World};
+use crate::kernel::Kernel;
 use crate::lanes::{Column, sum_lanes};
 use crate::particle::{Particle, SolveConstants, StepScratch};
 use glam::Vec2;
@@ -100,7 +101,7 @@ impl Sums {
 /// The neighbour sums of `me`, and in the same pass over the candidates the summation density
 /// (the sum [`super::density::summed_density_kg_m3`] takes, in its order, so the same bits).
 #[inline(always)]
-fn sums(me: &Particle, snapshot: &Snapshot, world: &World) -> Sums {
+fn sums<K: Kernel>(me: &Particle, snapshot: &Snapshot, kernel: &K, world: &World) -> Sums {
     let volume = world.particle_mass_kg / world.rest_density_kg_m3();
     let fluid = &snapshot.columns;
     let (p, v) = (me.position_m, me.velocity_m_s);
@@ -110,8 +111,8 @@ fn sums(me: &Particle, snapshot: &Snapshot, world: &World) -> Sums {
     let mut density = f32x8::ZERO;
     let one = f32x8::ONE;
     pairs::fluid(snapshot, p, |first, x, y| {
-        let pair = Pairs::new(world, at, x, y);
-        density += world.poly6.shape_r2_lanes(pair.r2);
+        let pair = Pairs::new(kernel, at, x, y);
+        density += kernel.shape_r2_lanes(pair.r2);
         let (wx, wy) = (pair.grad_over_r * pair.dx, pair.grad_over_r * pair.dy);
         gx += wx;
         gy += wy;
@@ -123,8 +124,8 @@ fn sums(me: &Particle, snapshot: &Snapshot, world: &World) -> Sums {
     });
     let [mut bx, mut by, mut bcount] = [f32x8::ZERO; 3];
     pairs::walls(world, p, |_, x, y| {
-        let pair = Pairs::new(world, at, x, y);
-        density += world.poly6.shape_r2_lanes(pair.r2);
+        let pair = Pairs::new(kernel, at, x, y);
+        density += kernel.shape_r2_lanes(pair.r2);
         bx += pair.grad_over_r * pair.dx;
         by += pair.grad_over_r * pair.dy;
         bcount += pair.masked(one);
@@ -139,7 +140,7 @@ fn sums(me: &Particle, snapshot: &Snapshot, world: &World) -> Sums {
         velocity_divergence: volume * (sum_lanes(div_v) + v.dot(walls_gradient)),
         neighbours: (sum_lanes(count) + sum_lanes(bcount)) as u32,
         walls_gradient_per_m: walls_gradient,
-        density_kg_m3: world.particle_mass_kg * world.poly6.norm() * sum_lanes(density),
+        density_kg_m3: world.particle_mass_kg * kernel.norm() * sum_lanes(density),
     }
 }
 
@@ -148,11 +149,12 @@ fn sums(me: &Particle, snapshot: &Snapshot, world: &World) -> Sums {
 /// of the step ([`SolveConstants`]): the sum [`sums`] makes of the velocities, in its order, so
 /// the same bits.
 #[inline(always)]
-fn divergence(
+fn divergence<K: Kernel>(
     me: &Particle,
     own: Vec2,
     (xs, ys): (&Column, &Column),
     snapshot: &Snapshot,
+    kernel: &K,
     world: &World,
 ) -> f32 {
     let volume = world.particle_mass_kg / world.rest_density_kg_m3();
@@ -161,7 +163,7 @@ fn divergence(
     let (ux, uy) = splat(own);
     let mut div = f32x8::ZERO;
     pairs::fluid(snapshot, p, |first, x, y| {
-        let pair = Pairs::new(world, at, x, y);
+        let pair = Pairs::new(kernel, at, x, y);
         let (wx, wy) = (pair.grad_over_r * pair.dx, pair.grad_over_r * pair.dy);
         let dux = pair.masked(ux - xs.load(first));
         let duy = pair.masked(uy - ys.load(first));
@@ -172,22 +174,40 @@ fn divergence(
 
 /// `(Dρ_i/Dt)/ρ0` in 1/s, from the velocities in the snapshot's columns.
 #[inline(always)]
-fn velocity_divergence(me: &Particle, snapshot: &Snapshot, world: &World) -> f32 {
+fn velocity_divergence<K: Kernel>(
+    me: &Particle,
+    snapshot: &Snapshot,
+    kernel: &K,
+    world: &World,
+) -> f32 {
     let c = &snapshot.columns;
-    divergence(me, me.velocity_m_s, (&c.vx_m_s, &c.vy_m_s), snapshot, world)
+    divergence(
+        me,
+        me.velocity_m_s,
+        (&c.vx_m_s, &c.vy_m_s),
+        snapshot,
+        kernel,
+        world,
+    )
 }
 
 /// The divergence of the pressure accelerations in the snapshot's columns (the last pass that
 /// published them), in 1/s²: the one sum of a solve's update that its iterations change (the
 /// others are in [`SolveConstants`]).
 #[inline(always)]
-fn acceleration_divergence(me: &Particle, snapshot: &Snapshot, world: &World) -> f32 {
+fn acceleration_divergence<K: Kernel>(
+    me: &Particle,
+    snapshot: &Snapshot,
+    kernel: &K,
+    world: &World,
+) -> f32 {
     let c = &snapshot.columns;
     divergence(
         me,
         me.acceleration_m_s2,
         (&c.ax_m_s2, &c.ay_m_s2),
         snapshot,
+        kernel,
         world,
     )
 }
@@ -195,10 +215,11 @@ fn acceleration_divergence(me: &Particle, snapshot: &Snapshot, world: &World) ->
 /// The pressure acceleration of `me` with its own `π_i = pressure_pa/ρ_i²` and the neighbours'
 /// in the snapshot's `pressure_over_density_sq` column.
 #[inline(always)]
-fn pressure_acceleration(
+fn pressure_acceleration<K: Kernel>(
     me: &Particle,
     pressure_pa: f32,
     snapshot: &Snapshot,
+    kernel: &K,
     world: &World,
 ) -> Vec2 {
     let fluid = &snapshot.columns;
@@ -208,7 +229,7 @@ fn pressure_acceleration(
     let pi_lanes = f32x8::splat(pi);
     let [mut sx, mut sy] = [f32x8::ZERO; 2];
     pairs::fluid(snapshot, p, |first, x, y| {
-        let pair = Pairs::new(world, at, x, y);
+        let pair = Pairs::new(kernel, at, x, y);
         let term =
             pair.masked((pi_lanes + fluid.pressure_over_density_sq.load(first)) * pair.grad_over_r);
         sx += term * pair.dx;
@@ -222,16 +243,17 @@ fn pressure_acceleration(
 /// Summation density (Müller et al. 2003 eq. (3), as WCSPH) and the divergence solve's warm
 /// start: [`DIVERGENCE_WARM_START`] times the last step's divergence pressure where the velocity field
 /// compresses, 0 elsewhere; and the solves' factor `S_i` and the divergence solve's source.
-pub(super) fn density_divergence(
+pub(super) fn density_divergence<K: Kernel>(
     out: &mut [Particle],
     mine: &[Particle],
     snapshot: &Snapshot,
+    kernel: &K,
     world: &World,
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
     let phase = Phase::DensityDivergence;
     pairs::each(out, mine, phase, |me| {
-        let sums = sums(me, snapshot, world);
+        let sums = sums(me, snapshot, kernel, world);
         let mut density = sums.density_kg_m3;
         if let Some(fault) = &world.fault {
             fault.apply(phase, ctx, me.id, &mut density);
@@ -261,16 +283,23 @@ pub(super) fn density_divergence(
 
 /// The pressure acceleration of `solve`'s pressure, into `acceleration_m_s2` (BK17 Algorithm
 /// 2/3, line 7), for the next pass to take its divergence.
-pub(super) fn acceleration(
+pub(super) fn acceleration<K: Kernel>(
     solve: Solve,
     out: &mut [Particle],
     mine: &[Particle],
     snapshot: &Snapshot,
+    kernel: &K,
     world: &World,
 ) -> Result<(), ParticleFault> {
     pairs::each(out, mine, Phase::PressureAcceleration(solve), |me| {
         Particle {
-            acceleration_m_s2: pressure_acceleration(me, solve.pressure_pa(me), snapshot, world),
+            acceleration_m_s2: pressure_acceleration(
+                me,
+                solve.pressure_pa(me),
+                snapshot,
+                kernel,
+                world,
+            ),
             ..*me
         }
     })
@@ -287,11 +316,14 @@ pub(super) fn acceleration(
 /// Both tallies are fractions of ρ0, handed to `tally` particle by particle (the engines sum
 /// them exactly, with their count). Only `∇·a_i` is summed here; the rest of `e_i` and its slope
 /// were computed once, before the solve ([`SolveConstants`]).
-pub(super) fn update(
+// The phase's arguments, with the kernel and the residual's tally.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn update<K: Kernel>(
     solve: Solve,
     out: &mut [Particle],
     mine: &[Particle],
     snapshot: &Snapshot,
+    kernel: &K,
     world: &World,
     ctx: StepContext,
     tally: &mut dyn FnMut(f32),
@@ -319,12 +351,13 @@ pub(super) fn update(
         let (next, error) = match solve {
             Solve::Divergence if source < 0.0 => (0.0, 0.0),
             Solve::Divergence => {
-                let e = source + dt * acceleration_divergence(me, snapshot, world);
+                let e = source + dt * acceleration_divergence(me, snapshot, kernel, world);
                 let slope = dt * rho0_normalised * s / (rho * rho);
                 (step(e, slope), dt * e.max(0.0))
             }
             Solve::Density => {
-                let e = source + dt * dt * acceleration_divergence(me, snapshot, world) - 1.0;
+                let e =
+                    source + dt * dt * acceleration_divergence(me, snapshot, kernel, world) - 1.0;
                 let slope = dt * dt * rho0_normalised * s / (rho * rho);
                 (step(e, slope), e.max(0.0))
             }
@@ -337,15 +370,16 @@ pub(super) fn update(
 }
 
 /// The divergence solve's velocity correction, `v_i += dt a_i` with its final pressure.
-pub(super) fn divergence_correction(
+pub(super) fn divergence_correction<K: Kernel>(
     out: &mut [Particle],
     mine: &[Particle],
     snapshot: &Snapshot,
+    kernel: &K,
     world: &World,
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
     pairs::each(out, mine, Phase::DivergenceCorrection, |me| {
-        let a = pressure_acceleration(me, me.divergence_pressure_pa, snapshot, world);
+        let a = pressure_acceleration(me, me.divergence_pressure_pa, snapshot, kernel, world);
         Particle {
             velocity_m_s: me.velocity_m_s + a * ctx.dt_s,
             ..*me
@@ -356,10 +390,11 @@ pub(super) fn divergence_correction(
 /// Viscosity (Müller et al. 2003 eq. (14), as WCSPH's, walls at rest: no slip, or none with
 /// the walls: free slip) and gravity,
 /// then the predicted velocity `v* = v + dt a` (BK17 Algorithm 1, line 7).
-pub(super) fn non_pressure(
+pub(super) fn non_pressure<K: Kernel>(
     out: &mut [Particle],
     mine: &[Particle],
     snapshot: &Snapshot,
+    kernel: &K,
     world: &World,
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
@@ -373,21 +408,21 @@ pub(super) fn non_pressure(
         // The mirror's normal sums: Σ ∇²W over the wall particles that mirror x, and y.
         let [mut across_x_sum, mut across_y_sum] = [f32x8::ZERO; 2];
         pairs::fluid(snapshot, p, |first, x, y| {
-            let pair = Pairs::new(world, at, x, y);
+            let pair = Pairs::new(kernel, at, x, y);
             let w = pair.masked(
-                world.viscosity.laplacian_lanes(pair.r) * fluid.specific_volume_m3_kg.load(first),
+                kernel.laplacian_lanes(pair.r, pair.r2) * fluid.specific_volume_m3_kg.load(first),
             );
             sx += (fluid.vx_m_s.load(first) - vx) * w;
             sy += (fluid.vy_m_s.load(first) - vy) * w;
         });
         match world.walls {
             WallSlip::NoSlip => pairs::walls(world, p, |_, x, y| {
-                let pair = Pairs::new(world, at, x, y);
-                walls_sum += pair.masked(world.viscosity.laplacian_lanes(pair.r));
+                let pair = Pairs::new(kernel, at, x, y);
+                walls_sum += pair.masked(kernel.laplacian_lanes(pair.r, pair.r2));
             }),
             WallSlip::Mirror => pairs::walls(world, p, |_, x, y| {
-                let pair = Pairs::new(world, at, x, y);
-                let w = pair.masked(world.viscosity.laplacian_lanes(pair.r));
+                let pair = Pairs::new(kernel, at, x, y);
+                let w = pair.masked(kernel.laplacian_lanes(pair.r, pair.r2));
                 let (across_x, across_y) = pairs::mirrored(world, x, y);
                 across_x_sum += across_x.select(w, f32x8::ZERO);
                 across_y_sum += across_y.select(w, f32x8::ZERO);
@@ -422,10 +457,11 @@ pub(super) fn non_pressure(
 /// those steps' corrections are noise in the pressure at a wall; Lobovský's preset, run for that
 /// pressure, takes half (`docs/bench/dfsph-warm-start.txt`). The pressure is in Pa, so the warm
 /// start does not depend on dt.
-pub(super) fn density_warm_start(
+pub(super) fn density_warm_start<K: Kernel>(
     out: &mut [Particle],
     mine: &[Particle],
     snapshot: &Snapshot,
+    kernel: &K,
     world: &World,
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
@@ -433,7 +469,7 @@ pub(super) fn density_warm_start(
     let warm_start = world.solver.density_warm_start;
     pairs::each(out, mine, Phase::DensityWarmStart, |me| {
         let predicted =
-            me.density_kg_m3 / rho0 + ctx.dt_s * velocity_divergence(me, snapshot, world);
+            me.density_kg_m3 / rho0 + ctx.dt_s * velocity_divergence(me, snapshot, kernel, world);
         Particle {
             pressure_pa: if predicted > 1.0 {
                 warm_start * me.pressure_pa
@@ -452,16 +488,17 @@ pub(super) fn density_warm_start(
 /// The density solve's pressure acceleration, then the step: `v += dt a`, `x += dt v`, and the
 /// wall contact guard. `acceleration_m_s2` keeps the pressure's and gravity's acceleration, for
 /// the next step's force limit.
-pub(super) fn pressure_integration(
+pub(super) fn pressure_integration<K: Kernel>(
     out: &mut [Particle],
     mine: &[Particle],
     snapshot: &Snapshot,
+    kernel: &K,
     world: &World,
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
     let phase = Phase::PressureIntegration;
     pairs::each(out, mine, phase, |me| {
-        let mut a = pressure_acceleration(me, me.pressure_pa, snapshot, world);
+        let mut a = pressure_acceleration(me, me.pressure_pa, snapshot, kernel, world);
         if let Some(fault) = &world.fault {
             fault.apply(phase, ctx, me.id, &mut a.x);
         }

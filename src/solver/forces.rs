@@ -1,5 +1,6 @@
 use super::pairs::{self, Pairs, splat};
 use super::{ParticleFault, Phase, Snapshot, StepContext, WallSlip, World};
+use crate::kernel::Kernel;
 use crate::lanes::sum_lanes;
 use crate::particle::Particle;
 use glam::Vec2;
@@ -25,10 +26,11 @@ use wide::f32x8;
 /// - After the step, the wall contact guard ([`Boundary::contact`]).
 ///
 /// Candidates are taken eight at a time ([`crate::lanes`]).
-pub(super) fn forces_integration(
+pub(super) fn forces_integration<K: Kernel>(
     out: &mut [Particle],
     mine: &[Particle],
     snapshot: &Snapshot,
+    kernel: &K,
     world: &World,
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
@@ -47,14 +49,14 @@ pub(super) fn forces_integration(
         let [mut pressure_x, mut pressure_y] = [f32x8::ZERO; 2];
         let [mut viscous_x, mut viscous_y] = [f32x8::ZERO; 2];
         pairs::fluid(snapshot, p, |first, x, y| {
-            let pair = Pairs::new(world, at, x, y);
+            let pair = Pairs::new(kernel, at, x, y);
             let pressure = pair.masked(
                 (p_over_rho2 + fluid.pressure_over_density_sq.load(first)) * pair.grad_over_r,
             );
             pressure_x += pressure * pair.dx;
             pressure_y += pressure * pair.dy;
             let viscous = pair.masked(
-                world.viscosity.laplacian_lanes(pair.r) * fluid.specific_volume_m3_kg.load(first),
+                kernel.laplacian_lanes(pair.r, pair.r2) * fluid.specific_volume_m3_kg.load(first),
             );
             viscous_x += (fluid.vx_m_s.load(first) - vx) * viscous;
             viscous_y += (fluid.vy_m_s.load(first) - vy) * viscous;
@@ -63,7 +65,7 @@ pub(super) fn forces_integration(
         let (gx, gy) = splat(g);
         let two = f32x8::splat(2.0);
         pairs::walls(world, p, |_, x, y| {
-            let pair = Pairs::new(world, at, x, y);
+            let pair = Pairs::new(kernel, at, x, y);
             let wall_pressure = adami_wall_pressure(p_lanes, rho_lanes, (gx, gy), &pair);
             let pressure = pair
                 .masked((p_over_rho2 + wall_pressure / (rho_lanes * rho_lanes)) * pair.grad_over_r);
@@ -71,13 +73,13 @@ pub(super) fn forces_integration(
             pressure_y += pressure * pair.dy;
             match world.walls {
                 WallSlip::NoSlip => {
-                    let viscous = pair.masked(world.viscosity.laplacian_lanes(pair.r) / rho_lanes);
+                    let viscous = pair.masked(kernel.laplacian_lanes(pair.r, pair.r2) / rho_lanes);
                     viscous_x -= vx * viscous;
                     viscous_y -= vy * viscous;
                 }
                 WallSlip::Mirror => {
                     // v_b − v_i = −2 (v_i·n) n: the normal components, twice.
-                    let viscous = pair.masked(world.viscosity.laplacian_lanes(pair.r) / rho_lanes);
+                    let viscous = pair.masked(kernel.laplacian_lanes(pair.r, pair.r2) / rho_lanes);
                     let (across_x, across_y) = pairs::mirrored(world, x, y);
                     viscous_x -= across_x.select(vx * viscous, f32x8::ZERO) * two;
                     viscous_y -= across_y.select(vy * viscous, f32x8::ZERO) * two;

@@ -23,7 +23,7 @@ mod test;
 
 use crate::boundary::Boundary;
 use crate::grid::Grid;
-use crate::kernel::{Poly6, Spiky, Viscosity};
+use crate::kernel::{Kernel, Kernels};
 use crate::lanes::Column;
 use crate::particle::Particle;
 use glam::Vec2;
@@ -413,7 +413,7 @@ impl WallSlip {
 pub struct World {
     /// Initial lattice spacing Δx.
     pub spacing_m: f32,
-    /// Kernel support radius (Müller's `h`); the smoothing length is half of it.
+    /// Kernel support radius; the smoothing length `h` is half of it.
     pub support_m: f32,
     /// Mass of every fluid and boundary particle.
     pub particle_mass_kg: f32,
@@ -425,12 +425,12 @@ pub struct World {
     pub walls: WallSlip,
     /// How WCSPH computes density.
     pub density_model: DensityModel,
-    pub poly6: Poly6,
-    pub spiky: Spiky,
-    /// Divides the discrete pressure gradient so it is exact on the initial lattice
-    /// (see `scenario::lattice_gradient_sum`).
+    /// The one kernel every operator takes its `W`, `∇W` and Laplacian from.
+    pub kernel: Kernels,
+    /// Divides the discrete pressure gradient so it is exact on the initial lattice, for a
+    /// kernel whose gradient is not its `W`'s (Müller's; see `scenario::lattice_gradient_sum`);
+    /// 1 for the others.
     pub pressure_gradient_normalisation: f32,
-    pub viscosity: Viscosity,
     pub boundary: Boundary,
     pub time_step: timestep::TimeStepRule,
     pub solver: Solver,
@@ -521,23 +521,51 @@ pub fn run_phase(
     residual: &mut dyn FnMut(f32),
 ) -> Result<(), ParticleFault> {
     let mine = &snapshot.particles[first..first + out.len()];
+    crate::with_kernel!(&world.kernel, |kernel| {
+        phase_with(kernel, phase, out, mine, snapshot, world, ctx, residual)
+    })
+}
+
+/// [`run_phase`] with the run's kernel as its own type.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn phase_with<K: Kernel>(
+    kernel: &K,
+    phase: Phase,
+    out: &mut [Particle],
+    mine: &[Particle],
+    snapshot: &Snapshot,
+    world: &World,
+    ctx: StepContext,
+    residual: &mut dyn FnMut(f32),
+) -> Result<(), ParticleFault> {
     match phase {
-        Phase::DensityPressure => density::density_pressure(out, mine, snapshot, world, ctx),
-        Phase::ForcesIntegration => forces::forces_integration(out, mine, snapshot, world, ctx),
-        Phase::DensityDivergence => dfsph::density_divergence(out, mine, snapshot, world, ctx),
+        Phase::DensityPressure => {
+            density::density_pressure(out, mine, snapshot, kernel, world, ctx)
+        }
+        Phase::ForcesIntegration => {
+            forces::forces_integration(out, mine, snapshot, kernel, world, ctx)
+        }
+        Phase::DensityDivergence => {
+            dfsph::density_divergence(out, mine, snapshot, kernel, world, ctx)
+        }
         Phase::PressureAcceleration(solve) => {
-            dfsph::acceleration(solve, out, mine, snapshot, world)
+            dfsph::acceleration(solve, out, mine, snapshot, kernel, world)
         }
         Phase::PressureUpdate(solve) => {
-            dfsph::update(solve, out, mine, snapshot, world, ctx, residual)
+            dfsph::update(solve, out, mine, snapshot, kernel, world, ctx, residual)
         }
         Phase::DivergenceCorrection => {
-            dfsph::divergence_correction(out, mine, snapshot, world, ctx)
+            dfsph::divergence_correction(out, mine, snapshot, kernel, world, ctx)
         }
-        Phase::NonPressure => dfsph::non_pressure(out, mine, snapshot, world, ctx),
-        Phase::DensityWarmStart => dfsph::density_warm_start(out, mine, snapshot, world, ctx),
-        Phase::PressureIntegration => dfsph::pressure_integration(out, mine, snapshot, world, ctx),
-        Phase::DensityGradient => density::density_gradient(out, mine, snapshot, world),
+        Phase::NonPressure => dfsph::non_pressure(out, mine, snapshot, kernel, world, ctx),
+        Phase::DensityWarmStart => {
+            dfsph::density_warm_start(out, mine, snapshot, kernel, world, ctx)
+        }
+        Phase::PressureIntegration => {
+            dfsph::pressure_integration(out, mine, snapshot, kernel, world, ctx)
+        }
+        Phase::DensityGradient => density::density_gradient(out, mine, snapshot, kernel, world),
     }
 }
 

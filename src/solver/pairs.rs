@@ -3,6 +3,7 @@
 
 use super::{ParticleFault, Phase, Snapshot, World, check_finite};
 use crate::grid::Grid;
+use crate::kernel::Kernel;
 use crate::lanes::{Column, for_each_chunk};
 use crate::particle::Particle;
 use glam::Vec2;
@@ -56,7 +57,7 @@ pub(super) fn mirrored(world: &World, x: f32x8, y: f32x8) -> (f32x8, f32x8) {
 }
 
 /// The geometry of eight pairs `(i, j)`: the offsets `r_i − r_j`, the distance, the true
-/// neighbours (inside the support, not the particle itself), and Müller's spiky `∇W/r`, zero
+/// neighbours (inside the support, not the particle itself), and the kernel's `(dW/dr)/r`, zero
 /// where not `near`.
 pub(super) struct Pairs {
     pub dx: f32x8,
@@ -69,13 +70,14 @@ pub(super) struct Pairs {
 
 impl Pairs {
     #[inline(always)]
-    pub fn new(world: &World, (px, py): (f32x8, f32x8), x: f32x8, y: f32x8) -> Self {
-        let support_sq = f32x8::splat(world.support_m * world.support_m);
+    pub fn new<K: Kernel>(kernel: &K, (px, py): (f32x8, f32x8), x: f32x8, y: f32x8) -> Self {
+        let support = kernel.support_m();
+        let support_sq = f32x8::splat(support * support);
         let (dx, dy) = (px - x, py - y);
         let r2 = dx * dx + dy * dy;
         let near = r2.simd_lt(support_sq) & r2.simd_gt(f32x8::ZERO);
         let r = r2.sqrt();
-        let grad_over_r = near.select(world.spiky.gradient_magnitude_lanes(r) / r, f32x8::ZERO);
+        let grad_over_r = near.select(kernel.grad_over_r_lanes(r), f32x8::ZERO);
         Self {
             dx,
             dy,

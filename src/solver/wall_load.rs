@@ -4,6 +4,7 @@
 use super::forces::adami_wall_pressure;
 use super::pairs::{self, Pairs, splat};
 use super::{SolverKind, World};
+use crate::kernel::Kernel;
 use crate::particle::Particle;
 use crate::sensor::{Sensor, SensorSums};
 use glam::Vec2;
@@ -16,7 +17,8 @@ use wide::f32x8;
 /// ([`super::forces`]), DFSPH's `m² π_i ∇W_ib` with both solves' pressures, each of which
 /// pushed the particle this step ([`super::dfsph`]); times the gradient's normalisation.
 #[inline]
-fn wall_pressure_forces(
+fn wall_pressure_forces<K: Kernel>(
+    kernel: &K,
     world: &World,
     p: &Particle,
     mut visit: impl FnMut(f32x8, f32x8, f32x8, f32x8),
@@ -36,7 +38,7 @@ fn wall_pressure_forces(
     };
     let own = f32x8::splat(own_pa / (rho * rho));
     pairs::walls(world, p.position_m, |_, x, y| {
-        let pair = Pairs::new(world, at, x, y);
+        let pair = Pairs::new(kernel, at, x, y);
         let coefficient = if adami {
             own + adami_wall_pressure(p_lanes, rho_lanes, g, &pair) / (rho_lanes * rho_lanes)
         } else {
@@ -62,14 +64,16 @@ pub fn add_sensor_loads(sums: &mut SensorSums, particles: &[Particle], world: &W
         if x.cmplt(low).any() || x.cmpgt(high).any() {
             continue;
         }
-        wall_pressure_forces(world, p, |bx, by, fx, fy| {
-            let (bx, by, fx, fy) = (bx.to_array(), by.to_array(), fx.to_array(), fy.to_array());
-            for k in 0..bx.len() {
-                let force = Vec2::new(fx[k], fy[k]);
-                if force != Vec2::ZERO {
-                    sums.add_load(sensors, Vec2::new(bx[k], by[k]), force);
+        crate::with_kernel!(&world.kernel, |kernel| {
+            wall_pressure_forces(kernel, world, p, |bx, by, fx, fy| {
+                let (bx, by, fx, fy) = (bx.to_array(), by.to_array(), fx.to_array(), fy.to_array());
+                for k in 0..bx.len() {
+                    let force = Vec2::new(fx[k], fy[k]);
+                    if force != Vec2::ZERO {
+                        sums.add_load(sensors, Vec2::new(bx[k], by[k]), force);
+                    }
                 }
-            }
+            });
         });
     }
 }
