@@ -517,3 +517,43 @@ fn a_configs_own_water_sets_the_spacing_and_the_sound_speed() {
     let expected = 10.0 * 2.0 * (9.81f64 * 1000.0).sqrt();
     assert!((c0 / expected - 1.0).abs() < 1e-5, "c0 {c0} m/s");
 }
+
+#[test]
+fn a_row_file_holding_an_infinite_or_nan_value_is_refused_naming_its_line() {
+    // One `inf` in a sensors.csv column made plot-pressure's axis infinite, and it spun at
+    // 100% CPU forever; series.csv's was drawn as a missing curve.
+    let d = tempfile::tempdir().unwrap();
+    let path = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    let lobovsky = ["--scenario", "lobovsky"];
+    short_run(&path("tank"), &lobovsky);
+    short_run(&path("dam"), &[]);
+    let spoil = |file: &str, column: usize, value: &str| {
+        let file = d.path().join(file);
+        let text = std::fs::read_to_string(&file).unwrap();
+        let mut lines: Vec<String> = text.lines().map(String::from).collect();
+        let mut fields: Vec<&str> = lines[3].split(',').collect();
+        fields[column] = value;
+        lines[3] = fields.join(",");
+        std::fs::write(&file, lines.join("\n") + "\n").unwrap();
+        text
+    };
+    let svg = path("p.svg");
+    // t_star, S1_star; front_x_m, time_s.
+    for (file, column, command) in [
+        ("tank/sensors.csv", 2, "plot-pressure"),
+        ("tank/sensors.csv", 4, "plot-pressure"),
+        ("dam/series.csv", 3, "plot-front"),
+        ("dam/series.csv", 1, "plot-front"),
+    ] {
+        for value in ["inf", "-inf", "NaN"] {
+            let run = path(file.split('/').next().unwrap());
+            let kept = spoil(file, column, value);
+            refused(
+                &[command, &run, "-o", &svg],
+                "line 4 holds a value that is not a finite",
+            );
+            std::fs::write(d.path().join(file), kept).unwrap();
+        }
+    }
+    assert!(!d.path().join("p.svg").exists(), "nothing drawn");
+}

@@ -38,6 +38,15 @@ pub fn open_regular(path: &Path) -> std::io::Result<std::fs::File> {
     std::fs::File::open(path)
 }
 
+/// Whether a row of an sph2d CSV file holds a number that is not finite (`inf`, `NaN`): every
+/// value a run writes is finite, and a reader that took one would draw or continue nonsense
+/// (an infinite axis never finishes its ticks).
+pub fn holds_non_finite<'a>(fields: impl IntoIterator<Item = &'a str>) -> bool {
+    fields
+        .into_iter()
+        .any(|v| v.trim().parse::<f64>().is_ok_and(|x| !x.is_finite()))
+}
+
 /// Reads the regular file at `path` whole, refusing one longer than `limit_bytes` after reading
 /// no more than one byte past it.
 pub fn read_bounded(path: &Path, limit_bytes: u64) -> std::io::Result<Vec<u8>> {

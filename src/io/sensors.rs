@@ -52,6 +52,8 @@ pub enum SensorsError {
     Columns { expected: String },
     #[error("line {line} is not a row of sensor readings")]
     Row { line: usize },
+    #[error("line {line} holds a value that is not a finite number, which no run writes")]
+    NotFinite { line: usize },
     #[error("its rows jump from step {after} to step {next}: rows are missing")]
     Gap { after: u64, next: u64 },
     #[error("it ends at step {last}, before the checkpoint's step {step}: rows are missing")]
@@ -183,6 +185,9 @@ pub fn read_star(path: &Path, limit_bytes: u64) -> Result<Sensors, SensorsError>
     }
     let mut rows = Vec::new();
     for (i, line) in lines.enumerate() {
+        if super::holds_non_finite(line.split(',')) {
+            return Err(SensorsError::NotFinite { line: i + 2 });
+        }
         let values: Option<Vec<f64>> = line.split(',').map(|v| v.parse().ok()).collect();
         match values {
             Some(v) if v.len() == head.len() => {

@@ -71,6 +71,8 @@ pub enum SeriesError {
     Io(#[from] std::io::Error),
     #[error("it is not an sph2d series.csv of this version")]
     Format(#[from] csv::Error),
+    #[error("line {line} holds a value that is not a finite number, which no run writes")]
+    NotFinite { line: usize },
 }
 
 /// The longest series.csv read: a run writes a few hundred rows of a few hundred bytes.
@@ -85,7 +87,16 @@ pub fn read(path: &Path) -> Result<Vec<SeriesRow>, SeriesError> {
             "it is not an sph2d series.csv of this version (its columns differ)",
         )));
     }
-    Ok(reader.deserialize().collect::<Result<_, _>>()?)
+    let headers = reader.headers()?.clone();
+    let mut rows = Vec::new();
+    for (i, record) in reader.records().enumerate() {
+        let record = record?;
+        if super::holds_non_finite(record.iter()) {
+            return Err(SeriesError::NotFinite { line: i + 2 });
+        }
+        rows.push(record.deserialize(Some(&headers))?);
+    }
+    Ok(rows)
 }
 
 pub struct SeriesWriter {
