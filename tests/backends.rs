@@ -145,3 +145,146 @@ fn a_non_finite_value_stops_the_run_with_its_particle() {
         fault_stops_the_run(kind, FaultKind::NotANumber, Phase::ForcesIntegration);
     }
 }
+
+/// The saved final state of `steps` steps of 1000 particles of `kind` with `kernel` (its own
+/// support) and `solver`.
+fn kernel_state(
+    kernel: sph2d::kernel::KernelKind,
+    solver: sph2d::solver::SolverKind,
+    config: &BackendConfig,
+    steps: u64,
+) -> Vec<u8> {
+    let kind = ScenarioKind::DamBreak;
+    let mut physics = sph2d::config::PhysicsOverrides {
+        kernel: Some(kernel),
+        ..Default::default()
+    }
+    .apply(kind.physics());
+    physics.solver.kind = solver;
+    let setup = sph2d::scenario::build(kind, sph2d::scenario::Resolution::Particles(1000), physics)
+        .unwrap();
+    let mut sim = Simulation::new(&setup, config, None).unwrap();
+    for _ in 0..steps {
+        sim.step().unwrap();
+    }
+    common::state_bytes(&sim)
+}
+
+#[test]
+fn every_kernel_gives_the_same_bits_on_every_backend_with_both_solvers() {
+    use sph2d::kernel::KernelKind;
+    use sph2d::solver::SolverKind;
+    for kernel in [KernelKind::WendlandC2, KernelKind::CubicSpline] {
+        for solver in SolverKind::ALL {
+            let reference = kernel_state(kernel, solver, &common::seq(), 60);
+            let mut configs = vec![
+                config(BackendKind::Rayon, 3, Some(13), SnapshotMode::Arc),
+                config(BackendKind::Actix, 2, Some(5), SnapshotMode::Copy),
+                config(BackendKind::Channels, 3, None, SnapshotMode::Arc),
+            ];
+            for kind in [BackendKind::ChannelsDomains, BackendKind::ActixDomains] {
+                configs.push(config(kind, 3, None, SnapshotMode::Arc));
+            }
+            // More domains than threads.
+            configs.push(BackendConfig {
+                domains: Some(5),
+                ..config(BackendKind::ChannelsDomains, 2, None, SnapshotMode::Arc)
+            });
+            for c in configs {
+                assert!(
+                    kernel_state(kernel, solver, &c, 60) == reference,
+                    "{kernel} {solver}: {c:?} differs from the sequential backend"
+                );
+            }
+        }
+    }
+}
+
+/// FNV-1a, 64 bits: a fingerprint of a file's bytes.
+fn fingerprint(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+#[test]
+fn mullers_kernel_computes_the_seeds_bits_as_before_the_kernel_became_a_choice() {
+    // The fingerprints of state files written by the build before kernels were a choice
+    // (f80eb0c): the default formulation must not move while others are added beside it.
+    let d = tempfile::tempdir().unwrap();
+    let state = d.path().join("s.state");
+    let out = d.path().join("o");
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let base = ["run", "--particles", "2000", "--backend", "seq", "--quiet"];
+    for (extra, expected) in [
+        (vec!["--steps", "400"], 0xa88d_4b5c_44f2_b6ca_u64),
+        (
+            vec!["--steps", "300", "--solver", "dfsph"],
+            0x0821_5043_6105_1e98,
+        ),
+        (
+            vec!["--steps", "300", "--density-diffusion", "antuono"],
+            0x13d7_34a6_4666_e6b3,
+        ),
+        (
+            vec![
+                "--steps",
+                "400",
+                "--scenario",
+                "lobovsky",
+                "--out",
+                &s(&out),
+            ],
+            0x7195_7cc2_27e5_6837,
+        ),
+    ] {
+        let _ = std::fs::remove_dir_all(&out);
+        common::ok(&[&base[..], &extra, &["--save-state", &s(&state)]].concat());
+        let got = fingerprint(&std::fs::read(&state).unwrap());
+        assert_eq!(got, expected, "{extra:?}: {got:#x}");
+    }
+    let sensors = fingerprint(&std::fs::read(out.join("sensors.csv")).unwrap());
+    assert_eq!(
+        sensors, 0x8404_3548_541a_5460,
+        "lobovsky's sensors.csv: {sensors:#x}"
+    );
+}
+
+#[test]
+fn a_run_with_another_kernel_resumes_with_it_bit_for_bit_on_another_backend() {
+    let d = tempfile::tempdir().unwrap();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    let run = ["run", "--particles", "500", "--quiet"];
+    let kernel = ["--kernel", "wendland-c2", "--backend", "seq"];
+    let whole = ["--steps", "120", "--save-state", &p("whole.state")];
+    common::ok(&[&run[..], &kernel, &whole].concat());
+    let parts = ["--out", &p("o"), "--checkpoint-every", "0.0005"];
+    common::ok(&[&run[..], &kernel, &parts, &["--steps", "60"]].concat());
+    let info: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.path().join("o/run.json")).unwrap())
+            .unwrap();
+    assert_eq!(info["kernel"], "wendland-c2");
+    let mut checkpoints: Vec<_> = std::fs::read_dir(d.path().join("o/checkpoints"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    checkpoints.sort();
+    let last = checkpoints.pop().unwrap();
+    common::ok(&[
+        "resume",
+        last.to_str().unwrap(),
+        "--steps",
+        "120",
+        "--backend",
+        "channels-domains",
+        "--workers",
+        "3",
+        "--quiet",
+        "--save-state",
+        &p("resumed.state"),
+    ]);
+    assert!(
+        std::fs::read(p("resumed.state")).unwrap() == std::fs::read(p("whole.state")).unwrap(),
+        "the resumed run differs from the whole one"
+    );
+}
