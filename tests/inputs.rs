@@ -557,3 +557,23 @@ fn a_row_file_holding_an_infinite_or_nan_value_is_refused_naming_its_line() {
     }
     assert!(!d.path().join("p.svg").exists(), "nothing drawn");
 }
+
+#[test]
+fn a_diffusion_delta_past_what_is_stable_is_refused() {
+    // δ = 1 was inside the documented range and blew up every diffusive run (density errors of
+    // 600-4700%); the range is now what runs with every diffusion (Antuono's blew up at 0.5).
+    let d = tempfile::tempdir().unwrap();
+    for (delta, accepted) in [("1", false), ("0.5", false), ("0.3", true)] {
+        let config = d.path().join(format!("d{delta}.toml"));
+        let text =
+            format!("[physics]\ndensity_diffusion = \"molteni\"\ndiffusion_delta = {delta}\n");
+        std::fs::write(&config, text).unwrap();
+        let args = [&SHORT_RUN[..], &["--config", config.to_str().unwrap()]].concat();
+        if accepted {
+            let o = sph2d(&args);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        } else {
+            refused(&args, ":3: physics.diffusion_delta");
+        }
+    }
+}

@@ -302,13 +302,23 @@ fn free_slip_walls_do_not_drag_the_front_and_no_slip_walls_do() {
 /// spacings of the left wall and more than three above the free surface beside it (the 98th
 /// percentile of y over x = 4–8 spacings), with their mean vertical speed and the surface's.
 fn clinging(walls: sph2d::scenario::WallSlip, solver: SolverKind) -> (usize, f32, f32) {
-    let kind = ScenarioKind::DamBreak;
-    let mut physics = sph2d::scenario::Physics {
-        walls,
-        ..kind.physics()
+    let overrides = sph2d::config::PhysicsOverrides {
+        walls: Some(walls),
+        ..Default::default()
     };
+    clinging_with(overrides, solver, 2000)
+}
+
+/// [`clinging`] with `overrides` of the dam break's physics, at `particles`.
+fn clinging_with(
+    overrides: sph2d::config::PhysicsOverrides,
+    solver: SolverKind,
+    particles: u64,
+) -> (usize, f32, f32) {
+    let kind = ScenarioKind::DamBreak;
+    let mut physics = overrides.apply(kind.physics());
     physics.solver.kind = solver;
-    let setup = sph2d::scenario::build(kind, Resolution::Particles(2000), physics).unwrap();
+    let setup = sph2d::scenario::build(kind, Resolution::Particles(particles), physics).unwrap();
     let dx = setup.world.spacing_m;
     let sim = common::run_until(&setup, 0.25, |_, _| {});
     let particles = sim.particles().unwrap();
@@ -345,4 +355,48 @@ fn water_falls_from_mirrored_walls_and_clings_to_no_slip_ones() {
     // The count sees what the viscosity's no-slip wall term does (REPORT §3).
     let (count, _, _) = clinging(WallSlip::NoSlip, SolverKind::Wcsph);
     assert!(count > 10, "no slip: {count}");
+}
+
+#[test]
+fn water_falls_from_no_slip_walls_with_wendlands_kernel_and_monaghans_viscosity() {
+    // The engineering formulation: α = 0.01 between approaching fluid pairs, water's own ν
+    // against the (no-slip) walls, where the seed's α = 0.1 on every pair glued water to them.
+    use sph2d::kernel::KernelKind;
+    use sph2d::solver::viscosity::ViscosityModel;
+    let overrides = sph2d::config::PhysicsOverrides {
+        kernel: Some(KernelKind::WendlandC2),
+        viscosity: Some(ViscosityModel::Artificial),
+        ..Default::default()
+    };
+    for solver in SolverKind::ALL {
+        let (count, vy, surface_vy) = clinging_with(overrides, solver, 2000);
+        assert!(count <= 3, "{solver}: {count} particles cling to the wall");
+        assert!(
+            count == 0 || vy <= 0.5 * surface_vy,
+            "{solver}: they fall at {vy} m/s, the surface at {surface_vy} m/s"
+        );
+    }
+}
+
+/// A measurement, not a check (docs/bench/engineering-formulation.txt): the clinging count at
+/// the engineering issue's resolution, 10,082 particles, for the seed's formulation and the
+/// engineering one, both solvers. `cargo test --release --test physics -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn measure_clinging_at_10082_particles() {
+    use sph2d::kernel::KernelKind;
+    use sph2d::solver::viscosity::ViscosityModel;
+    let engineering = sph2d::config::PhysicsOverrides {
+        kernel: Some(KernelKind::WendlandC2),
+        viscosity: Some(ViscosityModel::Artificial),
+        ..Default::default()
+    };
+    for (name, overrides) in [("seed", Default::default()), ("engineering", engineering)] {
+        for solver in SolverKind::ALL {
+            let (count, vy, surface_vy) = clinging_with(overrides, solver, 10_000);
+            println!(
+                "MEASURE {name} {solver}: {count} clinging, falling at {vy:.3} m/s, surface {surface_vy:.3} m/s"
+            );
+        }
+    }
 }

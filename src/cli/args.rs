@@ -81,6 +81,13 @@ pub struct RunArgs {
     #[arg(long, value_enum)]
     pub kernel: Option<crate::kernel::KernelKind>,
 
+    /// The fluid's viscosity: laplacian (ν = α h c0/8 on every pair and against the walls:
+    /// the seed's) or artificial (Monaghan's Π on approaching fluid pairs, as the δ-SPH codes;
+    /// water's ν against no-slip walls, none against free-slip ones; α 0.01 unless
+    /// physics.viscosity_alpha is given) [default: laplacian].
+    #[arg(long, value_enum)]
+    pub viscosity: Option<crate::solver::viscosity::ViscosityModel>,
+
     /// A TOML file describing the run (`sph2d config` prints one); options override it.
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,

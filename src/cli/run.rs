@@ -252,6 +252,7 @@ fn spec(args: &RunArgs, file: &Settings) -> Result<(RunSpec, Vec<Located<PathBuf
     physics.solver = physics.solver.or(solver);
     physics.density_diffusion = args.density_diffusion.or(physics.density_diffusion);
     physics.kernel = args.kernel.or(physics.kernel);
+    physics.viscosity = args.viscosity.or(physics.viscosity);
     let mut physics = physics.apply(scenario.physics());
     // A preset's diffusion is WCSPH's: DFSPH, whose density is summed, runs the preset without
     // it; asked for by name with DFSPH, it is refused (`RunSpec::validate`).

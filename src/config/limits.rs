@@ -117,7 +117,11 @@ pub const SPACING: Limit = Limit::new("scenario.spacing_m", 0.0, 10.0, true);
 pub const UNTIL: Limit = Limit::new("scenario.until_s", 0.0, 1e6, true);
 pub const DT: Limit = Limit::new("scenario.dt_s", 0.0, 1.0, true);
 pub const TANK_WIDTH: Limit = Limit::new("geometry.tank_width_m", 0.0, 1e3, true);
-pub const DIFFUSION_DELTA: Limit = Limit::new("physics.diffusion_delta", 0.0, 1.0, false);
+/// At most 0.3: the diffusion is explicit, stable while `δ h c0 dt/h²` stays small; the dam
+/// break at 3,000 particles runs to 0.5 s at 0.3 with each diffusion, and blows up at 0.5 with
+/// Antuono's, at 0.7 and 1 with Molteni's (`docs/bench/diffusion-delta.txt`). The literature's
+/// δ is 0.1.
+pub const DIFFUSION_DELTA: Limit = Limit::new("physics.diffusion_delta", 0.0, 0.3, false);
 /// `--water-height` of the lobovsky tank (its tank is 5.37 H long).
 pub const WATER_HEIGHT: Limit = Limit::new("--water-height", 0.0, 100.0, true);
 pub const TANK_HEIGHT: Limit = Limit::new("geometry.tank_height_m", 0.0, 1e3, true);

@@ -88,6 +88,7 @@ pub struct PhysicsSection {
     pub density_diffusion: Option<crate::scenario::DensityDiffusion>,
     pub diffusion_delta: Option<Spanned<f64>>,
     pub kernel: Option<crate::kernel::KernelKind>,
+    pub viscosity: Option<crate::solver::viscosity::ViscosityModel>,
 }
 
 /// The pressure solver and its settings (`[solver]`).
@@ -215,6 +216,7 @@ pub struct PhysicsOverrides {
     pub density_diffusion: Option<crate::scenario::DensityDiffusion>,
     pub diffusion_delta: Option<f32>,
     pub kernel: Option<crate::kernel::KernelKind>,
+    pub viscosity: Option<crate::solver::viscosity::ViscosityModel>,
     pub solver: SolverOverrides,
 }
 
@@ -258,7 +260,12 @@ impl PhysicsOverrides {
             rest_density_kg_m3: self.rest_density_kg_m3.unwrap_or(p.rest_density_kg_m3),
             gravity_m_s2: self.gravity_m_s2.unwrap_or(p.gravity_m_s2),
             sound_speed_factor: self.sound_speed_factor.unwrap_or(p.sound_speed_factor),
-            viscosity_alpha: self.viscosity_alpha.unwrap_or(p.viscosity_alpha),
+            // Another viscosity model than the preset's brings its own α unless one is given.
+            viscosity_alpha: self.viscosity_alpha.unwrap_or(match self.viscosity {
+                Some(model) if model != p.viscosity => model.default_alpha(),
+                _ => p.viscosity_alpha,
+            }),
+            viscosity: self.viscosity.unwrap_or(p.viscosity),
             // Another kernel than the preset's brings its own support unless one is given.
             support_factor: self.support_factor.unwrap_or(match self.kernel {
                 Some(kernel) if kernel != p.kernel => kernel.default_support_factor(),
@@ -453,6 +460,7 @@ pub fn parse(text: &str, file: &str) -> Result<Settings, ConfigError> {
         density_diffusion: ph.density_diffusion,
         diffusion_delta: single(limits::DIFFUSION_DELTA, &ph.diffusion_delta)?,
         kernel: ph.kernel,
+        viscosity: ph.viscosity,
         solver: SolverOverrides {
             kind: config.solver.kind,
             density_tolerance: single(limits::DENSITY_TOLERANCE, &config.solver.density_tolerance)?,
@@ -647,13 +655,14 @@ blocks = [                 # water at rest, each inside the tank; the spacing di
 rest_density_kg_m3 = {rho}   # rho0, in [1, 1e5]
 gravity_m_s2 = {g}           # in [0.01, 1000]; the sound speed scales with its square root
 sound_speed_factor = {c}      # c0 / expected flow speed, in [1, 1000]; >= 10 keeps density within 1%
-viscosity_alpha = {a}        # nu = alpha h c0 / 8, in [0, 10]
+viscosity = "{viscosity}"      # laplacian (nu = alpha h c0 / 8 on every pair) | artificial (Monaghan's, approaching fluid pairs; water's nu at no-slip walls)
+viscosity_alpha = {a}        # alpha, in [0, 10] (another model's default: laplacian 0.1, artificial 0.01)
 kernel = "{kernel}"          # muller (poly6 density, spiky gradient, viscosity Laplacian) | wendland-c2 | cubic-spline (one kernel for every operator)
 support_factor = {h}         # kernel support / spacing, in [1.5, 6] (another kernel's default: muller 2.6, wendland-c2 and cubic-spline 2.83)
 cfl_factor = {cfl}           # CFL number, in (0, 1]
 walls = "{walls}"          # no-slip | free-slip | mirror: how the viscosity acts against the walls
 density_diffusion = "{diffusion}"     # wcsph: none (summation density) | molteni | fourtakas | antuono (continuity + diffusion)
-diffusion_delta = {delta}        # the diffusion's delta, in [0, 1]
+diffusion_delta = {delta}        # the diffusion's delta, in [0, 0.3] (larger can blow up)
 
 [solver]
 kind = "wcsph"               # wcsph (weakly compressible) | dfsph (divergence-free, implicit)
@@ -695,6 +704,7 @@ snapshot = "arc"           # arc | copy
         g = p.gravity_m_s2,
         c = p.sound_speed_factor,
         a = p.viscosity_alpha,
+        viscosity = p.viscosity.name(),
         h = p.support_factor,
         kernel = p.kernel.name(),
         cfl = p.cfl_factor,

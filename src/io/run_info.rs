@@ -34,6 +34,9 @@ pub struct RunInfo {
     pub gravity_m_s2: f32,
     pub kinematic_viscosity_m2_s: f32,
     pub viscosity_alpha: f32,
+    /// The viscosity model (absent from runs before it was a choice: the Laplacian).
+    #[serde(default)]
+    pub viscosity: crate::solver::viscosity::ViscosityModel,
     /// The walls' condition on the viscosity (absent from runs before it was a choice).
     #[serde(default)]
     pub walls: crate::scenario::WallSlip,
@@ -145,6 +148,7 @@ impl RunInfo {
             gravity_m_s2: setup.physics.gravity_m_s2,
             kinematic_viscosity_m2_s: w.kinematic_viscosity_m2_s,
             viscosity_alpha: setup.physics.viscosity_alpha,
+            viscosity: setup.physics.viscosity,
             walls: setup.physics.walls,
             density_diffusion: setup.physics.density_diffusion,
             diffusion_delta: setup.physics.diffusion_delta,

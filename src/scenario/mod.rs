@@ -15,6 +15,7 @@ use crate::grid::Grid;
 use crate::kernel::{KernelKind, Kernels};
 use crate::particle::Particle;
 use crate::sensor::{Sensor, SensorSpec};
+use crate::solver::viscosity::ViscosityModel;
 use crate::solver::{DiffusionCorrection, Tait, World, timestep::TimeStepRule};
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
@@ -169,6 +170,10 @@ pub struct Physics {
     /// Müller's).
     #[serde(default)]
     pub kernel: KernelKind,
+    /// How the fluid's viscosity is modelled (absent from the files of runs before it was a
+    /// choice: the Laplacian).
+    #[serde(default)]
+    pub viscosity: ViscosityModel,
     /// Whether the viscosity acts between the fluid and the walls (absent from the files of
     /// runs before it was a choice: no-slip).
     #[serde(default)]
@@ -194,6 +199,7 @@ impl Default for Physics {
             viscosity_alpha: 0.1,
             support_factor: KernelKind::Muller.default_support_factor(),
             kernel: KernelKind::Muller,
+            viscosity: ViscosityModel::Laplacian,
             walls: WallSlip::NoSlip,
             density_diffusion: DensityDiffusion::None,
             diffusion_delta: default_diffusion_delta(),
@@ -426,8 +432,16 @@ pub fn build_checked(
     let sound_speed_m_s =
         physics.sound_speed_factor * geometry.expected_speed_m_s(physics.gravity_m_s2);
     let smoothing_length_m = 0.5 * support_m;
-    let kinematic_viscosity_m2_s =
-        physics.viscosity_alpha * smoothing_length_m * sound_speed_m_s / 8.0;
+    let (kinematic_viscosity_m2_s, artificial_viscosity_m2_s) = match physics.viscosity {
+        ViscosityModel::Laplacian => (
+            physics.viscosity_alpha * smoothing_length_m * sound_speed_m_s / 8.0,
+            0.0,
+        ),
+        ViscosityModel::Artificial => (
+            crate::solver::viscosity::WATER_KINEMATIC_VISCOSITY_M2_S,
+            physics.viscosity_alpha * sound_speed_m_s * smoothing_length_m,
+        ),
+    };
 
     let mut particles = Vec::with_capacity(fluid_count as usize);
     for block in &geometry.blocks {
@@ -453,6 +467,8 @@ pub fn build_checked(
         eos: Tait::new(physics.rest_density_kg_m3, sound_speed_m_s),
         gravity_m_s2: Vec2::new(0.0, -physics.gravity_m_s2),
         kinematic_viscosity_m2_s,
+        viscosity_model: physics.viscosity,
+        artificial_viscosity_m2_s,
         walls: physics.walls,
         density_model: match physics.density_diffusion {
             DensityDiffusion::None => crate::solver::DensityModel::Summation,

@@ -27,6 +27,7 @@
 //! ([`Reduction::error_sum`]), so every engine takes the same iterations.
 
 use super::pairs::{self, Pairs, splat};
+use super::viscosity::{ViscosityModel, monaghan_pi};
 use super::{ParticleFault, Phase, Snapshot, StepContext, WallSlip, World};
 use crate::kernel::Kernel;
 use crate::lanes::{Column, sum_lanes};
@@ -398,22 +399,53 @@ pub(super) fn non_pressure<K: Kernel>(
     world: &World,
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
+    match world.viscosity_model {
+        ViscosityModel::Laplacian => {
+            non_pressure_with::<K, false>(out, mine, snapshot, kernel, world, ctx)
+        }
+        ViscosityModel::Artificial => {
+            non_pressure_with::<K, true>(out, mine, snapshot, kernel, world, ctx)
+        }
+    }
+}
+
+/// [`non_pressure`] with the fluid pairs' viscosity Monaghan's `Π_ij` where `ARTIFICIAL`, as
+/// WCSPH's forces take it.
+#[inline(always)]
+fn non_pressure_with<K: Kernel, const ARTIFICIAL: bool>(
+    out: &mut [Particle],
+    mine: &[Particle],
+    snapshot: &Snapshot,
+    kernel: &K,
+    world: &World,
+    ctx: StepContext,
+) -> Result<(), ParticleFault> {
     let fluid = &snapshot.columns;
+    let artificial = world.artificial_viscosity_m2_s;
     let mu = world.rest_density_kg_m3() * world.kinematic_viscosity_m2_s;
     pairs::each(out, mine, Phase::NonPressure, |me| {
         let (p, v) = (me.position_m, me.velocity_m_s);
         let at = splat(p);
         let (vx, vy) = splat(v);
         let [mut sx, mut sy, mut walls_sum] = [f32x8::ZERO; 3];
+        let [mut artificial_x, mut artificial_y] = [f32x8::ZERO; 2];
         // The mirror's normal sums: Σ ∇²W over the wall particles that mirror x, and y.
         let [mut across_x_sum, mut across_y_sum] = [f32x8::ZERO; 2];
+        let rho = me.density_kg_m3;
         pairs::fluid(snapshot, p, |first, x, y| {
             let pair = Pairs::new(kernel, at, x, y);
-            let w = pair.masked(
-                kernel.laplacian_lanes(pair.r, pair.r2) * fluid.specific_volume_m3_kg.load(first),
-            );
-            sx += (fluid.vx_m_s.load(first) - vx) * w;
-            sy += (fluid.vy_m_s.load(first) - vy) * w;
+            let volume_j = fluid.specific_volume_m3_kg.load(first);
+            if ARTIFICIAL {
+                let dv = (vx - fluid.vx_m_s.load(first), vy - fluid.vy_m_s.load(first));
+                let pi = monaghan_pi(kernel, artificial, &pair, dv, rho, volume_j);
+                let term = pair.masked(pi * pair.grad_over_r);
+                artificial_x += term * pair.dx;
+                artificial_y += term * pair.dy;
+            } else {
+                let w = pair.masked(kernel.laplacian_lanes(pair.r, pair.r2) * volume_j);
+                sx += (fluid.vx_m_s.load(first) - vx) * w;
+                sy += (fluid.vy_m_s.load(first) - vy) * w;
+            }
         });
         match world.walls {
             WallSlip::NoSlip => pairs::walls(world, p, |_, x, y| {
@@ -429,7 +461,6 @@ pub(super) fn non_pressure<K: Kernel>(
             }),
             WallSlip::FreeSlip => {}
         }
-        let rho = me.density_kg_m3;
         // v_i − v_b: v_i (no slip), 2 (v_i·n) n (the mirror), nothing (free slip).
         let walls_term = match world.walls {
             WallSlip::NoSlip => v * (sum_lanes(walls_sum) / rho),
@@ -439,7 +470,11 @@ pub(super) fn non_pressure<K: Kernel>(
             WallSlip::FreeSlip => Vec2::ZERO,
         };
         let viscous = Vec2::new(sum_lanes(sx), sum_lanes(sy)) - walls_term;
-        let a = world.gravity_m_s2 + (mu * world.particle_mass_kg / rho) * viscous;
+        let mut a = world.gravity_m_s2 + (mu * world.particle_mass_kg / rho) * viscous;
+        if ARTIFICIAL {
+            a -= world.particle_mass_kg
+                * Vec2::new(sum_lanes(artificial_x), sum_lanes(artificial_y));
+        }
         Particle {
             velocity_m_s: v + a * ctx.dt_s,
             ..*me

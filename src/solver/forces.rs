@@ -1,4 +1,5 @@
 use super::pairs::{self, Pairs, splat};
+use super::viscosity::{ViscosityModel, monaghan_pi};
 use super::{ParticleFault, Phase, Snapshot, StepContext, WallSlip, World};
 use crate::kernel::Kernel;
 use crate::lanes::sum_lanes;
@@ -13,8 +14,10 @@ use wide::f32x8;
 ///   with Müller's spiky gradient (Müller et al. 2003 eq. (21)). The pair terms are equal and
 ///   opposite, so momentum is conserved pair by pair. The sum is divided by the gradient's
 ///   lattice normalisation ([`World::pressure_gradient_normalisation`]), one constant.
-/// - Viscosity: Müller et al. 2003 eq. (14), `f_i = μ Σ_j m_j (v_j − v_i)/ρ_j ∇²W_ij`,
-///   `a_i = f_i / ρ_i`, with the viscosity kernel's Laplacian; also antisymmetric in (i, j).
+/// - Viscosity ([`super::viscosity`]): Müller et al. 2003 eq. (14),
+///   `f_i = μ Σ_j m_j (v_j − v_i)/ρ_j ∇²W_ij`, `a_i = f_i / ρ_i`, with the kernel's Laplacian;
+///   or between fluid particles Monaghan's `Π_ij`, `a_i = −Σ_j m Π_ij ∇W_ij`; both antisymmetric
+///   in (i, j).
 /// - Walls: boundary particles take the velocity of the wall (zero: no slip), the fluid
 ///   particle's mirrored (free slip by ghost velocities), or have no viscosity with the fluid
 ///   at all (free slip; [`WallSlip`]), and a pressure
@@ -34,7 +37,29 @@ pub(super) fn forces_integration<K: Kernel>(
     world: &World,
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
+    match world.viscosity_model {
+        ViscosityModel::Laplacian => {
+            forces_with::<K, false>(out, mine, snapshot, kernel, world, ctx)
+        }
+        ViscosityModel::Artificial => {
+            forces_with::<K, true>(out, mine, snapshot, kernel, world, ctx)
+        }
+    }
+}
+
+/// [`forces_integration`] with the fluid pairs' viscosity Monaghan's `Π_ij` where `ARTIFICIAL`,
+/// the Laplacian of `ν` elsewhere ([`super::viscosity`]).
+#[inline(always)]
+fn forces_with<K: Kernel, const ARTIFICIAL: bool>(
+    out: &mut [Particle],
+    mine: &[Particle],
+    snapshot: &Snapshot,
+    kernel: &K,
+    world: &World,
+    ctx: StepContext,
+) -> Result<(), ParticleFault> {
     let fluid = &snapshot.columns;
+    let artificial = world.artificial_viscosity_m2_s;
     let mass = world.particle_mass_kg;
     let mu = world.rest_density_kg_m3() * world.kinematic_viscosity_m2_s;
     let g = world.gravity_m_s2;
@@ -48,6 +73,7 @@ pub(super) fn forces_integration<K: Kernel>(
         // Σ (p_i/ρ_i² + p_j/ρ_j²) ∇W and Σ (v_j − v_i)/ρ_j ∇²W, both without the mass.
         let [mut pressure_x, mut pressure_y] = [f32x8::ZERO; 2];
         let [mut viscous_x, mut viscous_y] = [f32x8::ZERO; 2];
+        let [mut artificial_x, mut artificial_y] = [f32x8::ZERO; 2];
         pairs::fluid(snapshot, p, |first, x, y| {
             let pair = Pairs::new(kernel, at, x, y);
             let pressure = pair.masked(
@@ -55,11 +81,18 @@ pub(super) fn forces_integration<K: Kernel>(
             );
             pressure_x += pressure * pair.dx;
             pressure_y += pressure * pair.dy;
-            let viscous = pair.masked(
-                kernel.laplacian_lanes(pair.r, pair.r2) * fluid.specific_volume_m3_kg.load(first),
-            );
-            viscous_x += (fluid.vx_m_s.load(first) - vx) * viscous;
-            viscous_y += (fluid.vy_m_s.load(first) - vy) * viscous;
+            let volume_j = fluid.specific_volume_m3_kg.load(first);
+            if ARTIFICIAL {
+                let dv = (vx - fluid.vx_m_s.load(first), vy - fluid.vy_m_s.load(first));
+                let pi = monaghan_pi(kernel, artificial, &pair, dv, rho, volume_j);
+                let term = pair.masked(pi * pair.grad_over_r);
+                artificial_x += term * pair.dx;
+                artificial_y += term * pair.dy;
+            } else {
+                let viscous = pair.masked(kernel.laplacian_lanes(pair.r, pair.r2) * volume_j);
+                viscous_x += (fluid.vx_m_s.load(first) - vx) * viscous;
+                viscous_y += (fluid.vy_m_s.load(first) - vy) * viscous;
+            }
         });
         let (rho_lanes, p_lanes) = (f32x8::splat(rho), f32x8::splat(me.pressure_pa));
         let (gx, gy) = splat(g);
@@ -91,6 +124,9 @@ pub(super) fn forces_integration<K: Kernel>(
         let viscous_sum = Vec2::new(sum_lanes(viscous_x), sum_lanes(viscous_y));
         let mut acceleration = g - (mass * world.pressure_gradient_normalisation) * pressure_sum
             + (mu * mass / rho) * viscous_sum;
+        if ARTIFICIAL {
+            acceleration -= mass * Vec2::new(sum_lanes(artificial_x), sum_lanes(artificial_y));
+        }
         if let Some(fault) = &world.fault {
             fault.apply(Phase::ForcesIntegration, ctx, me.id, &mut acceleration.x);
         }

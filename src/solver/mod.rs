@@ -14,6 +14,7 @@ pub mod dfsph;
 pub mod eos;
 mod forces;
 mod pairs;
+pub mod viscosity;
 mod wall_load;
 
 pub mod timestep;
@@ -419,8 +420,13 @@ pub struct World {
     pub particle_mass_kg: f32,
     pub eos: Tait,
     pub gravity_m_s2: Vec2,
-    /// Kinematic viscosity ν; the dynamic viscosity in Müller's eq. (14) is `μ = ρ0 ν`.
+    /// Kinematic viscosity ν of the Laplacian term; the dynamic viscosity in Müller's eq. (14)
+    /// is `μ = ρ0 ν`. With Monaghan's term, water's, against no-slip walls only.
     pub kinematic_viscosity_m2_s: f32,
+    /// How the fluid pairs' viscosity is modelled ([`viscosity`]).
+    pub viscosity_model: viscosity::ViscosityModel,
+    /// Monaghan's `α c0 h`, in m²/s (0 for the Laplacian model).
+    pub artificial_viscosity_m2_s: f32,
     /// How the viscosity acts between the fluid and the walls.
     pub walls: WallSlip,
     /// How WCSPH computes density.
