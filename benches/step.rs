@@ -127,7 +127,14 @@ fn sensors(c: &mut Criterion) {
     group.bench_function("tally-4-sensors-10k", |b| {
         b.iter(|| {
             let mut sums = sph2d::sensor::SensorSums::default();
-            sph2d::solver::add_sensor_loads(&mut sums, std::hint::black_box(&particles), &world);
+            // The preset's walls are per pair: no wall pass's values to read.
+            let walls = Default::default();
+            sph2d::solver::add_sensor_loads(
+                &mut sums,
+                std::hint::black_box(&particles),
+                &walls,
+                &world,
+            );
             sums
         })
     });

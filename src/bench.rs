@@ -319,17 +319,19 @@ pub fn us_per_step(d: Duration, steps: u64) -> f64 {
 }
 
 /// The stages of a step, as the CSV and the breakdown list them: the shared snapshot's sort;
-/// density wall, compute, gather (with Antuono's gradient pass before it); forces wall, compute,
+/// density wall, compute, gather (with Antuono's gradient pass before it and Adami's wall pass
+/// after it, which the shared snapshot runs on the calling thread); forces wall, compute,
 /// gather; the domains' coordinator, their step's wall and compute (the busiest domain).
 pub fn stages(c: &StageCounters) -> [Duration; 10] {
-    let (density, gradient, forces) = (
+    let (density, gradient, walls, forces) = (
         c.phase(Phase::DensityPressure),
         c.phase(Phase::DensityGradient),
+        c.phase(Phase::WallPressure),
         c.phase(Phase::ForcesIntegration),
     );
     [
         c.sort,
-        density.wall + gradient.wall,
+        density.wall + gradient.wall + walls.wall,
         density.busy_max + gradient.busy_max,
         density.gather + gradient.gather,
         forces.wall,

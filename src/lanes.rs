@@ -55,6 +55,20 @@ impl Column {
         self.0[index] = value;
     }
 
+    #[inline(always)]
+    pub fn get(&self, index: usize) -> f32 {
+        self.0[index]
+    }
+
+    /// How many values it holds (without the padding).
+    pub fn len(&self) -> usize {
+        self.0.len().saturating_sub(LANES)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
     /// The eight values from `first`, which must be an index of the column's values.
     #[inline(always)]
     pub(crate) fn load(&self, first: usize) -> f32x8 {

@@ -95,11 +95,15 @@ impl Simulation {
         let world = Arc::new(setup.world.clone());
         let fluid_particles = particles.len();
         let loops: Vec<(usize, u32)> = program.loops().collect();
-        // What the last step would have left: the particles as they are.
+        // What the last step would have left: the particles as they are (no wall pass yet).
         let mut reduction = Reduction::default();
-        program
-            .final_reduce()
-            .add(&particles, &particles, &world, &mut reduction);
+        program.final_reduce().add(
+            &particles,
+            &particles,
+            &Default::default(),
+            &world,
+            &mut reduction,
+        );
         let engine: Box<dyn Engine> = match config.engine() {
             EngineConfig::Domains(domains) => Box::new(Domains::start(
                 particles,

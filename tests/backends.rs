@@ -154,20 +154,87 @@ fn kernel_state(
     config: &BackendConfig,
     steps: u64,
 ) -> Vec<u8> {
-    let kind = ScenarioKind::DamBreak;
-    let mut physics = sph2d::config::PhysicsOverrides {
+    let overrides = sph2d::config::PhysicsOverrides {
         kernel: Some(kernel),
         ..Default::default()
-    }
-    .apply(kind.physics());
+    };
+    formulation_state(ScenarioKind::DamBreak, overrides, solver, config, steps).0
+}
+
+/// The saved final state and every step's sensor readings of `steps` steps of 1000 particles
+/// of `kind` with `overrides` and `solver`.
+fn formulation_state(
+    kind: ScenarioKind,
+    overrides: sph2d::config::PhysicsOverrides,
+    solver: sph2d::solver::SolverKind,
+    config: &BackendConfig,
+    steps: u64,
+) -> (Vec<u8>, Vec<f64>) {
+    let mut physics = overrides.apply(kind.physics());
     physics.solver.kind = solver;
     let setup = sph2d::scenario::build(kind, sph2d::scenario::Resolution::Particles(1000), physics)
         .unwrap();
     let mut sim = Simulation::new(&setup, config, None).unwrap();
+    let mut readings = Vec::new();
     for _ in 0..steps {
         sim.step().unwrap();
+        readings.extend(sim.sensor_readings_pa());
     }
-    common::state_bytes(&sim)
+    (common::state_bytes(&sim), readings)
+}
+
+/// The engines every formulation is checked on beside the sequential one.
+fn every_engine() -> Vec<BackendConfig> {
+    let mut configs = vec![
+        config(BackendKind::Rayon, 3, Some(13), SnapshotMode::Arc),
+        config(BackendKind::Actix, 2, Some(5), SnapshotMode::Copy),
+        config(BackendKind::Channels, 3, None, SnapshotMode::Arc),
+    ];
+    for kind in [BackendKind::ChannelsDomains, BackendKind::ActixDomains] {
+        configs.push(config(kind, 3, None, SnapshotMode::Arc));
+    }
+    // More domains than threads.
+    configs.push(BackendConfig {
+        domains: Some(5),
+        ..config(BackendKind::ChannelsDomains, 2, None, SnapshotMode::Arc)
+    });
+    configs
+}
+
+#[test]
+fn adamis_wall_pass_gives_the_same_bits_and_sensor_readings_on_every_engine() {
+    use sph2d::solver::{SolverKind, viscosity::ViscosityModel, wall_pass::WallPressure};
+    // Lobovský's tank: free slip, and sensors that read the wall pass's pressures; the dam
+    // break: no slip, the wall pass's velocities.
+    for kind in [ScenarioKind::Lobovsky, ScenarioKind::DamBreak] {
+        let overrides = || sph2d::config::PhysicsOverrides {
+            kernel: Some(sph2d::kernel::KernelKind::WendlandC2),
+            viscosity: Some(ViscosityModel::Artificial),
+            wall_pressure: Some(WallPressure::Adami),
+            ..Default::default()
+        };
+        // Lobovský's front reaches the sensors at about 0.42 s, step 3204.
+        let steps = if kind == ScenarioKind::Lobovsky {
+            3400
+        } else {
+            150
+        };
+        let state =
+            |c: &BackendConfig| formulation_state(kind, overrides(), SolverKind::Wcsph, c, steps);
+        let reference = state(&common::seq());
+        if kind == ScenarioKind::Lobovsky {
+            assert!(
+                reference.1.iter().any(|&p| p > 0.0),
+                "the sensors read nothing in {steps} steps"
+            );
+        }
+        for c in every_engine() {
+            assert!(
+                state(&c) == reference,
+                "{kind:?}: {c:?} differs from the sequential backend"
+            );
+        }
+    }
 }
 
 #[test]
@@ -177,20 +244,7 @@ fn every_kernel_gives_the_same_bits_on_every_backend_with_both_solvers() {
     for kernel in [KernelKind::WendlandC2, KernelKind::CubicSpline] {
         for solver in SolverKind::ALL {
             let reference = kernel_state(kernel, solver, &common::seq(), 60);
-            let mut configs = vec![
-                config(BackendKind::Rayon, 3, Some(13), SnapshotMode::Arc),
-                config(BackendKind::Actix, 2, Some(5), SnapshotMode::Copy),
-                config(BackendKind::Channels, 3, None, SnapshotMode::Arc),
-            ];
-            for kind in [BackendKind::ChannelsDomains, BackendKind::ActixDomains] {
-                configs.push(config(kind, 3, None, SnapshotMode::Arc));
-            }
-            // More domains than threads.
-            configs.push(BackendConfig {
-                domains: Some(5),
-                ..config(BackendKind::ChannelsDomains, 2, None, SnapshotMode::Arc)
-            });
-            for c in configs {
+            for c in every_engine() {
                 assert!(
                     kernel_state(kernel, solver, &c, 60) == reference,
                     "{kernel} {solver}: {c:?} differs from the sequential backend"
@@ -251,19 +305,38 @@ fn mullers_kernel_computes_the_seeds_bits_as_before_the_kernel_became_a_choice()
 }
 
 #[test]
-fn a_run_with_another_kernel_resumes_with_it_bit_for_bit_on_another_backend() {
+fn a_run_with_another_formulation_resumes_with_it_bit_for_bit_on_another_backend() {
+    let kernel = ["--kernel", "wendland-c2"];
+    let adami = [
+        "--kernel",
+        "wendland-c2",
+        "--viscosity",
+        "artificial",
+        "--wall-pressure",
+        "adami",
+    ];
+    for (formulation, key, value) in [
+        (&kernel[..], "kernel", "wendland-c2"),
+        (&adami[..], "wall_pressure", "adami"),
+    ] {
+        resumes_bit_for_bit(formulation, key, value);
+    }
+}
+
+/// A run with `formulation` (which its run.json gives as `key` = `value`) cut at a checkpoint
+/// and resumed on the domains ends with the bits of the whole run on one thread.
+fn resumes_bit_for_bit(formulation: &[&str], key: &str, value: &str) {
     let d = tempfile::tempdir().unwrap();
     let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
-    let run = ["run", "--particles", "500", "--quiet"];
-    let kernel = ["--kernel", "wendland-c2", "--backend", "seq"];
+    let run = ["run", "--particles", "500", "--quiet", "--backend", "seq"];
     let whole = ["--steps", "120", "--save-state", &p("whole.state")];
-    common::ok(&[&run[..], &kernel, &whole].concat());
+    common::ok(&[&run[..], formulation, &whole].concat());
     let parts = ["--out", &p("o"), "--checkpoint-every", "0.0005"];
-    common::ok(&[&run[..], &kernel, &parts, &["--steps", "60"]].concat());
+    common::ok(&[&run[..], formulation, &parts, &["--steps", "60"]].concat());
     let info: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.path().join("o/run.json")).unwrap())
             .unwrap();
-    assert_eq!(info["kernel"], "wendland-c2");
+    assert_eq!(info[key], value);
     let mut checkpoints: Vec<_> = std::fs::read_dir(d.path().join("o/checkpoints"))
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -285,6 +358,6 @@ fn a_run_with_another_kernel_resumes_with_it_bit_for_bit_on_another_backend() {
     ]);
     assert!(
         std::fs::read(p("resumed.state")).unwrap() == std::fs::read(p("whole.state")).unwrap(),
-        "the resumed run differs from the whole one"
+        "{formulation:?}: the resumed run differs from the whole one"
     );
 }

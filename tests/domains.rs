@@ -375,6 +375,7 @@ fn a_looping_program_runs_the_same_iterations_and_bits_on_every_engine() {
     // step, but each iteration is a halo refresh and a global reduction on the domains.
     let density = Pass {
         phase: Phase::DensityPressure,
+        reads: Fields::MOTION,
         publishes: Fields::DENSITY.union(Fields::PRESSURE),
         reduce: Reduce::Compression,
     };

@@ -23,6 +23,23 @@ fn a_tank_at_rest_has_hydrostatic_pressure_with_each_consistent_kernel() {
 }
 
 #[test]
+fn a_tank_at_rest_has_hydrostatic_pressure_with_adamis_wall_pass() {
+    // The engineering formulation: Wendland's kernel, Monaghan's viscosity, each wall particle
+    // one pressure from the water around it; with summation density and with Molteni's
+    // diffusion. (With summation density and the per-pair wall this formulation does not hold
+    // the tank: its 99th percentile speed reached 1.8 m/s, measured.)
+    for diffusion in [DensityDiffusion::None, DensityDiffusion::Molteni] {
+        hydrostatic_pressure_with(sph2d::config::PhysicsOverrides {
+            density_diffusion: Some(diffusion),
+            kernel: Some(KernelKind::WendlandC2),
+            viscosity: Some(sph2d::solver::viscosity::ViscosityModel::Artificial),
+            wall_pressure: Some(sph2d::solver::wall_pass::WallPressure::Adami),
+            ..Default::default()
+        });
+    }
+}
+
+#[test]
 fn a_tank_at_rest_has_hydrostatic_pressure_with_density_diffusion() {
     // Molteni's term leaves the pressure 7.6% low at the floor (measured): one-sided at the wall, it pulls
     // the densest water towards the bulk's density. Fourtakas's removes the hydrostatic part.
@@ -37,6 +54,14 @@ fn a_tank_at_rest_has_hydrostatic_pressure_with_antuonos_diffusion() {
 }
 
 fn hydrostatic_pressure(density_diffusion: DensityDiffusion, kernel: KernelKind) {
+    hydrostatic_pressure_with(sph2d::config::PhysicsOverrides {
+        density_diffusion: Some(density_diffusion),
+        kernel: Some(kernel),
+        ..Default::default()
+    });
+}
+
+fn hydrostatic_pressure_with(overrides: sph2d::config::PhysicsOverrides) {
     // At 22 particles of depth the pressure-free surface layer (one kernel deep) still shifts
     // the profile by ~10%; at 45 it is within a few percent.
     // Sensors on the right wall and the floor: each reads ρ0 g (H − y) at its height.
@@ -44,15 +69,10 @@ fn hydrostatic_pressure(density_diffusion: DensityDiffusion, kernel: KernelKind)
     let mut geometry = kind.geometry();
     let (sensors, sensor_heights) = common::hydrostatic_sensors();
     geometry.sensors = sensors;
-    let physics = sph2d::config::PhysicsOverrides {
-        density_diffusion: Some(density_diffusion),
-        kernel: Some(kernel),
-        ..Default::default()
-    }
-    .apply(kind.physics());
+    let physics = overrides.apply(kind.physics());
     let setup =
         sph2d::scenario::build_with(kind, geometry, Resolution::Particles(4000), physics).unwrap();
-    assert_eq!(setup.world.kernel.kind(), kernel);
+    assert_eq!(Some(setup.world.kernel.kind()), overrides.kernel);
     let depth = setup.geometry.blocks[0].max_m.y as f64;
     let mut sensor_sums = [0.0f64; 3];
     let rho_g = 1000.0f64 * 9.81;
@@ -115,8 +135,15 @@ fn hydrostatic_pressure(density_diffusion: DensityDiffusion, kernel: KernelKind)
         (max_speed_peak as f64) < 0.3 * wave_speed,
         "largest speed peaked at {max_speed_peak} m/s, against √(gH) = {wave_speed} m/s"
     );
+    // Monaghan's α = 0.01 damps the sloshing of the release from the lattice ten times more
+    // slowly than the seed's α = 0.1 on every pair: its 99th percentile peaked at 5.6% (summed)
+    // and 7.8% (Molteni) of √(gH) over 0.5–1 s, measured, against under 5% for the seed's.
+    let at_rest = match overrides.viscosity {
+        Some(sph2d::solver::viscosity::ViscosityModel::Artificial) => 0.1,
+        _ => 0.05,
+    };
     assert!(
-        (p99_peak as f64) < 0.05 * wave_speed,
+        (p99_peak as f64) < at_rest * wave_speed,
         "the 99th percentile speed peaked at {p99_peak} m/s, against √(gH) = {wave_speed} m/s"
     );
     assert_eq!(d.outside, 0);
@@ -368,12 +395,23 @@ fn water_falls_from_no_slip_walls_with_wendlands_kernel_and_monaghans_viscosity(
         viscosity: Some(ViscosityModel::Artificial),
         ..Default::default()
     };
-    for solver in SolverKind::ALL {
+    let adami = sph2d::config::PhysicsOverrides {
+        wall_pressure: Some(sph2d::solver::wall_pass::WallPressure::Adami),
+        ..overrides
+    };
+    for (name, overrides, solver) in [
+        ("per-pair", overrides, SolverKind::Wcsph),
+        ("per-pair", overrides, SolverKind::Dfsph),
+        ("adami", adami, SolverKind::Wcsph),
+    ] {
         let (count, vy, surface_vy) = clinging_with(overrides, solver, 2000);
-        assert!(count <= 3, "{solver}: {count} particles cling to the wall");
+        assert!(
+            count <= 3,
+            "{solver} {name}: {count} particles cling to the wall"
+        );
         assert!(
             count == 0 || vy <= 0.5 * surface_vy,
-            "{solver}: they fall at {vy} m/s, the surface at {surface_vy} m/s"
+            "{solver} {name}: they fall at {vy} m/s, the surface at {surface_vy} m/s"
         );
     }
 }
@@ -391,8 +429,16 @@ fn measure_clinging_at_10082_particles() {
         viscosity: Some(ViscosityModel::Artificial),
         ..Default::default()
     };
-    for (name, overrides) in [("seed", Default::default()), ("engineering", engineering)] {
-        for solver in SolverKind::ALL {
+    let adami = sph2d::config::PhysicsOverrides {
+        wall_pressure: Some(sph2d::solver::wall_pass::WallPressure::Adami),
+        ..engineering
+    };
+    for (name, overrides, solvers) in [
+        ("seed", Default::default(), &SolverKind::ALL[..]),
+        ("engineering", engineering, &SolverKind::ALL[..]),
+        ("engineering+adami", adami, &[SolverKind::Wcsph][..]),
+    ] {
+        for &solver in solvers {
             let (count, vy, surface_vy) = clinging_with(overrides, solver, 10_000);
             println!(
                 "MEASURE {name} {solver}: {count} clinging, falling at {vy:.3} m/s, surface {surface_vy:.3} m/s"

@@ -291,6 +291,7 @@ impl PhaseJob {
                 tracing::info_span!("pressure+integration", step, first)
             }
             Phase::DensityGradient => tracing::info_span!("density gradient", step, first),
+            Phase::WallPressure => tracing::info_span!("wall pressure", step, first),
         }
         .entered();
         let mut reduction = Reduction::default();
@@ -304,7 +305,8 @@ impl PhaseJob {
             &mut |e| reduction.add_residual(e),
         )?;
         let read = &self.snapshot.particles[first..first + out.len()];
-        self.reduce.add(read, out, &self.world, &mut reduction);
+        self.reduce
+            .add(read, out, &self.snapshot.walls, &self.world, &mut reduction);
         Ok(reduction)
     }
 }

@@ -88,6 +88,13 @@ pub struct RunArgs {
     #[arg(long, value_enum)]
     pub viscosity: Option<crate::solver::viscosity::ViscosityModel>,
 
+    /// How the walls' pressure is found: per-pair (each fluid–wall pair mirrors the fluid
+    /// particle's pressure with the hydrostatic term: the seed's) or adami (a pass over the wall
+    /// particles gives each one pressure from its fluid neighbours and, for no slip, a velocity:
+    /// Adami, Hu & Adams 2012 eq. (27); WCSPH) [default: per-pair].
+    #[arg(long, value_enum)]
+    pub wall_pressure: Option<crate::solver::wall_pass::WallPressure>,
+
     /// A TOML file describing the run (`sph2d config` prints one); options override it.
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,

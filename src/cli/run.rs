@@ -253,6 +253,7 @@ fn spec(args: &RunArgs, file: &Settings) -> Result<(RunSpec, Vec<Located<PathBuf
     physics.density_diffusion = args.density_diffusion.or(physics.density_diffusion);
     physics.kernel = args.kernel.or(physics.kernel);
     physics.viscosity = args.viscosity.or(physics.viscosity);
+    physics.wall_pressure = args.wall_pressure.or(physics.wall_pressure);
     let mut physics = physics.apply(scenario.physics());
     // A preset's diffusion is WCSPH's: DFSPH, whose density is summed, runs the preset without
     // it; asked for by name with DFSPH, it is refused (`RunSpec::validate`).

@@ -89,6 +89,7 @@ pub struct PhysicsSection {
     pub diffusion_delta: Option<Spanned<f64>>,
     pub kernel: Option<crate::kernel::KernelKind>,
     pub viscosity: Option<crate::solver::viscosity::ViscosityModel>,
+    pub wall_pressure: Option<crate::solver::wall_pass::WallPressure>,
 }
 
 /// The pressure solver and its settings (`[solver]`).
@@ -217,6 +218,7 @@ pub struct PhysicsOverrides {
     pub diffusion_delta: Option<f32>,
     pub kernel: Option<crate::kernel::KernelKind>,
     pub viscosity: Option<crate::solver::viscosity::ViscosityModel>,
+    pub wall_pressure: Option<crate::solver::wall_pass::WallPressure>,
     pub solver: SolverOverrides,
 }
 
@@ -266,6 +268,7 @@ impl PhysicsOverrides {
                 _ => p.viscosity_alpha,
             }),
             viscosity: self.viscosity.unwrap_or(p.viscosity),
+            wall_pressure: self.wall_pressure.unwrap_or(p.wall_pressure),
             // Another kernel than the preset's brings its own support unless one is given.
             support_factor: self.support_factor.unwrap_or(match self.kernel {
                 Some(kernel) if kernel != p.kernel => kernel.default_support_factor(),
@@ -461,6 +464,7 @@ pub fn parse(text: &str, file: &str) -> Result<Settings, ConfigError> {
         diffusion_delta: single(limits::DIFFUSION_DELTA, &ph.diffusion_delta)?,
         kernel: ph.kernel,
         viscosity: ph.viscosity,
+        wall_pressure: ph.wall_pressure,
         solver: SolverOverrides {
             kind: config.solver.kind,
             density_tolerance: single(limits::DENSITY_TOLERANCE, &config.solver.density_tolerance)?,
@@ -661,6 +665,7 @@ kernel = "{kernel}"          # muller (poly6 density, spiky gradient, viscosity 
 support_factor = {h}         # kernel support / spacing, in [1.5, 6] (another kernel's default: muller 2.6, wendland-c2 and cubic-spline 2.83)
 cfl_factor = {cfl}           # CFL number, in (0, 1]
 walls = "{walls}"          # no-slip | free-slip | mirror: how the viscosity acts against the walls
+wall_pressure = "{wall_pressure}"   # per-pair (each pair mirrors the fluid particle's pressure) | adami (a pass over the walls, Adami et al. 2012 eq. (27); wcsph)
 density_diffusion = "{diffusion}"     # wcsph: none (summation density) | molteni | fourtakas | antuono (continuity + diffusion)
 diffusion_delta = {delta}        # the diffusion's delta, in [0, 0.3] (larger can blow up)
 
@@ -705,6 +710,7 @@ snapshot = "arc"           # arc | copy
         c = p.sound_speed_factor,
         a = p.viscosity_alpha,
         viscosity = p.viscosity.name(),
+        wall_pressure = p.wall_pressure.name(),
         h = p.support_factor,
         kernel = p.kernel.name(),
         cfl = p.cfl_factor,

@@ -10,6 +10,7 @@ use crate::diagnostics::Tally;
 use crate::grid::Grid;
 use crate::particle::Particle;
 use crate::program::{Cursor, Fields, Pass, Program, Reduction};
+use crate::solver::wall_pass::WALL_VALUES;
 use crate::solver::{FaultKind, Phase, Snapshot, StepContext, World};
 use crate::stats::WorkerCounters;
 use actors::mesh::{Outbox, Peer};
@@ -324,6 +325,10 @@ impl Domain {
                 ));
             }
             let column = self.halo_column(side);
+            if fields == Fields::WALL {
+                self.apply_wall_halo(phase, side, column, halo)?;
+                continue;
+            }
             let halo_indices: Vec<usize> = self
                 .bands(column..column + 1)
                 .into_iter()
@@ -345,6 +350,36 @@ impl Domain {
             }
         }
         fields.refresh(&mut self.snapshot);
+        Ok(())
+    }
+
+    /// Writes a neighbour's wall values into the wall particles of halo column `column`.
+    fn apply_wall_halo(
+        &mut self,
+        phase: Phase,
+        side: Side,
+        column: usize,
+        halo: Halo,
+    ) -> Result<(), Report> {
+        let indices: Vec<usize> = self.wall_indices(column..column + 1).collect();
+        if indices.len() != halo.ids.len()
+            || halo.values.len() != WALL_VALUES * indices.len()
+            || indices
+                .iter()
+                .zip(&halo.ids)
+                .any(|(&w, &id)| w != id as usize)
+        {
+            return Err(self.lost(phase, side, "its wall values do not match its halo's walls"));
+        }
+        let mut walls = std::mem::take(&mut self.snapshot.walls);
+        walls.ensure(self.world.boundary.positions_m.len());
+        for (w, values) in indices
+            .into_iter()
+            .zip(halo.values.chunks_exact(WALL_VALUES))
+        {
+            walls.set(w, values.try_into().expect("chunks of WALL_VALUES"));
+        }
+        self.snapshot.walls = walls;
         Ok(())
     }
 
@@ -390,13 +425,13 @@ impl Domain {
         out: &mut Outbox<ToDomain, Report>,
     ) -> Result<(), Report> {
         let mut next = std::mem::take(&mut self.results);
-        let world = &self.world;
+        let (world, walls) = (&self.world, &self.snapshot.walls);
         self.run(
             pass.phase,
             running.ctx,
             &mut next,
             &mut running.reduction,
-            |read, band, reduction| pass.reduce.add(read, band, world, reduction),
+            |read, band, reduction| pass.reduce.add(read, band, walls, world, reduction),
         )?;
         for side in Side::BOTH {
             if self.has(side) {
@@ -443,6 +478,43 @@ impl Domain {
         Ok(())
     }
 
+    /// The wall indices of the boundary's particles in whole-grid columns `columns`, row by row.
+    fn wall_indices(&self, columns: Range<usize>) -> impl Iterator<Item = usize> + '_ {
+        let grid = &self.world.boundary.grid;
+        (0..grid.rows()).flat_map(move |row| grid.band(row, columns.clone()))
+    }
+
+    /// The wall pass: the wall particles in this slab's columns, from the fluid it holds (its
+    /// own and its halo's, which reach every fluid neighbour of those walls); the values of
+    /// those in the border columns go to the neighbours, for their halos.
+    fn wall_pass(&mut self, out: &mut Outbox<ToDomain, Report>) {
+        let owned: Vec<usize> = self.wall_indices(self.columns.clone()).collect();
+        crate::solver::wall_pass::wall_pass(owned, &mut self.snapshot, &self.world);
+        let publish = self.published;
+        self.published += 1;
+        for side in Side::BOTH {
+            if !self.has(side) {
+                continue;
+            }
+            let column = self.border_column(side);
+            let indices: Vec<usize> = self.wall_indices(column..column + 1).collect();
+            let mut halo = Halo {
+                step: self.step,
+                publish,
+                ids: Vec::with_capacity(indices.len()),
+                values: Vec::with_capacity(indices.len() * WALL_VALUES),
+            };
+            for w in indices {
+                halo.ids.push(w as u32);
+                halo.values.extend(self.snapshot.walls.values(w));
+            }
+            self.counters.messages += 1;
+            self.counters.bytes += (halo.ids.len() * (4 + 4 * WALL_VALUES)) as u64;
+            out.send(self.neighbour(side), ToDomain::Halo(side.opposite(), halo));
+        }
+        self.awaiting = Some((publish, Fields::WALL));
+    }
+
     /// The step's last pass, which moves the particles: its results stay in `results`, and each
     /// particle goes to every domain that needs it next step, by its new column.
     fn motion_pass(
@@ -452,7 +524,7 @@ impl Domain {
         out: &mut Outbox<ToDomain, Report>,
     ) -> Result<(), Report> {
         let mut results = std::mem::take(&mut self.results);
-        let grid = &self.snapshot.grid;
+        let (grid, walls) = (&self.snapshot.grid, &self.snapshot.walls);
         // Most stay well inside the slab, needed here only.
         let inside = self.columns.start + 1..self.columns.end.saturating_sub(1);
         let mut sends: [Vec<Particle>; 2] = [Vec::new(), Vec::new()];
@@ -465,7 +537,7 @@ impl Domain {
             &mut results,
             reduction,
             |read, band, reduction| {
-                pass.reduce.add(read, band, world, reduction);
+                pass.reduce.add(read, band, walls, world, reduction);
                 for p in band {
                     let column = grid.global_coords(p.position_m).0;
                     if inside.contains(&column) {
@@ -581,6 +653,8 @@ impl Domain {
             self.phase = pass.phase;
             if pass.publishes.contains(Fields::MOTION) {
                 self.motion_pass(pass, &mut running, out)?;
+            } else if pass.over_walls() {
+                self.wall_pass(out);
             } else {
                 self.pass(pass, &mut running, out)?;
             }

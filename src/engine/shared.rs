@@ -65,6 +65,16 @@ impl Engine for SharedSnapshot {
         for pass in program.segment(at) {
             let _span = tracing::info_span!("scatter+gather", phase = %pass.phase).entered();
             let start = Instant::now();
+            if pass.over_walls() {
+                // Every wall particle, here: its sum reads the snapshot alone.
+                let world = Arc::clone(&self.world);
+                let walls = 0..world.boundary.positions_m.len();
+                crate::solver::wall_pass::wall_pass(walls, self.snapshot_mut(counters), &world);
+                counters
+                    .phase_mut(pass.phase)
+                    .add(start.elapsed(), &Default::default());
+                continue;
+            }
             let job = PhaseJob {
                 phase: pass.phase,
                 reduce: pass.reduce,

@@ -37,6 +37,9 @@ pub struct RunInfo {
     /// The viscosity model (absent from runs before it was a choice: the Laplacian).
     #[serde(default)]
     pub viscosity: crate::solver::viscosity::ViscosityModel,
+    /// How the walls' pressure was found (absent from runs before it was a choice: per pair).
+    #[serde(default)]
+    pub wall_pressure: crate::solver::wall_pass::WallPressure,
     /// The walls' condition on the viscosity (absent from runs before it was a choice).
     #[serde(default)]
     pub walls: crate::scenario::WallSlip,
@@ -149,6 +152,7 @@ impl RunInfo {
             kinematic_viscosity_m2_s: w.kinematic_viscosity_m2_s,
             viscosity_alpha: setup.physics.viscosity_alpha,
             viscosity: setup.physics.viscosity,
+            wall_pressure: setup.physics.wall_pressure,
             walls: setup.physics.walls,
             density_diffusion: setup.physics.density_diffusion,
             diffusion_delta: setup.physics.diffusion_delta,

@@ -18,6 +18,7 @@ mod test;
 use crate::exact_sum::ExactSum;
 use crate::particle::{Particle, StepScratch};
 use crate::sensor::SensorSums;
+use crate::solver::wall_pass::{WallColumns, WallPressure};
 use crate::solver::{Phase, Solve, Solver, SolverKind, World};
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
@@ -45,6 +46,12 @@ impl Fields {
     /// Antuono's renormalised density gradient (in the particle's step scratch, which DFSPH's
     /// program, the scratch's other user, never publishes).
     pub const DENSITY_GRADIENT: Fields = Fields(64);
+    /// The wall particles' values of a wall pass ([`crate::solver::wall_pass`]): not a particle
+    /// field, so not among the scalars; the domains send it as wall values.
+    pub const WALL: Fields = Fields(128);
+    /// What neighbours hold at a step's start, before any pass: the positions, velocities and
+    /// start-of-step densities the sort (or migration) put in the columns.
+    pub const AT_START: Fields = Fields(Fields::MOTION.0 | Fields::VELOCITY.0);
 
     /// The scalar fields, in the order [`Fields::values`] lists them.
     const SCALARS: [Scalar; 9] = [
@@ -100,6 +107,19 @@ impl Fields {
             },
         ),
     ];
+
+    /// What neighbours hold once `published` is: the pressure column holds one solve's
+    /// pressure at a time ([`Fields::refresh`]).
+    const fn after(self, published: Fields) -> Fields {
+        let replaced = if published.contains(Fields::DIVERGENCE_PRESSURE) {
+            Fields::PRESSURE.0
+        } else if published.intersects(Fields(Fields::DENSITY.0 | Fields::PRESSURE.0)) {
+            Fields::DIVERGENCE_PRESSURE.0
+        } else {
+            0
+        };
+        Fields((self.0 & !replaced) | published.0)
+    }
 
     pub const fn union(self, other: Fields) -> Fields {
         Fields(self.0 | other.0)
@@ -158,13 +178,21 @@ pub enum Reduce {
 
 impl Reduce {
     /// Adds the particles a pass `read` and `written` to `into`. The motion pass also tallies
-    /// the sensors, from what it read: the pressure the step applied, where it was applied.
+    /// the sensors, from what it read: the pressure the step applied, where it was applied
+    /// (the walls' from `walls`, the wall pass's values, if it ran).
     #[inline]
-    pub fn add(self, read: &[Particle], written: &[Particle], world: &World, into: &mut Reduction) {
+    pub fn add(
+        self,
+        read: &[Particle],
+        written: &[Particle],
+        walls: &WallColumns,
+        world: &World,
+        into: &mut Reduction,
+    ) {
         match self {
             Reduce::Nothing | Reduce::Residual => {}
             Reduce::Motion => {
-                crate::solver::add_sensor_loads(&mut into.sensors, read, world);
+                crate::solver::add_sensor_loads(&mut into.sensors, read, walls, world);
                 for p in written {
                     into.speed2_max = into.speed2_max.max(p.velocity_m_s.length_squared());
                     into.acceleration2_max = into
@@ -226,12 +254,21 @@ impl Reduction {
     }
 }
 
-/// One neighbour pass.
+/// One neighbour pass: what it reads of its neighbours, what it publishes to them, what it
+/// tallies.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Pass {
     pub phase: Phase,
+    pub reads: Fields,
     pub publishes: Fields,
     pub reduce: Reduce,
+}
+
+impl Pass {
+    /// Whether it runs over the wall particles rather than the fluid.
+    pub fn over_walls(&self) -> bool {
+        self.phase == Phase::WallPressure
+    }
 }
 
 /// When a loop has converged, decided on its iteration's [`Reduction`].
@@ -301,6 +338,14 @@ pub enum InvalidProgram {
     NoMotion,
     #[error("loop at stage {0}: needs a body and 1 <= min <= max")]
     Loop(usize),
+    #[error(
+        "stage {stage}: {phase} reads of its neighbours what no earlier pass published ({missing:?})"
+    )]
+    Unpublished {
+        stage: usize,
+        phase: Phase,
+        missing: Fields,
+    },
 }
 
 /// The stages of a step, checked (see the module's docs).
@@ -310,8 +355,9 @@ pub struct Program {
 }
 
 impl Program {
-    /// Checks that `stages` end with the one pass that moves the particles, and that every loop
-    /// can run.
+    /// Checks that `stages` end with the one pass that moves the particles, that every loop
+    /// can run, and that every pass reads of its neighbours only what they hold
+    /// ([`Program::check_reads`]).
     pub fn new(stages: Vec<Stage>) -> Result<Self, InvalidProgram> {
         let last = stages.len().checked_sub(1).ok_or(InvalidProgram::Empty)?;
         for (i, stage) in stages.iter().enumerate() {
@@ -335,47 +381,105 @@ impl Program {
                 }
             }
         }
+        Self::check_reads(&stages)?;
         Ok(Self { stages })
+    }
+
+    /// Each pass reads only fields that the step's start holds or an earlier pass published
+    /// and no later publish replaced: WCSPH's and DFSPH's pressures share one column, so a
+    /// publish of either takes the other's place. A loop's body runs its first iteration on
+    /// what came before it, so it is checked once, in order.
+    fn check_reads(stages: &[Stage]) -> Result<(), InvalidProgram> {
+        let mut held = Fields::AT_START;
+        for (stage, passes) in stages.iter().enumerate().map(|(i, s)| {
+            (
+                i,
+                match s {
+                    Stage::Pass(p) => std::slice::from_ref(p),
+                    Stage::Loop { body, .. } => body.as_slice(),
+                },
+            )
+        }) {
+            for pass in passes {
+                let missing = Fields(pass.reads.0 & !held.0);
+                if missing != Fields::NONE {
+                    return Err(InvalidProgram::Unpublished {
+                        stage,
+                        phase: pass.phase,
+                        missing,
+                    });
+                }
+                held = held.after(pass.publishes);
+            }
+        }
+        Ok(())
     }
 
     /// Weakly compressible SPH: density and pressure, then forces and integration.
     pub fn wcsph() -> Self {
-        Self::new(Self::wcsph_stages()).expect("a valid program")
+        Self::wcsph_with(false, false)
     }
 
     /// Weakly compressible SPH with Antuono's diffusion: the renormalised density gradient the
     /// diffusion reads of the neighbours, then [`Program::wcsph`]'s passes.
     pub fn wcsph_with_density_gradient() -> Self {
-        let gradient = Stage::Pass(Pass {
-            phase: Phase::DensityGradient,
-            publishes: Fields::DENSITY_GRADIENT,
-            reduce: Reduce::Nothing,
-        });
-        Self::new([vec![gradient], Self::wcsph_stages()].concat()).expect("a valid program")
+        Self::wcsph_with(true, false)
     }
 
-    fn wcsph_stages() -> Vec<Stage> {
-        vec![
+    /// Weakly compressible SPH: with `density_gradient`, Antuono's gradient pass first; with
+    /// `wall_pass`, Adami's pass over the walls between the density and the forces.
+    pub fn wcsph_with(density_gradient: bool, wall_pass: bool) -> Self {
+        let pass = |phase, reads, publishes, reduce| {
             Stage::Pass(Pass {
-                phase: Phase::DensityPressure,
-                publishes: Fields::DENSITY.union(Fields::PRESSURE),
-                reduce: Reduce::Nothing,
-            }),
-            Stage::Pass(Pass {
-                phase: Phase::ForcesIntegration,
-                publishes: Fields::MOTION,
-                reduce: Reduce::Motion,
-            }),
-        ]
+                phase,
+                reads,
+                publishes,
+                reduce,
+            })
+        };
+        let mut stages = Vec::new();
+        let mut density_reads = Fields::MOTION;
+        if density_gradient {
+            stages.push(pass(
+                Phase::DensityGradient,
+                Fields::MOTION,
+                Fields::DENSITY_GRADIENT,
+                Reduce::Nothing,
+            ));
+            density_reads = density_reads.union(Fields::DENSITY_GRADIENT);
+        }
+        stages.push(pass(
+            Phase::DensityPressure,
+            density_reads,
+            Fields::DENSITY.union(Fields::PRESSURE),
+            Reduce::Nothing,
+        ));
+        let mut forces_reads = Fields::MOTION.union(Fields::PRESSURE);
+        if wall_pass {
+            stages.push(pass(
+                Phase::WallPressure,
+                Fields::MOTION.union(Fields::PRESSURE),
+                Fields::WALL,
+                Reduce::Nothing,
+            ));
+            forces_reads = forces_reads.union(Fields::WALL);
+        }
+        stages.push(pass(
+            Phase::ForcesIntegration,
+            forces_reads,
+            Fields::MOTION,
+            Reduce::Motion,
+        ));
+        Self::new(stages).expect("a valid program")
     }
 
-    /// The step of `world`'s solver and density model.
+    /// The step of `world`'s solver, density model and walls.
     pub fn for_world(world: &World) -> Self {
         match world.solver.kind {
-            SolverKind::Wcsph if world.density_model.needs_density_gradient() => {
-                Self::wcsph_with_density_gradient()
-            }
-            SolverKind::Wcsph => Self::wcsph(),
+            SolverKind::Wcsph => Self::wcsph_with(
+                world.density_model.needs_density_gradient(),
+                world.wall_pressure == WallPressure::Adami,
+            ),
             SolverKind::Dfsph => Self::dfsph(&world.solver),
         }
     }
@@ -385,8 +489,9 @@ impl Program {
     /// warm start; the density solve; its pressure and the positions. Each solve's iteration is
     /// two passes and one reduction of its residual.
     pub fn dfsph(solver: &Solver) -> Self {
-        let pass = |phase, publishes, reduce| Pass {
+        let pass = |phase, reads, publishes, reduce| Pass {
             phase,
+            reads,
             publishes,
             reduce,
         };
@@ -394,10 +499,16 @@ impl Program {
             body: vec![
                 pass(
                     Phase::PressureAcceleration(solve),
+                    published,
                     Fields::ACCELERATION,
                     Reduce::Nothing,
                 ),
-                pass(Phase::PressureUpdate(solve), published, Reduce::Residual),
+                pass(
+                    Phase::PressureUpdate(solve),
+                    Fields::ACCELERATION,
+                    published,
+                    Reduce::Residual,
+                ),
             ],
             min,
             max,
@@ -406,6 +517,7 @@ impl Program {
         Self::new(vec![
             Stage::Pass(pass(
                 Phase::DensityDivergence,
+                Fields::MOTION,
                 Fields::DENSITY.union(Fields::DIVERGENCE_PRESSURE),
                 Reduce::Nothing,
             )),
@@ -417,12 +529,19 @@ impl Program {
             ),
             Stage::Pass(pass(
                 Phase::DivergenceCorrection,
+                Fields::DIVERGENCE_PRESSURE,
                 Fields::VELOCITY,
                 Reduce::Nothing,
             )),
-            Stage::Pass(pass(Phase::NonPressure, Fields::VELOCITY, Reduce::Nothing)),
+            Stage::Pass(pass(
+                Phase::NonPressure,
+                Fields::VELOCITY.union(Fields::DENSITY),
+                Fields::VELOCITY,
+                Reduce::Nothing,
+            )),
             Stage::Pass(pass(
                 Phase::DensityWarmStart,
+                Fields::VELOCITY,
                 Fields::PRESSURE,
                 Reduce::Nothing,
             )),
@@ -434,6 +553,7 @@ impl Program {
             ),
             Stage::Pass(pass(
                 Phase::PressureIntegration,
+                Fields::PRESSURE,
                 Fields::MOTION,
                 Reduce::Motion,
             )),

@@ -4,6 +4,7 @@ use crate::scenario::{self, Resolution, ScenarioKind};
 fn pass(phase: Phase, publishes: Fields, reduce: Reduce) -> Pass {
     Pass {
         phase,
+        reads: Fields::AT_START,
         publishes,
         reduce,
     }
@@ -128,6 +129,70 @@ fn programs_that_engines_cannot_run_are_refused() {
 }
 
 #[test]
+fn a_pass_that_reads_what_no_earlier_pass_published_is_refused() {
+    let reading = |phase, reads, publishes| Pass {
+        phase,
+        reads,
+        publishes,
+        reduce: Reduce::Nothing,
+    };
+    let forces = |reads| Pass { reads, ..motion() };
+    // The forces read the wall pass's values: without the pass there are none.
+    let wall_values = Fields::MOTION.union(Fields::PRESSURE).union(Fields::WALL);
+    let density = reading(
+        Phase::DensityPressure,
+        Fields::MOTION,
+        Fields::DENSITY.union(Fields::PRESSURE),
+    );
+    assert_eq!(
+        Program::new(vec![Stage::Pass(density), Stage::Pass(forces(wall_values))]),
+        Err(InvalidProgram::Unpublished {
+            stage: 1,
+            phase: Phase::ForcesIntegration,
+            missing: Fields::WALL,
+        })
+    );
+    // Nor are the pressures there at a step's start.
+    assert_eq!(
+        Program::new(vec![Stage::Pass(forces(Fields::PRESSURE))]),
+        Err(InvalidProgram::Unpublished {
+            stage: 0,
+            phase: Phase::ForcesIntegration,
+            missing: Fields::PRESSURE,
+        })
+    );
+    // The divergence solve's pressure takes the column the density's pressure had.
+    let divergence = reading(
+        Phase::PressureUpdate(Solve::Divergence),
+        Fields::AT_START,
+        Fields::DIVERGENCE_PRESSURE,
+    );
+    assert_eq!(
+        Program::new(vec![
+            Stage::Pass(density),
+            Stage::Pass(divergence),
+            Stage::Pass(forces(Fields::PRESSURE)),
+        ]),
+        Err(InvalidProgram::Unpublished {
+            stage: 2,
+            phase: Phase::ForcesIntegration,
+            missing: Fields::PRESSURE,
+        })
+    );
+    // Every program the solvers run passes the check (they are built with it).
+    for (gradient, walls) in [(false, false), (true, false), (false, true), (true, true)] {
+        let program = Program::wcsph_with(gradient, walls);
+        let phases: Vec<Phase> = program
+            .segment(Cursor::START)
+            .iter()
+            .map(|p| p.phase)
+            .collect();
+        assert_eq!(phases.contains(&Phase::WallPressure), walls, "{phases:?}");
+    }
+    let _ = Program::dfsph(&Solver::default());
+}
+
+#[test]
 fn reductions_merge_to_the_same_bits_however_the_particles_are_split() {
     let setup = scenario::build(
         ScenarioKind::DamBreak,
@@ -146,8 +211,8 @@ fn reductions_merge_to_the_same_bits_however_the_particles_are_split() {
         let mut total = Reduction::default();
         for part in parts {
             let mut r = Reduction::default();
-            Reduce::Motion.add(part, part, &setup.world, &mut r);
-            Reduce::Compression.add(part, part, &setup.world, &mut r);
+            Reduce::Motion.add(part, part, &Default::default(), &setup.world, &mut r);
+            Reduce::Compression.add(part, part, &Default::default(), &setup.world, &mut r);
             total.merge(&r);
         }
         total

@@ -103,6 +103,10 @@ pub enum SpecError {
     )]
     DiffusionNeedsWcsph,
     #[error(
+        "Adami's wall pass is WCSPH's wall; DFSPH's walls are boundary volumes with its own pressures: use --wall-pressure per-pair with --solver dfsph"
+    )]
+    WallPassNeedsWcsph,
+    #[error(
         "a fixed time step of {dt_s} s takes {steps:.3e} steps to reach {until_s} s, more than {max:e}",
         max = limits::MAX_STEPS
     )]
@@ -125,6 +129,11 @@ impl RunSpec {
             && p.solver.kind == crate::solver::SolverKind::Dfsph
         {
             return Err(SpecError::DiffusionNeedsWcsph);
+        }
+        if p.wall_pressure == crate::solver::wall_pass::WallPressure::Adami
+            && p.solver.kind == crate::solver::SolverKind::Dfsph
+        {
+            return Err(SpecError::WallPassNeedsWcsph);
         }
         f32s(limits::DENSITY_TOLERANCE, p.solver.density_tolerance)?;
         f32s(limits::DIVERGENCE_TOLERANCE, p.solver.divergence_tolerance)?;

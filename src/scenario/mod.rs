@@ -16,6 +16,7 @@ use crate::kernel::{KernelKind, Kernels};
 use crate::particle::Particle;
 use crate::sensor::{Sensor, SensorSpec};
 use crate::solver::viscosity::ViscosityModel;
+use crate::solver::wall_pass::WallPressure;
 use crate::solver::{DiffusionCorrection, Tait, World, timestep::TimeStepRule};
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
@@ -174,6 +175,10 @@ pub struct Physics {
     /// choice: the Laplacian).
     #[serde(default)]
     pub viscosity: ViscosityModel,
+    /// How the walls' pressure is found (absent from the files of runs before it was a
+    /// choice: per pair).
+    #[serde(default)]
+    pub wall_pressure: WallPressure,
     /// Whether the viscosity acts between the fluid and the walls (absent from the files of
     /// runs before it was a choice: no-slip).
     #[serde(default)]
@@ -200,6 +205,7 @@ impl Default for Physics {
             support_factor: KernelKind::Muller.default_support_factor(),
             kernel: KernelKind::Muller,
             viscosity: ViscosityModel::Laplacian,
+            wall_pressure: WallPressure::PerPair,
             walls: WallSlip::NoSlip,
             density_diffusion: DensityDiffusion::None,
             diffusion_delta: default_diffusion_delta(),
@@ -470,6 +476,7 @@ pub fn build_checked(
         viscosity_model: physics.viscosity,
         artificial_viscosity_m2_s,
         walls: physics.walls,
+        wall_pressure: physics.wall_pressure,
         density_model: match physics.density_diffusion {
             DensityDiffusion::None => crate::solver::DensityModel::Summation,
             kind => crate::solver::DensityModel::Diffusive {

@@ -46,7 +46,7 @@ fn tank_of(
 
 fn readings(world: &World, water: &[Particle]) -> Vec<f64> {
     let mut sums = SensorSums::default();
-    crate::solver::add_sensor_loads(&mut sums, water, world);
+    crate::solver::add_sensor_loads(&mut sums, water, &Default::default(), world);
     sums.readings_pa(&world.sensors)
 }
 
@@ -123,7 +123,7 @@ fn sums_merged_from_any_split_give_the_same_bits() {
             let mut total = SensorSums::default();
             for part in parts.iter().rev() {
                 let mut s = SensorSums::default();
-                crate::solver::add_sensor_loads(&mut s, part, &world);
+                crate::solver::add_sensor_loads(&mut s, part, &Default::default(), &world);
                 total.merge(&s);
             }
             total

@@ -33,6 +33,13 @@ impl Tait {
         let ratio = density_kg_m3 / self.rest_density_kg_m3;
         (self.stiffness_pa * (ratio.powi(7) - 1.0)).max(0.0)
     }
+
+    /// The density in kg/m³ of a pressure in Pa, the equation's inverse
+    /// `ρ = ρ0 (p/B + 1)^(1/γ)` (at or below zero pressure, ρ0).
+    #[inline(always)]
+    pub fn density_kg_m3(&self, pressure_pa: f32) -> f32 {
+        self.rest_density_kg_m3 * (pressure_pa.max(0.0) / self.stiffness_pa + 1.0).powf(1.0 / 7.0)
+    }
 }
 
 #[cfg(test)]
@@ -47,5 +54,20 @@ mod test {
         // dp/dρ at ρ0 is c0²: a small compression gives p ≈ c0² Δρ.
         let p = eos.pressure_pa(1000.1);
         assert!((p / (400.0 * 0.1) - 1.0).abs() < 1e-2, "{p}");
+    }
+
+    #[test]
+    fn the_density_of_a_pressure_inverts_the_equation() {
+        let eos = Tait::new(1000.0, 20.0);
+        assert_eq!(eos.density_kg_m3(0.0), 1000.0);
+        assert_eq!(
+            eos.density_kg_m3(-5.0),
+            1000.0,
+            "tension is the rest density"
+        );
+        for rho in [1000.5f32, 1010.0, 1100.0] {
+            let back = eos.density_kg_m3(eos.pressure_pa(rho));
+            assert!((back / rho - 1.0).abs() < 1e-5, "{rho} -> {back}");
+        }
     }
 }

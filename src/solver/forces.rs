@@ -1,5 +1,6 @@
 use super::pairs::{self, Pairs, splat};
 use super::viscosity::{ViscosityModel, monaghan_pi};
+use super::wall_pass::WallPressure;
 use super::{ParticleFault, Phase, Snapshot, StepContext, WallSlip, World};
 use crate::kernel::Kernel;
 use crate::lanes::sum_lanes;
@@ -10,21 +11,22 @@ use wide::f32x8;
 /// Phase (b): forces, then one symplectic Euler step (`v += a dt`, then `x += v dt`).
 ///
 /// - Pressure: the symmetric form of Monaghan 1992, "Smoothed particle hydrodynamics",
-///   Annu. Rev. Astron. Astrophys. 30, §3 (the symmetric momentum equation),`a_i = −Σ_j m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij`
-///   with Müller's spiky gradient (Müller et al. 2003 eq. (21)). The pair terms are equal and
-///   opposite, so momentum is conserved pair by pair. The sum is divided by the gradient's
-///   lattice normalisation ([`World::pressure_gradient_normalisation`]), one constant.
-/// - Viscosity ([`super::viscosity`]): Müller et al. 2003 eq. (14),
-///   `f_i = μ Σ_j m_j (v_j − v_i)/ρ_j ∇²W_ij`, `a_i = f_i / ρ_i`, with the kernel's Laplacian;
-///   or between fluid particles Monaghan's `Π_ij`, `a_i = −Σ_j m Π_ij ∇W_ij`; both antisymmetric
-///   in (i, j).
-/// - Walls: boundary particles take the velocity of the wall (zero: no slip), the fluid
-///   particle's mirrored (free slip by ghost velocities), or have no viscosity with the fluid
-///   at all (free slip; [`WallSlip`]), and a pressure
-///   extrapolated from the fluid particle with the hydrostatic term of Adami, Hu & Adams 2012,
-///   "A generalized wall boundary condition for SPH", J. Comput. Phys. 231, eq. (27), taken for
-///   the one interacting pair: `p_b = p_i + ρ_i g·(r_b − r_i)` (clamped at zero like the fluid),
-///   and the fluid particle's density (mirroring).
+///   Annu. Rev. Astron. Astrophys. 30, §3 (the symmetric momentum equation),
+///   `a_i = −Σ_j m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij` with the run's kernel's gradient. The pair
+///   terms are equal and opposite, so momentum is conserved pair by pair. For Müller's set,
+///   whose gradient is not its `W`'s, the sum is divided by the gradient's lattice
+///   normalisation ([`World::pressure_gradient_normalisation`]; 1 for the others).
+/// - Viscosity ([`super::viscosity`]): the Laplacian of Morris, Fox & Zhu 1997 with
+///   `ν = α h c0/8`, `a_i = ν Σ_j m_j (v_j − v_i)/ρ_j L_ij` (Müller et al. 2003 eq. (14) in
+///   form); or between fluid particles Monaghan's `Π_ij`, `a_i = −Σ_j m Π_ij ∇W_ij`; both
+///   antisymmetric in (i, j).
+/// - Walls ([`WallSlip`]): against no-slip walls the same Laplacian towards the wall's
+///   velocity; mirrored ghost velocities (free slip); or no viscous term (free slip). Their
+///   pressure ([`WallPressure`]): the wall pass's, one per wall particle with its own density
+///   and no-slip velocity (Adami, Hu & Adams 2012, "A generalized wall boundary condition for
+///   SPH", J. Comput. Phys. 231, eq. (27); [`super::wall_pass`]); or per pair, the fluid
+///   particle's extrapolated with the same paper's hydrostatic term,
+///   `p_b = p_i + ρ_i g·(r_b − r_i)` (clamped at zero like the fluid), with its density.
 /// - Gravity.
 /// - After the step, the wall contact guard ([`Boundary::contact`]).
 ///
@@ -37,20 +39,28 @@ pub(super) fn forces_integration<K: Kernel>(
     world: &World,
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
-    match world.viscosity_model {
-        ViscosityModel::Laplacian => {
-            forces_with::<K, false>(out, mine, snapshot, kernel, world, ctx)
+    let adami = world.wall_pressure == WallPressure::Adami;
+    match (world.viscosity_model, adami) {
+        (ViscosityModel::Laplacian, false) => {
+            forces_with::<K, false, false>(out, mine, snapshot, kernel, world, ctx)
         }
-        ViscosityModel::Artificial => {
-            forces_with::<K, true>(out, mine, snapshot, kernel, world, ctx)
+        (ViscosityModel::Artificial, false) => {
+            forces_with::<K, true, false>(out, mine, snapshot, kernel, world, ctx)
+        }
+        (ViscosityModel::Laplacian, true) => {
+            forces_with::<K, false, true>(out, mine, snapshot, kernel, world, ctx)
+        }
+        (ViscosityModel::Artificial, true) => {
+            forces_with::<K, true, true>(out, mine, snapshot, kernel, world, ctx)
         }
     }
 }
 
 /// [`forces_integration`] with the fluid pairs' viscosity Monaghan's `Π_ij` where `ARTIFICIAL`,
-/// the Laplacian of `ν` elsewhere ([`super::viscosity`]).
+/// the Laplacian of `ν` elsewhere ([`super::viscosity`]); with the wall particles' values of
+/// the wall pass where `ADAMI` ([`super::wall_pass`]), each pair's mirror elsewhere.
 #[inline(always)]
-fn forces_with<K: Kernel, const ARTIFICIAL: bool>(
+fn forces_with<K: Kernel, const ARTIFICIAL: bool, const ADAMI: bool>(
     out: &mut [Particle],
     mine: &[Particle],
     snapshot: &Snapshot,
@@ -97,14 +107,27 @@ fn forces_with<K: Kernel, const ARTIFICIAL: bool>(
         let (rho_lanes, p_lanes) = (f32x8::splat(rho), f32x8::splat(me.pressure_pa));
         let (gx, gy) = splat(g);
         let two = f32x8::splat(2.0);
-        pairs::walls(world, p, |_, x, y| {
+        let wall = &snapshot.walls;
+        pairs::walls(world, p, |first, x, y| {
             let pair = Pairs::new(kernel, at, x, y);
-            let wall_pressure = adami_wall_pressure(p_lanes, rho_lanes, (gx, gy), &pair);
-            let pressure = pair
-                .masked((p_over_rho2 + wall_pressure / (rho_lanes * rho_lanes)) * pair.grad_over_r);
+            let wall_term = if ADAMI {
+                wall.pressure_over_density_sq.load(first)
+            } else {
+                adami_wall_pressure(p_lanes, rho_lanes, (gx, gy), &pair) / (rho_lanes * rho_lanes)
+            };
+            let pressure = pair.masked((p_over_rho2 + wall_term) * pair.grad_over_r);
             pressure_x += pressure * pair.dx;
             pressure_y += pressure * pair.dy;
             match world.walls {
+                WallSlip::NoSlip if ADAMI => {
+                    // The wall's no-slip velocity, and its own density.
+                    let viscous = pair.masked(
+                        kernel.laplacian_lanes(pair.r, pair.r2)
+                            * wall.specific_volume_m3_kg.load(first),
+                    );
+                    viscous_x += (wall.vx_m_s.load(first) - vx) * viscous;
+                    viscous_y += (wall.vy_m_s.load(first) - vy) * viscous;
+                }
                 WallSlip::NoSlip => {
                     let viscous = pair.masked(kernel.laplacian_lanes(pair.r, pair.r2) / rho_lanes);
                     viscous_x -= vx * viscous;

@@ -16,6 +16,7 @@ mod forces;
 mod pairs;
 pub mod viscosity;
 mod wall_load;
+pub mod wall_pass;
 
 pub mod timestep;
 
@@ -41,6 +42,8 @@ pub struct Snapshot {
     /// The fields neighbour sums read, copied out of `particles` by the driver
     /// ([`Snapshot::sort`], [`Snapshot::refresh_pressure`]).
     pub columns: Columns,
+    /// The wall particles' values of the last wall pass ([`wall_pass`]; empty without one).
+    pub walls: wall_pass::WallColumns,
 }
 
 /// The fields of the snapshot's particles that neighbour sums read, one [`Column`] each
@@ -102,6 +105,7 @@ impl Snapshot {
             particles,
             grid,
             columns: Columns::default(),
+            walls: wall_pass::WallColumns::default(),
         };
         snapshot.refresh_motion();
         snapshot.refresh_pressure(Solve::Density);
@@ -203,6 +207,8 @@ pub enum Phase {
     PressureIntegration,
     /// WCSPH with Antuono's diffusion: the renormalised density gradient the diffusion reads.
     DensityGradient,
+    /// Over the wall particles: Adami's pressure and no-slip velocity ([`wall_pass`]).
+    WallPressure,
 }
 
 impl Phase {
@@ -221,6 +227,7 @@ impl Phase {
             Phase::DensityWarmStart => "density warm start",
             Phase::PressureIntegration => "pressure+integration",
             Phase::DensityGradient => "density gradient",
+            Phase::WallPressure => "wall pressure",
         }
     }
 }
@@ -429,6 +436,8 @@ pub struct World {
     pub artificial_viscosity_m2_s: f32,
     /// How the viscosity acts between the fluid and the walls.
     pub walls: WallSlip,
+    /// How the walls' pressure is found: per pair, or by a pass over the walls.
+    pub wall_pressure: wall_pass::WallPressure,
     /// How WCSPH computes density.
     pub density_model: DensityModel,
     /// The one kernel every operator takes its `W`, `∇W` and Laplacian from.
@@ -572,6 +581,7 @@ fn phase_with<K: Kernel>(
             dfsph::pressure_integration(out, mine, snapshot, kernel, world, ctx)
         }
         Phase::DensityGradient => density::density_gradient(out, mine, snapshot, kernel, world),
+        Phase::WallPressure => unreachable!("the wall pass runs over the walls (wall_pass)"),
     }
 }
 

@@ -3,6 +3,7 @@
 
 use super::forces::adami_wall_pressure;
 use super::pairs::{self, Pairs, splat};
+use super::wall_pass::{WallColumns, WallPressure};
 use super::{SolverKind, World};
 use crate::kernel::Kernel;
 use crate::particle::Particle;
@@ -20,6 +21,7 @@ use wide::f32x8;
 fn wall_pressure_forces<K: Kernel>(
     kernel: &K,
     world: &World,
+    walls: &WallColumns,
     p: &Particle,
     mut visit: impl FnMut(f32x8, f32x8, f32x8, f32x8),
 ) {
@@ -30,19 +32,26 @@ fn wall_pressure_forces<K: Kernel>(
     let g = splat(world.gravity_m_s2);
     let mass = world.particle_mass_kg;
     let scale = f32x8::splat(mass * mass * world.pressure_gradient_normalisation);
-    // WCSPH's wall mirrors the particle's pressure with Adami's hydrostatic term; DFSPH's pushes
-    // with the particle's own pressure alone.
-    let (own_pa, adami) = match world.solver.kind {
-        SolverKind::Wcsph => (p.pressure_pa, true),
-        SolverKind::Dfsph => (p.pressure_pa + p.divergence_pressure_pa, false),
+    // WCSPH's wall mirrors the particle's pressure with Adami's hydrostatic term, or holds the
+    // wall pass's pressure; DFSPH's pushes with the particle's own pressure alone.
+    let (own_pa, wall) = match (world.solver.kind, world.wall_pressure) {
+        (SolverKind::Wcsph, WallPressure::PerPair) => (p.pressure_pa, Wall::PerPair),
+        (SolverKind::Wcsph, WallPressure::Adami) => (p.pressure_pa, Wall::Pass),
+        (SolverKind::Dfsph, _) => (p.pressure_pa + p.divergence_pressure_pa, Wall::None),
     };
+    if matches!(wall, Wall::Pass) && walls.pressure_over_density_sq.is_empty() {
+        // Before the first wall pass (a run's start) the walls hold no pressure yet.
+        return;
+    }
     let own = f32x8::splat(own_pa / (rho * rho));
-    pairs::walls(world, p.position_m, |_, x, y| {
+    pairs::walls(world, p.position_m, |first, x, y| {
         let pair = Pairs::new(kernel, at, x, y);
-        let coefficient = if adami {
-            own + adami_wall_pressure(p_lanes, rho_lanes, g, &pair) / (rho_lanes * rho_lanes)
-        } else {
-            own
+        let coefficient = match wall {
+            Wall::PerPair => {
+                own + adami_wall_pressure(p_lanes, rho_lanes, g, &pair) / (rho_lanes * rho_lanes)
+            }
+            Wall::Pass => own + walls.pressure_over_density_sq.load(first),
+            Wall::None => own,
         };
         // The force on b is −m times b's share of a_i: m² c (∇W/r) (r_i − r_b).
         let force = pair.masked(coefficient * pair.grad_over_r) * scale;
@@ -50,9 +59,22 @@ fn wall_pressure_forces<K: Kernel>(
     });
 }
 
+/// Which wall pressure a pair term holds.
+#[derive(Clone, Copy)]
+enum Wall {
+    PerPair,
+    Pass,
+    None,
+}
+
 /// Adds the loads `particles` put on the faces of `world`'s sensors to `sums`, with the
-/// pressures and positions they hold.
-pub fn add_sensor_loads(sums: &mut SensorSums, particles: &[Particle], world: &World) {
+/// pressures and positions they hold (and `walls`, the wall pass's values, if it ran).
+pub fn add_sensor_loads(
+    sums: &mut SensorSums,
+    particles: &[Particle],
+    walls: &WallColumns,
+    world: &World,
+) {
     let sensors = &world.sensors;
     // Most particles are out of every sensor's reach: one test against the box around all of
     // them passes them over.
@@ -65,7 +87,7 @@ pub fn add_sensor_loads(sums: &mut SensorSums, particles: &[Particle], world: &W
             continue;
         }
         crate::with_kernel!(&world.kernel, |kernel| {
-            wall_pressure_forces(kernel, world, p, |bx, by, fx, fy| {
+            wall_pressure_forces(kernel, world, walls, p, |bx, by, fx, fy| {
                 let (bx, by, fx, fy) = (bx.to_array(), by.to_array(), fx.to_array(), fy.to_array());
                 for k in 0..bx.len() {
                     let force = Vec2::new(fx[k], fy[k]);
