@@ -164,6 +164,8 @@ pub struct Row {
     /// WCSPH's density diffusion (`none` under DFSPH).
     pub diffusion: crate::scenario::DensityDiffusion,
     pub kernel: crate::kernel::KernelKind,
+    pub viscosity: crate::solver::viscosity::ViscosityModel,
+    pub wall_pressure: crate::solver::wall_pass::WallPressure,
     pub config: BackendConfig,
     pub particles: usize,
     pub steps: u64,
@@ -252,6 +254,8 @@ impl Row {
             solver: self.solver.name(),
             density_diffusion: self.diffusion.name(),
             kernel: self.kernel.name(),
+            viscosity: self.viscosity.name(),
+            wall_pressure: self.wall_pressure.name(),
             simulated_s_per_s_median: self.median.simulated_s_per_s,
         }
     }
@@ -298,6 +302,8 @@ pub struct CsvRecord {
     pub solver: &'static str,
     pub density_diffusion: &'static str,
     pub kernel: &'static str,
+    pub viscosity: &'static str,
+    pub wall_pressure: &'static str,
     /// Simulated seconds per second, of the median measurement.
     pub simulated_s_per_s_median: f64,
 }

@@ -202,36 +202,59 @@ fn every_engine() -> Vec<BackendConfig> {
 }
 
 #[test]
-fn adamis_wall_pass_gives_the_same_bits_and_sensor_readings_on_every_engine() {
+fn the_engineering_formulation_gives_the_same_bits_and_sensor_readings_on_every_engine() {
     use sph2d::solver::{SolverKind, viscosity::ViscosityModel, wall_pass::WallPressure};
-    // Lobovský's tank: free slip, and sensors that read the wall pass's pressures; the dam
-    // break: no slip, the wall pass's velocities.
-    for kind in [ScenarioKind::Lobovsky, ScenarioKind::DamBreak] {
+    // WCSPH with Adami's wall pass in Lobovský's tank (free slip, and sensors that read the
+    // wall pass's pressures) and in the dam break (no slip: the wall pass's velocities);
+    // DFSPH, which keeps its own walls, with Monaghan's viscosity in both.
+    let cases = [
+        (
+            ScenarioKind::Lobovsky,
+            SolverKind::Wcsph,
+            WallPressure::Adami,
+        ),
+        (
+            ScenarioKind::DamBreak,
+            SolverKind::Wcsph,
+            WallPressure::Adami,
+        ),
+        (
+            ScenarioKind::Lobovsky,
+            SolverKind::Dfsph,
+            WallPressure::PerPair,
+        ),
+        (
+            ScenarioKind::DamBreak,
+            SolverKind::Dfsph,
+            WallPressure::PerPair,
+        ),
+    ];
+    for (kind, solver, wall_pressure) in cases {
         let overrides = || sph2d::config::PhysicsOverrides {
             kernel: Some(sph2d::kernel::KernelKind::WendlandC2),
             viscosity: Some(ViscosityModel::Artificial),
-            wall_pressure: Some(WallPressure::Adami),
+            wall_pressure: Some(wall_pressure),
             ..Default::default()
         };
-        // Lobovský's front reaches the sensors at about 0.42 s, step 3204.
-        let steps = if kind == ScenarioKind::Lobovsky {
-            3400
-        } else {
-            150
+        // Lobovský's front reaches the sensors at about 0.42 s: WCSPH's step 3204 at 1000
+        // particles, DFSPH's in fewer.
+        let steps = match (kind, solver) {
+            (ScenarioKind::Lobovsky, SolverKind::Wcsph) => 3400,
+            (ScenarioKind::Lobovsky, SolverKind::Dfsph) => 500,
+            _ => 150,
         };
-        let state =
-            |c: &BackendConfig| formulation_state(kind, overrides(), SolverKind::Wcsph, c, steps);
+        let state = |c: &BackendConfig| formulation_state(kind, overrides(), solver, c, steps);
         let reference = state(&common::seq());
         if kind == ScenarioKind::Lobovsky {
             assert!(
                 reference.1.iter().any(|&p| p > 0.0),
-                "the sensors read nothing in {steps} steps"
+                "{solver}: the sensors read nothing in {steps} steps"
             );
         }
         for c in every_engine() {
             assert!(
                 state(&c) == reference,
-                "{kind:?}: {c:?} differs from the sequential backend"
+                "{kind:?} {solver}: {c:?} differs from the sequential backend"
             );
         }
     }

@@ -577,3 +577,19 @@ fn a_diffusion_delta_past_what_is_stable_is_refused() {
         }
     }
 }
+
+#[test]
+fn adamis_wall_pass_with_dfsph_is_refused_naming_the_option() {
+    // DFSPH's walls are boundary volumes pushed with its own pressures: the wall pass would
+    // change nothing it computes, so it is not taken in silence.
+    refused(
+        &[
+            &SHORT_RUN[..],
+            &["--solver", "dfsph", "--wall-pressure", "adami"],
+        ]
+        .concat(),
+        "--wall-pressure per-pair with --solver dfsph",
+    );
+    let o = sph2d(&[&SHORT_RUN[..], &["--wall-pressure", "adami"]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}

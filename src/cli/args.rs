@@ -348,6 +348,16 @@ pub struct BenchArgs {
     #[arg(long, value_enum, value_delimiter = ',', default_value = "muller")]
     pub kernels: Vec<crate::kernel::KernelKind>,
 
+    /// The viscosity of every measurement (as `run --viscosity`; another than the laplacian
+    /// brings its α).
+    #[arg(long, value_enum, default_value = "laplacian")]
+    pub viscosity: crate::solver::viscosity::ViscosityModel,
+
+    /// WCSPH's wall pressure in every measurement (as `run --wall-pressure`; DFSPH keeps its
+    /// own walls).
+    #[arg(long, value_enum, default_value = "per-pair")]
+    pub wall_pressure: crate::solver::wall_pass::WallPressure,
+
     /// Fluid particle counts (comma-separated).
     #[arg(long, value_delimiter = ',', default_value = "400,10000")]
     pub particles: Vec<u64>,

@@ -61,10 +61,17 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         .collect();
     ownership::check_files(&outputs)?;
     let kind = ScenarioKind::DamBreak;
+    let (viscosity, wall_pressure) = (args.viscosity, args.wall_pressure);
     let build = |n: u64, (solver, diffusion, kernel): Model| {
-        // A kernel brings its own support, as on `run`'s command line.
+        // A kernel brings its own support, a viscosity its α, as on `run`'s command line; the
+        // wall pass is WCSPH's.
         let mut physics = crate::config::PhysicsOverrides {
             kernel: Some(kernel),
+            viscosity: Some(viscosity),
+            wall_pressure: Some(match solver {
+                SolverKind::Wcsph => wall_pressure,
+                SolverKind::Dfsph => crate::solver::wall_pass::WallPressure::PerPair,
+            }),
             ..Default::default()
         }
         .apply(kind.physics());
@@ -185,6 +192,11 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
                 solver: solvers[k].0,
                 diffusion: solvers[k].1,
                 kernel: solvers[k].2,
+                viscosity,
+                wall_pressure: match solvers[k].0 {
+                    SolverKind::Wcsph => wall_pressure,
+                    SolverKind::Dfsph => crate::solver::wall_pass::WallPressure::PerPair,
+                },
                 config: configs[c],
                 particles: sizes[s],
                 steps: closest_steps,
@@ -195,6 +207,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         })
         .collect();
     if !args.quiet {
+        say!("viscosity {viscosity}, wcsph's wall pressure {wall_pressure}\n");
         say!("{}", table(&rows));
         say!("{}", breakdown(&rows));
     }

@@ -301,8 +301,8 @@ impl Solver {
     pub const DENSITY_ITERATIONS: (u32, u32) = (2, 100);
     /// Iterations of the divergence solve: at least, at most.
     pub const DIVERGENCE_ITERATIONS: (u32, u32) = (1, 100);
-    /// DFSPH's time step lies in this range, in s.
-    pub const DT_RANGE_S: (f32, f32) = (1e-4, 5e-3);
+    /// DFSPH's longest time step, in s.
+    pub const DT_MAX_S: f32 = 5e-3;
 
     fn half_warm_start() -> f32 {
         0.5
@@ -472,7 +472,7 @@ impl World {
             SolverKind::Dfsph => self.time_step.incompressible_dt_for(
                 self.spacing_m,
                 self.solver.cfl_factor,
-                Solver::DT_RANGE_S,
+                Solver::DT_MAX_S,
                 v_max_m_s,
                 a_max_m_s2,
             ),

@@ -26,12 +26,14 @@ impl TimeStepRule {
 
     /// The step of an incompressible solver, which has no sound speed to resolve: CFL on the
     /// spacing, `dt ≤ λ Δx / |v|max` (Bender & Koschier 2017 §5; SPlisHSPlasH's CFL with its
-    /// factor on the particle diameter), with the force and viscous limits, within `range_s`.
+    /// factor on the particle diameter), with the force and viscous limits, at most `max_s`.
+    /// No floor: one would break the CFL condition on a fast particle, moving it further than
+    /// the solve's neighbourhood in one step.
     pub fn incompressible_dt_for(
         &self,
         spacing_m: f32,
         cfl_factor: f32,
-        range_s: (f32, f32),
+        max_s: f32,
         v_max_m_s: f32,
         a_max_m_s2: f32,
     ) -> f32 {
@@ -40,8 +42,7 @@ impl TimeStepRule {
         } else {
             f32::INFINITY
         };
-        cfl.min(self.force_and_viscous_limit(a_max_m_s2))
-            .clamp(range_s.0, range_s.1)
+        cfl.min(self.force_and_viscous_limit(a_max_m_s2)).min(max_s)
     }
 
     fn force_and_viscous_limit(&self, a_max_m_s2: f32) -> f32 {
@@ -84,5 +85,27 @@ mod test {
             ..rule
         };
         assert_eq!(viscous.dt_for(0.0, 0.0), 0.125 * 0.01 * 0.01);
+    }
+
+    #[test]
+    fn the_incompressible_step_keeps_the_cfl_condition_however_fast_the_flow() {
+        let rule = TimeStepRule {
+            smoothing_length_m: 0.01,
+            sound_speed_m_s: 10.0,
+            kinematic_viscosity_m2_s: 1e-6,
+            cfl_factor: 0.25,
+            force_factor: 0.25,
+            viscous_factor: 0.125,
+        };
+        let (spacing, lambda, max) = (0.004f32, 0.4, 5e-3);
+        // At rest, the longest step; at 100 m/s, 16 µs: no floor overrides the CFL step (a
+        // floor of 0.1 ms let a particle this fast cross 2.5 spacings a step).
+        assert_eq!(
+            rule.incompressible_dt_for(spacing, lambda, max, 0.0, 0.0),
+            max
+        );
+        let dt = rule.incompressible_dt_for(spacing, lambda, max, 100.0, 0.0);
+        assert_eq!(dt, lambda * spacing / 100.0);
+        assert!(dt * 100.0 <= lambda * spacing);
     }
 }
