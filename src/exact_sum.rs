@@ -4,12 +4,22 @@
 use serde::{Deserialize, Serialize};
 
 /// A sum of `f64` terms whose result does not depend on their order: each term is rounded once
-/// to a multiple of 2⁻⁸⁰ and the integers add exactly. Partial sums over any split of the
-/// particles (the domains' slabs) then combine to the bits of one pass over all of them, which
-/// a floating-point sum cannot promise. The range (±1.4·10¹⁴) and the resolution (8·10⁻²⁵ per
-/// term) cover every energy, momentum and density error a run reports.
+/// to a multiple of 2⁻⁸⁰ and the integers add exactly, in 192 bits, so no partial sum can
+/// overflow (it would take 2⁶⁴ terms). Partial sums over any split of the particles (the
+/// domains' slabs) then combine to the bits of one pass over all of them, which a
+/// floating-point sum cannot promise. A term past the range (|term| ≥ 2⁴⁷ ≈ 1.4·10¹⁴, or not
+/// finite) marks the sum out of range, whichever sum it went into: the mark survives every
+/// merge, so a diverging run reads ±∞ (NaN for a NaN term) the same way on every engine, where a
+/// saturated integer would have depended on the order of the terms. The resolution (8·10⁻²⁵ per
+/// term) covers every energy, momentum and density error a run reports.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub struct ExactSum(i128);
+pub struct ExactSum {
+    /// The low 128 bits of the sum in units of 2⁻⁸⁰, two's complement with `high`.
+    low: u128,
+    high: i64,
+    /// Terms past the range: bit 0 a positive one, bit 1 a negative one, bit 2 a NaN.
+    out_of_range: u8,
+}
 
 impl ExactSum {
     const SCALE: f64 = (1u128 << 80) as f64;
@@ -20,27 +30,51 @@ impl ExactSum {
     pub fn add(&mut self, term: f64) {
         // `(term * SCALE) as i128` (rounding toward zero), in two 64-bit halves of the
         // magnitude, which convert in hardware where `as i128` is a slow library call. Both are
-        // exact: `high` is the scaled magnitude's bits above 2⁶⁴, `low` the rest. `as`
-        // saturates (and takes NaN to 0): a diverged run is reported by its step, not here.
+        // exact: `high` is the scaled magnitude's bits above 2⁶⁴, `low` the rest.
         let magnitude = (term * Self::SCALE).abs();
-        let fixed = if magnitude >= Self::TWO_127 {
-            // Past the range (|term| ≥ 2⁴⁷ ≈ 1.4·10¹⁴): saturated, not wrapped.
-            i128::MAX
-        } else {
-            let high = (magnitude * Self::INV_2_64).floor();
-            let low = magnitude - high * Self::TWO_64;
-            ((high as u64 as i128) << 64) + low as u64 as i128
-        };
-        let signed = if term < 0.0 { -fixed } else { fixed };
-        self.0 = self.0.saturating_add(signed);
+        if term.is_nan() {
+            self.out_of_range |= 4;
+            return;
+        }
+        if magnitude >= Self::TWO_127 {
+            self.out_of_range |= if term < 0.0 { 2 } else { 1 };
+            return;
+        }
+        let high = (magnitude * Self::INV_2_64).floor();
+        let low = magnitude - high * Self::TWO_64;
+        let fixed = ((high as u64 as i128) << 64) + low as u64 as i128;
+        self.add_fixed(if term < 0.0 { -fixed } else { fixed });
+    }
+
+    /// Adds `x` units of 2⁻⁸⁰, sign-extended to 192 bits.
+    fn add_fixed(&mut self, x: i128) {
+        let (low, carry) = self.low.overflowing_add(x as u128);
+        self.low = low;
+        self.high = self.high + (x >> 127) as i64 + carry as i64;
     }
 
     pub fn merge(&mut self, other: ExactSum) {
-        self.0 = self.0.saturating_add(other.0);
+        let (low, carry) = self.low.overflowing_add(other.low);
+        self.low = low;
+        self.high = self.high + other.high + carry as i64;
+        self.out_of_range |= other.out_of_range;
     }
 
     pub fn value(self) -> f64 {
-        self.0 as f64 / Self::SCALE
+        match self.out_of_range {
+            0 => {}
+            1 => return f64::INFINITY,
+            2 => return f64::NEG_INFINITY,
+            _ => return f64::NAN,
+        }
+        // In i128 when the high word is the low word's sign extended (the sums a run makes),
+        // exactly as before; beyond, high · 2¹²⁸ + low, in units of 2⁻⁸⁰.
+        let within = self.low as i128;
+        if self.high == (within >> 127) as i64 {
+            within as f64 / Self::SCALE
+        } else {
+            (self.high as f64 * Self::TWO_64 * Self::TWO_64 + self.low as f64) / Self::SCALE
+        }
     }
 }
 
@@ -69,20 +103,49 @@ mod test {
         {
             let mut one = ExactSum::default();
             one.add(*term);
-            assert_eq!(one.0, (term * ExactSum::SCALE) as i128, "{term}");
+            let fixed = (term * ExactSum::SCALE) as i128;
+            assert_eq!((one.low, one.high), (fixed as u128, (fixed >> 127) as i64), "{term}");
+            assert_eq!(one.value(), fixed as f64 / ExactSum::SCALE, "{term}");
         }
         assert_eq!(forward, halves);
-        // Past the range a term saturates (it used to wrap to the other sign).
+        // Past the range a term marks the sum, in any order and split.
         for huge in [2.0e14, 1.0e30, f64::INFINITY] {
             let (mut up, mut down) = (ExactSum::default(), ExactSum::default());
             up.add(huge);
             down.add(-huge);
-            assert_eq!((up.0, down.0), (i128::MAX, -i128::MAX), "{huge}");
-            up.add(huge);
-            assert_eq!(up.0, i128::MAX, "{huge}, twice");
+            assert_eq!((up.value(), down.value()), (f64::INFINITY, f64::NEG_INFINITY));
+            up.add(-1.0);
+            assert_eq!(up.value(), f64::INFINITY, "{huge}, and a finite term");
+            up.merge(down);
+            assert!(up.value().is_nan(), "{huge}: both signs");
         }
         // And it is the sum: within rounding of the floating-point one.
         let float: f64 = terms.iter().sum();
         assert!((forward.value() - float).abs() <= 1e-12 * float.abs().max(1.0));
+    }
+
+    #[test]
+    fn sums_near_the_range_merge_to_the_same_value_in_any_order() {
+        // A saturating i128 took `(big + big) + (−big)` to its maximum and `big + (big − big)`
+        // to `big`: the order decided. Here every order is exact.
+        let big = 1.2e14;
+        let sum = |terms: &[f64]| {
+            let mut s = ExactSum::default();
+            terms.iter().for_each(|&t| s.add(t));
+            s
+        };
+        let mut one = sum(&[big, big]);
+        one.merge(sum(&[-big]));
+        let mut other = sum(&[big]);
+        other.merge(sum(&[big, -big]));
+        assert_eq!(one, other);
+        assert_eq!(one.value(), sum(&[big]).value());
+        // Negative sums past 2¹²⁷ units and back, exactly.
+        let many = sum(&[-big, -big, -big, big, big]);
+        assert_eq!(many.value(), -sum(&[big]).value());
+        // A NaN term marks every sum it is merged into.
+        let mut poisoned = sum(&[1.0]);
+        poisoned.merge(sum(&[f64::NAN]));
+        assert!(poisoned.value().is_nan());
     }
 }
