@@ -104,7 +104,11 @@ mod test {
             let mut one = ExactSum::default();
             one.add(*term);
             let fixed = (term * ExactSum::SCALE) as i128;
-            assert_eq!((one.low, one.high), (fixed as u128, (fixed >> 127) as i64), "{term}");
+            assert_eq!(
+                (one.low, one.high),
+                (fixed as u128, (fixed >> 127) as i64),
+                "{term}"
+            );
             assert_eq!(one.value(), fixed as f64 / ExactSum::SCALE, "{term}");
         }
         assert_eq!(forward, halves);
@@ -113,7 +117,10 @@ mod test {
             let (mut up, mut down) = (ExactSum::default(), ExactSum::default());
             up.add(huge);
             down.add(-huge);
-            assert_eq!((up.value(), down.value()), (f64::INFINITY, f64::NEG_INFINITY));
+            assert_eq!(
+                (up.value(), down.value()),
+                (f64::INFINITY, f64::NEG_INFINITY)
+            );
             up.add(-1.0);
             assert_eq!(up.value(), f64::INFINITY, "{huge}, and a finite term");
             up.merge(down);

@@ -593,3 +593,40 @@ fn adamis_wall_pass_with_dfsph_is_refused_naming_the_option() {
     let o = sph2d(&[&SHORT_RUN[..], &["--wall-pressure", "adami"]].concat());
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+#[test]
+fn a_tank_far_larger_than_its_water_is_refused_at_once_naming_its_grid() {
+    // The config template's column in a 1000 m × 1000 m tank: one step took 27 s and 11.7 GB
+    // (about 10⁹ grid cells), now a refusal before anything is allocated.
+    let d = tempfile::tempdir().unwrap();
+    let template = sph2d(&["config"]);
+    let text = String::from_utf8(template.stdout).unwrap();
+    let big: String = text
+        .lines()
+        .map(|l| {
+            if l.starts_with("tank_width_m") {
+                "tank_width_m = 1000".to_string()
+            } else if l.starts_with("tank_height_m") {
+                "tank_height_m = 1000".to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let config = d.path().join("big.toml");
+    std::fs::write(&config, big).unwrap();
+    refused(
+        &[
+            "run",
+            "--config",
+            config.to_str().unwrap(),
+            "--particles",
+            "300",
+            "--steps",
+            "1",
+            "-q",
+        ],
+        "cells for",
+    );
+}

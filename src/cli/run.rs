@@ -304,6 +304,7 @@ fn located(
                 grid_costs_more: true,
                 ..
             } | SetupError::TooManyCells { .. }
+                | SetupError::SparseGrid { .. }
         );
         let line = match (cells_dominate, file.geometry_line, file.resolution_line) {
             (true, Some(geometry), _) => Some(geometry),

@@ -316,7 +316,23 @@ pub enum SetupError {
         "the neighbour grid would have {cells} cells, more than its 32-bit cell indices reach (4,294,967,295): it covers the whole tank in cells of the kernel's support, so use a smaller tank, a larger --spacing or fewer --particles"
     )]
     TooManyCells { cells: u64 },
+    #[error(
+        "the neighbour grid would have {cells} cells for {particles} particles: it covers the whole tank in cells of the kernel's support, so a run's time and memory would grow with the tank, not the water (which fills {water_percent:.2e}% of it); use a smaller tank, or particles at least {spacing_to_fit_m:.3e} m apart"
+    )]
+    SparseGrid {
+        cells: u64,
+        particles: u64,
+        water_percent: f64,
+        /// The spacing at which the grid has at most [`SPARSE_GRID_CELLS`] cells.
+        spacing_to_fit_m: f64,
+    },
 }
+
+/// A grid of up to this many cells is always allowed (16 MiB of cell starts, a millisecond to
+/// clear); a larger one at most [`CELLS_PER_PARTICLE`] per particle, fluid and wall. The
+/// presets have about one cell per particle.
+pub const SPARSE_GRID_CELLS: f64 = (1u64 << 22) as f64;
+pub const CELLS_PER_PARTICLE: f64 = 16.0;
 
 /// Builds `kind` at `resolution`.
 pub fn build(
@@ -401,6 +417,22 @@ pub fn build_checked(
     if cells.x * cells.y >= crate::grid::MAX_CELLS as f64 {
         return Err(SetupError::TooManyCells {
             cells: (cells.x * cells.y) as u64,
+        });
+    }
+    let all_particles = (fluid_count + boundary_count) as f64;
+    if cells.x * cells.y > SPARSE_GRID_CELLS.max(CELLS_PER_PARTICLE * all_particles) {
+        let water: f64 = geometry
+            .blocks
+            .iter()
+            .map(|b| ((b.max_m - b.min_m).x as f64) * ((b.max_m - b.min_m).y as f64))
+            .sum();
+        let covered = (geometry.tank_m + 2.0 * margin).as_dvec2();
+        return Err(SetupError::SparseGrid {
+            cells: (cells.x * cells.y) as u64,
+            particles: all_particles as u64,
+            water_percent: 100.0 * water / (geometry.tank_m.x as f64 * geometry.tank_m.y as f64),
+            spacing_to_fit_m: (covered.x * covered.y / SPARSE_GRID_CELLS).sqrt()
+                / physics.support_factor as f64,
         });
     }
     let estimate = memory::Estimate {

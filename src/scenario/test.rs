@@ -120,6 +120,46 @@ fn a_tank_too_large_for_its_grid_is_refused() {
 }
 
 #[test]
+fn a_tank_whose_grid_would_outgrow_its_water_is_refused_before_it_is_allocated() {
+    // The config template's column in a 1000 m tank, 300 particles asked: about 10⁹ cells,
+    // which took 27 s and 11.7 GB for one step (2026-12-22).
+    let mut geometry = ScenarioKind::DamBreak.geometry();
+    geometry.tank_m = Vec2::splat(1000.0);
+    let start = std::time::Instant::now();
+    let err = build_with(
+        ScenarioKind::DamBreak,
+        geometry.clone(),
+        Resolution::Particles(300),
+        Physics::default(),
+    )
+    .unwrap_err();
+    let SetupError::SparseGrid { cells, .. } = err else {
+        panic!("{err}")
+    };
+    assert!(cells > 100_000_000, "{cells}");
+    assert!(start.elapsed() < std::time::Duration::from_secs(1));
+    // A 10 m pond in it at 5 cm is refused too, and runs at the spacing the refusal names.
+    geometry.blocks[0].max_m = Vec2::splat(10.0);
+    geometry.base_length_m = 10.0;
+    let at = |spacing_m: f32| {
+        build_with(
+            ScenarioKind::DamBreak,
+            geometry.clone(),
+            Resolution::Spacing(spacing_m),
+            Physics::default(),
+        )
+    };
+    let Err(SetupError::SparseGrid {
+        spacing_to_fit_m, ..
+    }) = at(0.05)
+    else {
+        panic!("a 10 m pond at 5 cm in a 1 km tank was not refused")
+    };
+    let fits = at(spacing_to_fit_m as f32 * 1.01).unwrap();
+    assert!(fits.world.boundary.grid.cell_count() as f64 <= super::SPARSE_GRID_CELLS);
+}
+
+#[test]
 fn the_sound_speed_scales_with_the_square_root_of_gravity() {
     for kind in ScenarioKind::ALL {
         let c0 = |g: f32| {
