@@ -202,18 +202,30 @@ pub fn list(dir: &Path) -> std::io::Result<Vec<(u64, PathBuf)>> {
 
 /// Removes all but the newest [`KEEP`] of the checkpoints in `dir` up to step `steps` that
 /// `mine` says belong to this run. Checkpoints of later steps (left by an earlier stretch of the
-/// same run, which a resume will reach and replace) and anything not this run's stay.
-pub fn prune(dir: &Path, steps: u64, mine: impl Fn(&Path) -> bool) -> std::io::Result<()> {
-    let ours: Vec<PathBuf> = list(dir)?
-        .into_iter()
-        .filter(|(s, p)| *s <= steps && mine(p))
-        .map(|(_, p)| p)
-        .collect();
+/// same run, which a resume will reach and replace) and anything not this run's stay. Returns
+/// what it could not remove, with why (a file already gone is removed).
+pub fn prune(
+    dir: &Path,
+    steps: u64,
+    mine: impl Fn(&Path) -> bool,
+) -> Vec<(PathBuf, std::io::Error)> {
+    let ours: Vec<PathBuf> = match list(dir) {
+        Ok(all) => all
+            .into_iter()
+            .filter(|(s, p)| *s <= steps && mine(p))
+            .map(|(_, p)| p)
+            .collect(),
+        Err(e) => return vec![(dir.to_owned(), e)],
+    };
     let excess = ours.len().saturating_sub(KEEP);
-    for old in &ours[..excess] {
-        std::fs::remove_file(old)?;
-    }
-    Ok(())
+    ours[..excess]
+        .iter()
+        .filter_map(|old| match std::fs::remove_file(old) {
+            Ok(()) => None,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+            Err(e) => Some((old.clone(), e)),
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -234,15 +246,35 @@ mod test {
     }
 
     #[test]
+    fn a_checkpoint_removed_by_hand_does_not_fail_the_pruning() {
+        // Removed between the listing and the pruning (by hand, or by another tool): it failed
+        // the run that wrote a new checkpoint, naming the new one's path.
+        let dir = tempfile::tempdir().unwrap();
+        let mine: Vec<PathBuf> = (1..=KEEP as u64 + 2)
+            .map(|s| write_one(dir.path(), s, "mine"))
+            .collect();
+        let gone = mine[0].clone();
+        let failed = prune(dir.path(), KEEP as u64 + 2, |p| {
+            if p == gone {
+                std::fs::remove_file(p).unwrap();
+            }
+            true
+        });
+        assert!(failed.is_empty(), "{failed:?}");
+        assert!(!mine[1].exists(), "the other old one is pruned");
+        assert!(mine[2..].iter().all(|p| p.exists()));
+    }
+
+    #[test]
     fn pruning_deletes_only_this_runs_older_checkpoints() {
         let dir = tempfile::tempdir().unwrap();
         let theirs = write_one(dir.path(), 900, "theirs");
         let later = write_one(dir.path(), 700, "mine");
         let mine: Vec<PathBuf> = (1..=5).map(|s| write_one(dir.path(), s, "mine")).collect();
-        prune(dir.path(), 5, |p| {
+        let failed = prune(dir.path(), 5, |p| {
             read_header::<String>(p).is_ok_and(|h| h == "mine")
-        })
-        .unwrap();
+        });
+        assert!(failed.is_empty(), "{failed:?}");
         let left: Vec<PathBuf> = list(dir.path())
             .unwrap()
             .into_iter()

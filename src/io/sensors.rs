@@ -159,6 +159,12 @@ impl SensorWriter {
         self.out.write_all(line.as_bytes())?;
         self.out.flush()
     }
+
+    /// Puts the rows written so far on the disk: a checkpoint that counts them follows.
+    pub fn sync(&mut self) -> std::io::Result<()> {
+        self.out.flush()?;
+        self.out.get_ref().sync_data()
+    }
 }
 
 /// Reads a sensors.csv whole (at most `limit_bytes`): the sensor names, and per row the time

@@ -138,4 +138,10 @@ impl SeriesWriter {
         self.out.serialize(row)?;
         self.out.flush()
     }
+
+    /// Puts the rows written so far on the disk: a checkpoint that counts them follows.
+    pub fn sync(&mut self) -> std::io::Result<()> {
+        self.out.flush()?;
+        self.out.get_ref().sync_data()
+    }
 }

@@ -50,6 +50,8 @@ pub(super) struct Outputs {
     info: RunInfo,
     gif: Option<GifTarget>,
     checkpoints: Option<PathBuf>,
+    /// Old checkpoints that could not be removed, each warned of once.
+    unpruned: std::collections::HashSet<PathBuf>,
     /// Holds the locks of `--out` and the folder outputs while the run lives.
     _locks: Vec<std::fs::File>,
 }
@@ -563,6 +565,7 @@ impl Outputs {
             info,
             gif: o.gif.clone().map(GifTarget::Pending),
             checkpoints,
+            unpruned: Default::default(),
             _locks: locks,
         };
         outputs.write_info()?;
@@ -679,6 +682,20 @@ impl Outputs {
         let Some(dir) = &self.checkpoints else {
             return Ok(());
         };
+        // The rows the checkpoint counts reach the disk before it does: after a power loss its
+        // resume finds them all (the rename of the checkpoint syncs its folder).
+        if let (Some(series), Some(run)) = (&mut self.series, &self.dir) {
+            series.sync().map_err(|source| RunError::Write {
+                path: run.join(SERIES_CSV),
+                source,
+            })?;
+        }
+        if let (Some(sensors), Some(run)) = (&mut self.sensors, &self.dir) {
+            sensors.sync().map_err(|source| RunError::Write {
+                path: run.join(SENSORS_CSV),
+                source,
+            })?;
+        }
         let path = checkpoint::path_for(dir, sim.steps());
         let run_id = header.run_id.clone();
         let c = Checkpoint {
@@ -688,9 +705,20 @@ impl Outputs {
             last_dt_s: sim.last_dt_s(),
             particles: sim.particles()?.to_vec(),
         };
-        checkpoint::write(&path, &c)
-            .and_then(|()| checkpoint::prune(dir, sim.steps(), |p| is_checkpoint_of(p, &run_id)))
-            .map_err(|source| RunError::Write { path, source })
+        checkpoint::write(&path, &c).map_err(|source| RunError::Write { path, source })?;
+        // An old checkpoint that will not go (removed or protected by hand) costs disk, not the
+        // run: said once per file, and the run goes on.
+        for (old, error) in checkpoint::prune(dir, sim.steps(), |p| is_checkpoint_of(p, &run_id)) {
+            if self.unpruned.insert(old.clone()) {
+                use std::io::Write as _;
+                let _ = writeln!(
+                    std::io::stderr(),
+                    "sph2d: warning: could not remove the old checkpoint {}: {error}",
+                    old.display()
+                );
+            }
+        }
+        Ok(())
     }
 
     /// Records how the run ended in run.json, with its summary.
