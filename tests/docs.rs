@@ -204,3 +204,23 @@ fn the_report_is_short_and_every_file_image_and_test_it_names_exists() {
         );
     }
 }
+
+#[test]
+fn the_guides_memory_figures_are_the_estimates_own() {
+    // It said 216 bytes per fluid particle while the estimate counted 220.
+    let guide = std::fs::read_to_string("docs/guide.md").unwrap();
+    let flat = guide.split_whitespace().collect::<Vec<_>>().join(" ");
+    for (figure, what) in [
+        (
+            sph2d::scenario::memory::BYTES_PER_CELL,
+            "bytes per grid cell",
+        ),
+        (
+            sph2d::scenario::memory::BYTES_PER_FLUID_PARTICLE,
+            "bytes per fluid particle",
+        ),
+    ] {
+        let claim = format!("{figure} {what}");
+        assert!(flat.contains(&claim), "the guide does not say {claim:?}");
+    }
+}

@@ -155,6 +155,28 @@ fn a_run_past_the_density_error_bound_says_so() {
     ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("passed the bound of 10%"), "{err}");
+    assert!(err.contains("sound speed"), "WCSPH's cause: {err}");
+    // DFSPH has no sound speed: its warning names its own cause.
+    let o = sph2d(&[
+        "run",
+        "--particles",
+        "300",
+        "--solver",
+        "dfsph",
+        "--dt",
+        "0.01",
+        "--steps",
+        "30",
+        "-q",
+        "--backend",
+        "seq",
+    ]);
+    let dfsph = String::from_utf8_lossy(&o.stderr);
+    assert!(dfsph.contains("passed the bound of 10%"), "{dfsph}");
+    assert!(
+        dfsph.contains("density solve") && !dfsph.contains("sound speed"),
+        "{dfsph}"
+    );
     let info: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
     assert_eq!(info["summary"]["density_error_exceeded"], true);
@@ -629,4 +651,38 @@ fn a_tank_far_larger_than_its_water_is_refused_at_once_naming_its_grid() {
         ],
         "cells for",
     );
+}
+
+#[test]
+fn overlapping_water_blocks_are_refused_naming_both() {
+    // Two identical blocks put every particle on another (a DFSPH run then failed at step 12).
+    let d = tempfile::tempdir().unwrap();
+    for (blocks, accepted) in [
+        (
+            "[{ min_m = [0, 0], max_m = [0.1, 0.2] }, { min_m = [0, 0], max_m = [0.1, 0.2] }]",
+            false,
+        ),
+        (
+            "[{ min_m = [0, 0], max_m = [0.1, 0.2] }, { min_m = [0.05, 0.1], max_m = [0.2, 0.3] }]",
+            false,
+        ),
+        (
+            "[{ min_m = [0, 0], max_m = [0.1, 0.2] }, { min_m = [0.1, 0], max_m = [0.2, 0.1] }]",
+            true,
+        ),
+    ] {
+        let config = d.path().join("blocks.toml");
+        std::fs::write(&config, format!("[geometry]\nblocks = {blocks}\n")).unwrap();
+        let args = [&SHORT_RUN[..], &["--config", config.to_str().unwrap()]].concat();
+        if accepted {
+            let o = sph2d(&args);
+            assert!(
+                o.status.success(),
+                "{blocks}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+        } else {
+            refused(&args, "blocks 1 ([0.0, 0.0]..[0.1, 0.2] m) and 2");
+        }
+    }
 }

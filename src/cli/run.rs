@@ -478,10 +478,21 @@ fn drive_to_end(runner: &mut Runner, quiet: bool) -> Result<(), CliError> {
     })?;
     bar.finish_and_clear();
     if summary.density_error_exceeded {
+        // Each solver's own cause: WCSPH's compression follows its sound speed, DFSPH's its
+        // solve's tolerance and time step.
+        let cause = match runner.sim.world().solver.kind {
+            crate::solver::SolverKind::Wcsph => {
+                "far more than weakly compressible SPH allows (a time step too large, or too \
+                 small a sound speed)"
+            }
+            crate::solver::SolverKind::Dfsph => {
+                "far more than the density solve's tolerance allows (its solves ran out of \
+                 iterations: a time step too large for them)"
+            }
+        };
         eprintln!(
             "sph2d: warning: the largest density error, {:.1}%, passed the bound of {:.0}%: the \
-             fluid was compressed far more than weakly compressible SPH allows (a time step too \
-             large, or too small a sound speed); the results are not physical",
+             fluid was compressed {cause}; the results are not physical",
             100.0 * summary.max_density_error,
             100.0 * summary.density_error_bound
         );

@@ -344,6 +344,22 @@ pub fn check_blocks(g: &Geometry) -> Result<(), String> {
     if g.blocks.is_empty() {
         return Err("needs at least one block of water".into());
     }
+    // Each block is filled on its own lattice: where two overlap, particles lie on each other.
+    for (i, a) in g.blocks.iter().enumerate() {
+        for (j, b) in g.blocks.iter().enumerate().skip(i + 1) {
+            if a.min_m.max(b.min_m).cmplt(a.max_m.min(b.max_m)).all() {
+                return Err(format!(
+                    "blocks {} ({:?}..{:?} m) and {} ({:?}..{:?} m) overlap: their particles would lie on top of each other; make them disjoint (touching is fine)",
+                    i + 1,
+                    a.min_m.to_array(),
+                    a.max_m.to_array(),
+                    j + 1,
+                    b.min_m.to_array(),
+                    b.max_m.to_array()
+                ));
+            }
+        }
+    }
     crate::sensor::SensorSpec::check_all(&g.sensors, g.tank_m)
 }
 

@@ -1,6 +1,6 @@
 //! Checkpoints: everything needed to continue a run bit for bit.
 //!
-//! Format version 4, little-endian: magic `SPH2DCK\0`; version (u32); header length (u32); the
+//! Format version 5, little-endian: magic `SPH2DCK\0`; version (u32); header length (u32); the
 //! header, JSON (the run's specification and its output schedule); steps (u64); simulated time in
 //! s (f64); the last dt in s (f32); particle count (u64); the particles in the snapshot's order
 //! (what the outputs saw; cells order their particles by id, so any order continues to the same
