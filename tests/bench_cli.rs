@@ -182,3 +182,41 @@ fn small_sweep(args: &[&str]) -> (String, Vec<String>) {
         .collect();
     (text, header)
 }
+
+#[test]
+fn bench_options_that_would_change_nothing_are_refused() {
+    // `--steps 3 --seconds 5` measured 3 steps; `--domains 5` over seq and rayon measured
+    // neither with domains: both taken in silence.
+    for (args, message) in [
+        (
+            vec!["bench", "--steps", "3", "--seconds", "5"],
+            "--seconds applies to a measurement whose --steps is not given",
+        ),
+        (
+            vec!["bench", "--backends", "seq,rayon", "--domains", "5"],
+            "--domains applies to channels-domains and actix-domains",
+        ),
+        (
+            vec![
+                "bench",
+                "--backends",
+                "seq,channels-domains",
+                "--batches",
+                "4",
+            ],
+            "--batches applies to rayon",
+        ),
+        (
+            vec!["bench", "--backends", "seq,rayon", "--snapshot", "copy"],
+            "--snapshot applies to the actor backends",
+        ),
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_sph2d"))
+            .args(&args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(message), "{args:?}: {err}");
+    }
+}

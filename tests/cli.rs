@@ -86,20 +86,30 @@ fn every_backend_writes_the_same_series() {
         "actix-domains",
     ] {
         let out = dir.path().join(backend);
-        let o = sph2d(&[
-            "run",
-            "--particles",
-            "500",
-            "--steps",
-            "120",
-            "--backend",
-            backend,
-            "--workers",
-            "3",
-            "-q",
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        // seq is one thread: --workers would change nothing there, and is refused.
+        let workers: &[&str] = if backend == "seq" {
+            &[]
+        } else {
+            &["--workers", "3"]
+        };
+        let o = sph2d(
+            &[
+                &[
+                    "run",
+                    "--particles",
+                    "500",
+                    "--steps",
+                    "120",
+                    "--backend",
+                    backend,
+                    "-q",
+                    "--out",
+                    out.to_str().unwrap(),
+                ][..],
+                workers,
+            ]
+            .concat(),
+        );
         assert!(
             o.status.success(),
             "{backend}: {}",

@@ -243,22 +243,21 @@ fn a_deadline_for_silent_domains_must_be_positive_and_finite() {
         &["run", "--config", config.to_str().unwrap(), "-q"],
         "stall.toml:2: backend.stall_after_s",
     );
-    // A valid one is taken, on a domain backend or not.
-    for backend in ["channels-domains", "seq"] {
-        let o = sph2d(&[
-            "run",
-            "--stall-after",
-            "5",
-            "--backend",
-            backend,
-            "--particles",
-            "200",
-            "--steps",
-            "3",
-            "-q",
-        ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    }
+    // A valid one is taken on a domain backend (elsewhere it is refused: it would change
+    // nothing).
+    let o = sph2d(&[
+        "run",
+        "--stall-after",
+        "5",
+        "--backend",
+        "channels-domains",
+        "--particles",
+        "200",
+        "--steps",
+        "3",
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
 #[test]
@@ -684,5 +683,63 @@ fn overlapping_water_blocks_are_refused_naming_both() {
         } else {
             refused(&args, "blocks 1 ([0.0, 0.0]..[0.1, 0.2] m) and 2");
         }
+    }
+}
+
+#[test]
+fn options_that_would_change_nothing_are_refused_naming_where_they_apply() {
+    // Each was taken in silence: a WCSPH run's solve tolerances, seq's workers and stall
+    // timeout, the picture interval and colour of a run that draws nothing.
+    for (extra, message) in [
+        (
+            &["--density-tolerance", "0.001"][..],
+            "--density-tolerance applies to DFSPH",
+        ),
+        (
+            &["--divergence-tolerance", "0.01"],
+            "--divergence-tolerance applies to DFSPH",
+        ),
+        (
+            &["--density-warm-start", "0.5"],
+            "--density-warm-start applies to DFSPH",
+        ),
+        (
+            &["--backend", "seq", "--stall-after", "5"],
+            "--stall-after applies to the domain backends",
+        ),
+        (
+            &["--backend", "seq", "--workers", "2"],
+            "--workers applies to the parallel backends",
+        ),
+        (&["--every", "0.001"], "--every applies to the frames"),
+        (
+            &["--color", "pressure"],
+            "--color applies to the frames and the GIF",
+        ),
+    ] {
+        refused(&[&SHORT_RUN[..], extra].concat(), message);
+    }
+    // Where they apply they are taken.
+    let d = tempfile::tempdir().unwrap();
+    let frames = d.path().join("f");
+    for extra in [
+        &["--solver", "dfsph", "--density-tolerance", "0.001"][..],
+        &["--backend", "channels-domains", "--stall-after", "5"],
+        &["--backend", "rayon", "--workers", "2"],
+        &[
+            "--frames",
+            frames.to_str().unwrap(),
+            "--every",
+            "0.001",
+            "--color",
+            "pressure",
+        ],
+    ] {
+        let o = sph2d(&[&SHORT_RUN[..], extra].concat());
+        assert!(
+            o.status.success(),
+            "{extra:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
     }
 }

@@ -44,7 +44,9 @@ fn the_estimate_matches_the_measured_peak() {
     let d = tempfile::tempdir().unwrap();
     std::fs::write(
         d.path().join("big.toml"),
-        "[geometry]\ntank_width_m = 100.0\ntank_height_m = 100.0\n[scenario]\nparticles = 300\n",
+        // 2.6M cells: under the 4M a grid may have whatever its particles (a larger tank of
+        // so little water is refused for its grid, `tests/inputs.rs`).
+        "[geometry]\ntank_width_m = 50.0\ntank_height_m = 50.0\n[scenario]\nparticles = 300\n",
     )
     .unwrap();
     // What the process takes whatever it runs: the binary, its libraries, its threads.
@@ -98,42 +100,33 @@ fn the_estimate_matches_the_measured_peak() {
 #[test]
 fn a_run_that_would_not_fit_is_refused_with_the_estimate_and_the_limit() {
     let d = tempfile::tempdir().unwrap();
-    // A 1000 m tank of 30 cm deep water: few particles, but 4×10⁹ grid cells, some 48 GB; under
-    // an 8 GiB address-space limit, so that a machine with more memory refuses it too.
+    // A 1000 m tank of 30 cm deep water: few particles, but 4×10⁹ grid cells, some 48 GB: its
+    // grid is refused before the memory is even estimated, naming the tank.
     std::fs::write(
         d.path().join("huge.toml"),
         "[geometry]\ntank_width_m = 1000.0\ntank_height_m = 1000.0\n[scenario]\nspacing_m = 0.006\n",
     )
     .unwrap();
-    let o = Command::new("sh")
+    let o = Command::new(env!("CARGO_BIN_EXE_sph2d"))
         .current_dir(d.path())
-        .arg("-c")
-        .arg(format!(
-            "ulimit -v 8388608 && exec {} run --config huge.toml --steps 1 -q",
-            env!("CARGO_BIN_EXE_sph2d")
-        ))
+        .args(["run", "--config", "huge.toml", "--steps", "1", "-q"])
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("MiB") && err.contains("allows"), "{err}");
     assert!(
         err.starts_with("sph2d: error: huge.toml:3: geometry.tank_height_m")
-            && err.contains("the neighbour grid, which covers the whole tank"),
+            && err.contains("cells for")
+            && err.contains("covers the whole tank"),
         "{err}"
     );
-    // Under an address-space limit of 1 GiB, a 400 m tank (about 1.8 GiB) is refused by name,
-    // where the allocator used to abort with a backtrace.
-    std::fs::write(
-        d.path().join("big.toml"),
-        "[geometry]\ntank_width_m = 400.0\ntank_height_m = 400.0\n[scenario]\nparticles = 300\n",
-    )
-    .unwrap();
+    // Under an address-space limit of 1 GiB, 5 million particles (about 1.1 GB) are refused
+    // with the estimate and the limit, where the allocator used to abort with a backtrace.
     let o = Command::new("sh")
         .current_dir(d.path())
         .arg("-c")
         .arg(format!(
-            "ulimit -v 1048576 && exec {} run --config big.toml --steps 1 -q --backend seq",
+            "ulimit -v 1048576 && exec {} run --particles 5000000 --steps 1 -q --backend seq",
             env!("CARGO_BIN_EXE_sph2d")
         ))
         .output()

@@ -382,9 +382,9 @@ pub struct BenchArgs {
     #[arg(long)]
     pub steps: Option<u64>,
 
-    /// Time each measurement for about this long, when --steps is not given.
-    #[arg(long, default_value_t = 0.5, value_name = "SECONDS")]
-    pub seconds: f64,
+    /// Time each measurement for about this long, when --steps is not given [default: 0.5].
+    #[arg(long, value_name = "SECONDS")]
+    pub seconds: Option<f64>,
 
     /// Untimed steps before each measurement.
     #[arg(long, default_value_t = 10)]

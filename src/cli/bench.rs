@@ -1,6 +1,7 @@
 //! `sph2d bench`: sweeps configurations in interleaved order, prints a table and a per-phase
 //! breakdown, writes a CSV and an SVG plot.
 
+use super::inert::{self, Use};
 use super::{BenchArgs, CliError};
 use crate::backend::BackendKind;
 use crate::bench::{self, Measurement, Row, us_per_step};
@@ -12,6 +13,9 @@ use crate::scenario::{self, DensityDiffusion, Resolution, ScenarioKind};
 use crate::solver::SolverKind;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
+
+/// How long a measurement runs when neither --steps nor --seconds is given.
+const DEFAULT_SECONDS: f64 = 0.5;
 
 fn check(name: &str, ok: bool, what: &str) -> Result<(), CliError> {
     if ok {
@@ -45,14 +49,56 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         args.domains.iter().all(|&d| d > 0),
         "must all be at least 1",
     )?;
+    let seconds = args.seconds.unwrap_or(DEFAULT_SECONDS);
     check(
         "--seconds",
-        args.seconds > 0.0 && args.seconds.is_finite(),
+        seconds > 0.0 && seconds.is_finite(),
         "must be a positive number of seconds",
+    )?;
+    let has = |f: fn(BackendKind) -> bool| args.backends.iter().any(|&k| f(k));
+    let batched = |k: BackendKind| !k.is_domains() && k != BackendKind::Seq;
+    let actors = |k: BackendKind| {
+        matches!(
+            k,
+            BackendKind::Actix | BackendKind::ActixSync | BackendKind::Channels
+        )
+    };
+    let domains = |k: BackendKind| k.is_domains() && k != BackendKind::Mpi;
+    inert::refuse(
+        &[
+            Use::new(
+                "--seconds",
+                args.seconds.is_some(),
+                args.steps.is_none(),
+                "a measurement whose --steps is not given",
+            ),
+            Use::new(
+                "--domains",
+                !args.domains.is_empty(),
+                has(domains),
+                "channels-domains and actix-domains (mpi runs one domain per rank)",
+            )
+            .instead("add one of them to --backends, or leave it out"),
+            Use::new(
+                "--batches",
+                !args.batches.is_empty(),
+                has(batched),
+                "rayon, actix, actix-sync and channels",
+            )
+            .instead("add one of them to --backends, or leave it out"),
+            Use::new(
+                "--snapshot",
+                !args.snapshot.is_empty() && args.snapshot != [crate::backend::SnapshotMode::Arc],
+                has(actors),
+                "the actor backends (actix, actix-sync, channels)",
+            )
+            .instead("add one of them to --backends, or leave it out"),
+        ],
+        "this sweep",
     )?;
     let budget = match args.steps {
         Some(n) => bench::StepBudget::Steps(n),
-        None => bench::StepBudget::Seconds(args.seconds),
+        None => bench::StepBudget::Seconds(seconds),
     };
     check("--repeat", args.repeat > 0, "must be at least 1")?;
     let outputs: Vec<Claim> = [("--csv", &args.csv), ("--plot", &args.plot)]

@@ -19,6 +19,7 @@ macro_rules! sayln {
 
 mod args;
 mod bench;
+mod inert;
 mod run;
 
 pub use args::{

@@ -1,6 +1,7 @@
 //! `sph2d run`, `resume`, `render` and `scenarios`: turn options (and a config file) into a
 //! [`RunSpec`], drive a [`Runner`] with a progress bar, and report.
 
+use super::inert::{self, Use};
 use super::{BackendArgs, CliError, RenderArgs, ResumeArgs, RunArgs};
 use crate::backend::{BackendConfig, BackendKind, SnapshotMode};
 use crate::config::limits::{self, Limit};
@@ -82,31 +83,51 @@ fn backend(args: &BackendArgs, file: &Settings) -> Result<BackendConfig, CliErro
         .unwrap_or(BackendKind::DEFAULT);
     let snapshot = args.snapshot.or(file.snapshot).unwrap_or(SnapshotMode::Arc);
     // An option that would change nothing for the chosen backend is refused, not ignored.
-    let inert = if kind.is_domains() {
-        (args.batches.is_some().then_some("--batches"))
-            .or((args.snapshot == Some(SnapshotMode::Copy)).then_some("--snapshot copy"))
-            .map(|option| {
-                format!(
-                    "{option} applies to the batch backends (seq, rayon, actix, actix-sync, channels), not to {}, whose domains own their particles; use --domains to cut its work",
-                    kind.name()
-                )
-            })
-    } else {
-        args.domains.is_some().then(|| {
-            format!(
-                "--domains applies to the domain backends (channels-domains, actix-domains, mpi), not to {}{}",
-                kind.name(),
-                if kind == BackendKind::Seq {
-                    ""
-                } else {
-                    "; use --batches to cut its phases"
-                }
+    const BATCH_BACKENDS: &str = "the batch backends (seq, rayon, actix, actix-sync, channels)";
+    const DOMAIN_CUT: &str = "the domains own their particles; use --domains to cut their work";
+    inert::refuse(
+        &[
+            Use::new(
+                "--batches",
+                args.batches.is_some(),
+                !kind.is_domains(),
+                BATCH_BACKENDS,
             )
-        })
-    };
-    if let Some(message) = inert {
-        return Err(CliError::Invalid(message));
-    }
+            .instead(DOMAIN_CUT),
+            Use::new(
+                "--snapshot copy",
+                args.snapshot == Some(SnapshotMode::Copy),
+                !kind.is_domains(),
+                BATCH_BACKENDS,
+            )
+            .instead(DOMAIN_CUT),
+            Use::new(
+                "--domains",
+                args.domains.is_some(),
+                kind.is_domains(),
+                DOMAIN_BACKENDS,
+            )
+            .instead(if kind == BackendKind::Seq {
+                "leave it out"
+            } else {
+                "use --batches to cut its phases"
+            }),
+            // seq is one worker: saying so is no contradiction.
+            Use::new(
+                "--workers",
+                args.workers.is_some(),
+                kind != BackendKind::Seq || args.workers == Some(1),
+                "the parallel backends (seq is one thread)",
+            ),
+            Use::new(
+                "--stall-after",
+                args.stall_after.is_some(),
+                kind.is_domains(),
+                "the domain backends (channels-domains, actix-domains, mpi), whose coordinator waits on its domains",
+            ),
+        ],
+        kind.name(),
+    )?;
     // The same from a config file is said, not refused: a file may serve several backends.
     let inert_in_file = if kind.is_domains() {
         (args.batches.is_none() && file.batches.is_some())
@@ -389,6 +410,59 @@ fn signal_name(signal: i32) -> String {
     }
 }
 
+/// The backend's options name the backends they apply to; these, the solver and the outputs.
+const DOMAIN_BACKENDS: &str = "the domain backends (channels-domains, actix-domains, mpi)";
+
+/// Refuses the run's options that its solver or outputs would not use ([`inert`]).
+fn refuse_inert_run_options(args: &RunArgs, spec: &RunSpec) -> Result<(), CliError> {
+    const DFSPH: &str = "DFSPH's solves (--solver dfsph)";
+    let dfsph = spec.physics.solver.kind == crate::solver::SolverKind::Dfsph;
+    let o = &spec.outputs;
+    let pictures = o.frames.is_some() || o.gif.is_some();
+    let files = pictures || o.vtk.is_some() || o.csv_particles.is_some();
+    let s = &args.solver;
+    inert::refuse(
+        &[
+            Use::new(
+                "--density-tolerance",
+                s.density_tolerance.is_some(),
+                dfsph,
+                DFSPH,
+            ),
+            Use::new(
+                "--divergence-tolerance",
+                s.divergence_tolerance.is_some(),
+                dfsph,
+                DFSPH,
+            ),
+            Use::new(
+                "--density-warm-start",
+                s.density_warm_start.is_some(),
+                dfsph,
+                DFSPH,
+            ),
+        ],
+        spec.physics.solver.kind.name(),
+    )?;
+    inert::refuse(
+        &[
+            Use::new(
+                "--every",
+                args.every.is_some(),
+                files,
+                "the frames, the GIF, the VTK and CSV particle files (--frames, --gif, --vtk, --csv-particles)",
+            ),
+            Use::new(
+                "--color",
+                args.color.is_some(),
+                pictures,
+                "the frames and the GIF (--frames, --gif)",
+            ),
+        ],
+        "a run that writes none of them",
+    )
+}
+
 pub fn run(args: &RunArgs) -> Result<(), CliError> {
     let file = match &args.config {
         Some(path) => crate::config::load(path)?,
@@ -396,6 +470,7 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
     };
     let (spec, from_file) = spec(args, &file)?;
     let backend = backend(&args.backend, &file)?;
+    refuse_inert_run_options(args, &spec)?;
     let inputs: Vec<(&'static str, PathBuf)> = args
         .config
         .iter()
