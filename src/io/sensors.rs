@@ -58,6 +58,10 @@ pub enum SensorsError {
     Gap { after: u64, next: u64 },
     #[error("it ends at step {last}, before the checkpoint's step {step}: rows are missing")]
     Short { last: u64, step: u64 },
+    #[error(
+        "it is missing, where the run wrote a row for each of its first {step} steps; restore it to resume this run"
+    )]
+    Missing { step: u64 },
 }
 
 impl SensorWriter {
@@ -121,17 +125,22 @@ impl SensorWriter {
         }
     }
 
-    /// Continues a resumed run's file, cut to the `keep` bytes [`SensorWriter::kept_bytes`]
-    /// found (or created, where there was none).
+    /// Continues a resumed run's file, cut to the first `keep` bytes of `source` that
+    /// [`SensorWriter::kept_bytes`] found (copied there from another folder's file), or
+    /// created, where there was none.
     pub fn resume(
         path: &Path,
         names: &[String],
         scales: Scales,
-        keep: Option<u64>,
+        kept: Option<(std::path::PathBuf, u64)>,
     ) -> std::io::Result<Self> {
-        let Some(keep) = keep else {
+        let Some((source, keep)) = kept else {
             return Self::create(path, names, scales);
         };
+        if source != path {
+            let mut from = std::io::Read::take(super::open_regular(&source)?, keep);
+            super::write_atomically(path, |out| std::io::copy(&mut from, out).map(drop))?;
+        }
         let file = std::fs::OpenOptions::new().write(true).open(path)?;
         file.set_len(keep)?;
         Self::open(file, scales)

@@ -73,6 +73,10 @@ pub enum SeriesError {
     Format(#[from] csv::Error),
     #[error("line {line} holds a value that is not a finite number, which no run writes")]
     NotFinite { line: usize },
+    #[error(
+        "it holds {held} rows up to the checkpoint's step {step}, where the run wrote {expected}: rows are missing (deleted, cut or edited); restore it, or resume from the run's checkpoint whose rows it still holds"
+    )]
+    Missing { held: u64, expected: u64, step: u64 },
 }
 
 /// The longest series.csv read: a run writes a few hundred rows of a few hundred bytes.
@@ -80,7 +84,11 @@ const SERIES_BYTES: u64 = 64 << 20;
 
 /// Reads every row of a series (a file longer than [`SERIES_BYTES`] is refused).
 pub fn read(path: &Path) -> Result<Vec<SeriesRow>, SeriesError> {
-    let bytes = super::read_bounded(path, SERIES_BYTES)?;
+    let mut bytes = super::read_bounded(path, SERIES_BYTES)?;
+    // A last line without its newline is a row cut short (a full disk, a kill mid-write): not a
+    // row, and not kept.
+    let whole = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    bytes.truncate(whole);
     let mut reader = csv::Reader::from_reader(bytes.as_slice());
     if reader.headers()?.iter().collect::<Vec<_>>().join(",") != header() {
         return Err(SeriesError::Io(std::io::Error::other(

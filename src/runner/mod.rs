@@ -5,7 +5,7 @@
 
 mod outputs;
 
-pub use outputs::{CHECKPOINTS, Opening, RUN_JSON, SENSORS_CSV, SERIES_CSV};
+pub use outputs::{CHECKPOINTS, Earlier, Opening, RUN_JSON, SENSORS_CSV, SERIES_CSV};
 
 use crate::backend::BackendConfig;
 use crate::config::limits::{self, OutOfRange};
@@ -216,6 +216,10 @@ pub struct Schedule {
     /// Each sensor's largest reading so far, in the world's order.
     #[serde(default)]
     pub sensor_peaks: Vec<crate::io::run_info::SensorPeak>,
+    /// The rows series.csv holds up to here (absent from checkpoints before they were
+    /// counted, whose series is then taken as it is).
+    #[serde(default)]
+    pub series_rows: Option<u64>,
 }
 
 /// How many steps that ran a solve's maximum iterations a run names on stderr.
@@ -576,6 +580,7 @@ impl Runner {
         let opening = Opening {
             run_id: crate::io::run_info::new_run_id(),
             resumed: None,
+            earlier: None,
             overwrite,
             inputs,
         };
@@ -641,6 +646,7 @@ impl Runner {
             spec.target = target;
         }
         let out_given = changes.out.is_some();
+        let earlier_out = spec.outputs.out.clone();
         if out_given {
             spec.outputs.out = changes.out;
         }
@@ -707,6 +713,10 @@ impl Runner {
         let opening = Opening {
             run_id: header.run_id,
             resumed: Some((path, saved.steps, saved.time_s)),
+            earlier: Some(Earlier {
+                out: earlier_out.as_deref(),
+                series_rows: header.schedule.series_rows,
+            }),
             overwrite: changes.overwrite,
             inputs: &inputs,
         };
@@ -916,6 +926,7 @@ impl Runner {
             && t >= self.schedule.next_checkpoint_s
         {
             self.schedule.next_checkpoint_s = ((t / interval).floor() + 1.0) * interval;
+            self.schedule.series_rows = self.outputs.series_rows();
             let header = CheckpointHeader {
                 run_id: self.run_id.clone(),
                 spec: self.spec.clone(),

@@ -38,6 +38,16 @@ pub struct Opening<'a> {
     pub overwrite: bool,
     /// Files this invocation reads (the config, the checkpoint), which no output may replace.
     pub inputs: &'a [(&'static str, PathBuf)],
+    /// A resume: what the checkpoint says of the run's outputs before it.
+    pub earlier: Option<Earlier<'a>>,
+}
+
+/// What a resumed run's row files held when its checkpoint was written.
+pub struct Earlier<'a> {
+    /// The folder the run wrote them in (a resume may be given another).
+    pub out: Option<&'a Path>,
+    /// The rows of series.csv up to the checkpoint, if the checkpoint counted them.
+    pub series_rows: Option<u64>,
 }
 
 pub(super) struct Outputs {
@@ -47,6 +57,8 @@ pub(super) struct Outputs {
     sensors: Option<SensorWriter>,
     /// The step of the series' last row, kept or written.
     last_row_step: Option<u64>,
+    /// The rows the series holds, kept or written.
+    series_rows: u64,
     info: RunInfo,
     gif: Option<GifTarget>,
     checkpoints: Option<PathBuf>,
@@ -478,19 +490,48 @@ impl Outputs {
         for file in &files {
             check_writable(file)?;
         }
-        // A resumed series is read (and checked) before anything is written.
+        // A resumed series is read (and checked) before anything is written: from the run's
+        // own folder, or resumed into another, from the one it ran in; it must hold every row
+        // the checkpoint counted, or the run would go on with a hole.
+        let earlier = opening.earlier.as_ref();
         let series_path = o.out.as_ref().map(|d| d.join(SERIES_CSV));
+        let row_source = |name: &str, own: &Path| -> Option<PathBuf> {
+            if own.exists() {
+                return Some(own.to_owned());
+            }
+            earlier
+                .and_then(|e| e.out)
+                .map(|d| d.join(name))
+                .filter(|p| p.exists())
+        };
         let resumed_rows = match (&series_path, opening.resumed, &clear) {
-            (Some(path), Some((_, steps, _)), None) if path.exists() => Some(
-                crate::io::series::read(path)
-                    .map_err(|source| RunError::BadSeries {
-                        path: path.clone(),
-                        source,
-                    })?
-                    .into_iter()
-                    .filter(|r| r.step <= steps)
-                    .collect::<Vec<_>>(),
-            ),
+            (Some(path), Some((_, steps, _)), None) => {
+                let source = row_source(SERIES_CSV, path);
+                let rows = match &source {
+                    Some(source) => crate::io::series::read(source)
+                        .map_err(|e| RunError::BadSeries {
+                            path: source.clone(),
+                            source: e,
+                        })?
+                        .into_iter()
+                        .filter(|r| r.step <= steps)
+                        .collect::<Vec<_>>(),
+                    None => Vec::new(),
+                };
+                if let Some(expected) = earlier.and_then(|e| e.series_rows)
+                    && rows.len() as u64 != expected
+                {
+                    return Err(RunError::BadSeries {
+                        path: source.unwrap_or_else(|| path.clone()),
+                        source: crate::io::series::SeriesError::Missing {
+                            held: rows.len() as u64,
+                            expected,
+                            step: steps,
+                        },
+                    });
+                }
+                Some(rows)
+            }
             _ => None,
         };
         // So is a resumed sensors file, which is then cut where the checkpoint stands.
@@ -502,14 +543,22 @@ impl Outputs {
             .filter(|_| !sensor_names.is_empty())
             .map(|d| d.join(SENSORS_CSV));
         let sensors_kept = match (&sensors_path, opening.resumed, &clear) {
-            (Some(path), Some((_, steps, _)), None) => {
-                SensorWriter::kept_bytes(path, &sensor_names, steps).map_err(|source| {
-                    RunError::BadSensors {
+            (Some(path), Some((_, steps, _)), None) => match row_source(SENSORS_CSV, path) {
+                Some(source) => SensorWriter::kept_bytes(&source, &sensor_names, steps)
+                    .map_err(|e| RunError::BadSensors {
+                        path: source.clone(),
+                        source: e,
+                    })?
+                    .map(|keep| (source, keep)),
+                // A row a step: a checkpoint past step 0 had rows.
+                None if steps > 0 => {
+                    return Err(RunError::BadSensors {
                         path: path.clone(),
-                        source,
-                    }
-                })?
-            }
+                        source: sensors::SensorsError::Missing { step: steps },
+                    });
+                }
+                None => None,
+            },
             _ => None,
         };
 
@@ -529,6 +578,7 @@ impl Outputs {
             .as_ref()
             .and_then(|rows| rows.last())
             .map(|r| r.step);
+        let series_rows = resumed_rows.as_ref().map_or(0, |rows| rows.len() as u64);
         let series = match &series_path {
             None => None,
             Some(path) => Some(
@@ -562,6 +612,7 @@ impl Outputs {
             series,
             sensors,
             last_row_step,
+            series_rows,
             info,
             gif: o.gif.clone().map(GifTarget::Pending),
             checkpoints,
@@ -603,8 +654,14 @@ impl Outputs {
                     source,
                 })?;
             self.last_row_step = Some(sim.steps());
+            self.series_rows += 1;
         }
         Ok(())
+    }
+
+    /// The rows the series holds, if the run writes one.
+    pub(super) fn series_rows(&self) -> Option<u64> {
+        self.series.as_ref().map(|_| self.series_rows)
     }
 
     /// The sensors' row of `sim`'s last step.
