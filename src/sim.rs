@@ -31,6 +31,8 @@ pub struct Simulation {
     program: Program,
     engine: Box<dyn Engine>,
     fixed_dt_s: Option<f32>,
+    /// The simulated time the run ends at: the step that would pass it is cut to it.
+    end_s: Option<f64>,
     /// The last step's final reduction (the particles now): what the next dt is chosen from.
     reduction: Reduction,
     time_s: f64,
@@ -123,6 +125,7 @@ impl Simulation {
             program,
             engine,
             fixed_dt_s,
+            end_s: None,
             reduction,
             time_s: 0.0,
             steps: 0,
@@ -153,7 +156,16 @@ impl Simulation {
     pub fn step(&mut self) -> Result<(), StepError> {
         let _step = tracing::info_span!("step", step = self.steps).entered();
         let (v, a) = self.reduction.maxima();
-        let dt_s = self.fixed_dt_s.unwrap_or_else(|| self.world.dt_for(v, a));
+        let mut dt_s = self.fixed_dt_s.unwrap_or_else(|| self.world.dt_for(v, a));
+        // The last step ends on the target, not past it (a fixed 1 s step went from 0 to 1 s
+        // of a run asked to stop at 0.3 s); the clock is set to the target exactly, so that no
+        // sliver of a step follows from rounding dt to f32.
+        let end = self
+            .end_s
+            .filter(|&end| end > self.time_s && self.time_s + dt_s as f64 >= end);
+        if let Some(end) = end {
+            dt_s = ((end - self.time_s) as f32).max(f32::MIN_POSITIVE);
+        }
         let ctx = StepContext {
             step: self.steps,
             dt_s,
@@ -180,7 +192,15 @@ impl Simulation {
             }
         }
         self.advanced(dt_s);
+        if let Some(end) = end {
+            self.time_s = end;
+        }
         Ok(())
+    }
+
+    /// Ends the run's clock at `end_s`: the step that would pass it is cut to reach it.
+    pub fn end_at(&mut self, end_s: Option<f64>) {
+        self.end_s = end_s;
     }
 
     /// The iterations each of the program's loops took in the last step, in the program's

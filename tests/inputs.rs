@@ -743,3 +743,46 @@ fn options_that_would_change_nothing_are_refused_naming_where_they_apply() {
         );
     }
 }
+
+#[test]
+fn a_run_ends_on_its_target_time_not_past_it() {
+    // A fixed 1 s step ran a run asked to stop at 0.3 s to t = 1 s; DFSPH's adaptive steps
+    // passed --until 0.5 by 3.7 ms. The last step is cut to the target.
+    let d = tempfile::tempdir().unwrap();
+    for (name, extra, until) in [
+        ("fixed", &["--dt", "1", "--until", "0.3"][..], 0.3),
+        ("dfsph", &["--solver", "dfsph", "--until", "0.05"], 0.05),
+        ("wcsph", &["--until", "0.0123"], 0.0123),
+    ] {
+        let out = d.path().join(name);
+        let o = sph2d(
+            &[
+                &[
+                    "run",
+                    "--particles",
+                    "300",
+                    "-q",
+                    "--out",
+                    out.to_str().unwrap(),
+                ][..],
+                extra,
+            ]
+            .concat(),
+        );
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let info: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+        assert_eq!(
+            info["summary"]["simulated_time_s"].as_f64(),
+            Some(until),
+            "{name}"
+        );
+        let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+        let last: Vec<&str> = series.lines().last().unwrap().split(',').collect();
+        assert_eq!(last[1].parse::<f64>().unwrap(), until, "{name}: {series}");
+    }
+}

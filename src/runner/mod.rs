@@ -765,6 +765,10 @@ impl Runner {
         let start = Instant::now();
         let start_steps = self.sim.steps();
         let target = self.spec.target;
+        self.sim.end_at(match target {
+            Target::Until(t) => Some(t),
+            Target::Steps(_) => None,
+        });
         let (mut last, measured) = match self.sim.diagnostics() {
             Ok(d) => (d, None),
             Err(e) => (Diagnostics::default(), Some(Ending::Failed(e))),
