@@ -27,7 +27,7 @@
 //! ([`Reduction::error_sum`]), so every engine takes the same iterations.
 
 use super::pairs::{self, Pairs, splat};
-use super::viscosity::{ViscosityModel, monaghan_pi};
+use super::viscosity::{ViscosityModel, ViscousSums};
 use super::{ParticleFault, Phase, Snapshot, StepContext, WallSlip, World};
 use crate::kernel::Kernel;
 use crate::lanes::{Column, sum_lanes};
@@ -427,26 +427,19 @@ fn non_pressure_with<K: Kernel, const ARTIFICIAL: bool>(
         let (p, v) = (me.position_m, me.velocity_m_s);
         let at = splat(p);
         let (vx, vy) = splat(v);
-        let [mut sx, mut sy, mut walls_sum] = [f32x8::ZERO; 3];
-        let [mut artificial_x, mut artificial_y] = [f32x8::ZERO; 2];
+        let mut walls_sum = f32x8::ZERO;
+        let mut sums = ViscousSums::default();
         // The mirror's normal sums: Σ ∇²W over the wall particles that mirror x, and y.
         let [mut across_x_sum, mut across_y_sum] = [f32x8::ZERO; 2];
         let rho = me.density_kg_m3;
         pairs::fluid(snapshot, p, |first, x, y| {
             let pair = Pairs::new(kernel, at, x, y);
             let volume_j = fluid.specific_volume_m3_kg.load(first);
-            if ARTIFICIAL {
-                let dv = (vx - fluid.vx_m_s.load(first), vy - fluid.vy_m_s.load(first));
-                let pi = monaghan_pi(kernel, artificial, &pair, dv, rho, volume_j);
-                let term = pair.masked(pi * pair.grad_over_r);
-                artificial_x += term * pair.dx;
-                artificial_y += term * pair.dy;
-            } else {
-                let w = pair.masked(kernel.laplacian_lanes(pair.r, pair.r2) * volume_j);
-                sx += (fluid.vx_m_s.load(first) - vx) * w;
-                sy += (fluid.vy_m_s.load(first) - vy) * w;
-            }
+            let v_j = (fluid.vx_m_s.load(first), fluid.vy_m_s.load(first));
+            sums.add::<K, ARTIFICIAL>(kernel, artificial, &pair, (vx, vy), v_j, rho, volume_j);
         });
+        let (sx, sy) = sums.laplacian;
+        let (artificial_x, artificial_y) = sums.artificial;
         match world.walls {
             WallSlip::NoSlip => pairs::walls(world, p, |_, x, y| {
                 let pair = Pairs::new(kernel, at, x, y);

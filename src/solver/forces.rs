@@ -1,5 +1,5 @@
 use super::pairs::{self, Pairs, splat};
-use super::viscosity::{ViscosityModel, monaghan_pi};
+use super::viscosity::{ViscosityModel, ViscousSums};
 use super::wall_pass::WallPressure;
 use super::{ParticleFault, Phase, Snapshot, StepContext, WallSlip, World};
 use crate::kernel::Kernel;
@@ -82,8 +82,7 @@ fn forces_with<K: Kernel, const ARTIFICIAL: bool, const ADAMI: bool>(
         let p_over_rho2 = f32x8::splat(me.pressure_pa / (rho * rho));
         // Σ (p_i/ρ_i² + p_j/ρ_j²) ∇W and Σ (v_j − v_i)/ρ_j ∇²W, both without the mass.
         let [mut pressure_x, mut pressure_y] = [f32x8::ZERO; 2];
-        let [mut viscous_x, mut viscous_y] = [f32x8::ZERO; 2];
-        let [mut artificial_x, mut artificial_y] = [f32x8::ZERO; 2];
+        let mut sums = ViscousSums::default();
         pairs::fluid(snapshot, p, |first, x, y| {
             let pair = Pairs::new(kernel, at, x, y);
             let pressure = pair.masked(
@@ -92,18 +91,11 @@ fn forces_with<K: Kernel, const ARTIFICIAL: bool, const ADAMI: bool>(
             pressure_x += pressure * pair.dx;
             pressure_y += pressure * pair.dy;
             let volume_j = fluid.specific_volume_m3_kg.load(first);
-            if ARTIFICIAL {
-                let dv = (vx - fluid.vx_m_s.load(first), vy - fluid.vy_m_s.load(first));
-                let pi = monaghan_pi(kernel, artificial, &pair, dv, rho, volume_j);
-                let term = pair.masked(pi * pair.grad_over_r);
-                artificial_x += term * pair.dx;
-                artificial_y += term * pair.dy;
-            } else {
-                let viscous = pair.masked(kernel.laplacian_lanes(pair.r, pair.r2) * volume_j);
-                viscous_x += (fluid.vx_m_s.load(first) - vx) * viscous;
-                viscous_y += (fluid.vy_m_s.load(first) - vy) * viscous;
-            }
+            let v_j = (fluid.vx_m_s.load(first), fluid.vy_m_s.load(first));
+            sums.add::<K, ARTIFICIAL>(kernel, artificial, &pair, (vx, vy), v_j, rho, volume_j);
         });
+        let (mut viscous_x, mut viscous_y) = sums.laplacian;
+        let (artificial_x, artificial_y) = sums.artificial;
         let (rho_lanes, p_lanes) = (f32x8::splat(rho), f32x8::splat(me.pressure_pa));
         let (gx, gy) = splat(g);
         let two = f32x8::splat(2.0);

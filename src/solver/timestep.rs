@@ -65,16 +65,21 @@ impl TimeStepRule {
 mod test {
     use super::TimeStepRule;
 
-    #[test]
-    fn the_tightest_condition_wins() {
-        let rule = TimeStepRule {
+    /// h = 1 cm, c0 = 10 m/s, water's viscosity, the default factors.
+    fn rule() -> TimeStepRule {
+        TimeStepRule {
             smoothing_length_m: 0.01,
             sound_speed_m_s: 10.0,
             kinematic_viscosity_m2_s: 1e-6,
             cfl_factor: 0.25,
             force_factor: 0.25,
             viscous_factor: 0.125,
-        };
+        }
+    }
+
+    #[test]
+    fn the_tightest_condition_wins() {
+        let rule = rule();
         assert_eq!(rule.dt_for(0.0, 0.0), 0.25 * 0.01 / 10.0);
         assert_eq!(rule.dt_for(10.0, 0.0), 0.25 * 0.01 / 20.0);
         // A huge acceleration makes the force condition the limit.
@@ -89,14 +94,7 @@ mod test {
 
     #[test]
     fn the_incompressible_step_keeps_the_cfl_condition_however_fast_the_flow() {
-        let rule = TimeStepRule {
-            smoothing_length_m: 0.01,
-            sound_speed_m_s: 10.0,
-            kinematic_viscosity_m2_s: 1e-6,
-            cfl_factor: 0.25,
-            force_factor: 0.25,
-            viscous_factor: 0.125,
-        };
+        let rule = rule();
         let (spacing, lambda, max) = (0.004f32, 0.4, 5e-3);
         // At rest, the longest step; at 100 m/s, 16 µs: no floor overrides the CFL step (a
         // floor of 0.1 ms let a particle this fast cross 2.5 spacings a step).

@@ -65,6 +65,51 @@ impl std::fmt::Display for ViscosityModel {
     }
 }
 
+/// The viscous sums over a particle's fluid pairs, without the mass and the coefficients.
+#[derive(Clone, Copy, Default)]
+pub(super) struct ViscousSums {
+    /// The Laplacian's `Σ_j V_j (v_j − v_i) L_ij`, x and y.
+    pub laplacian: (f32x8, f32x8),
+    /// Monaghan's `Σ_j Π_ij ∇_i W_ij`, x and y.
+    pub artificial: (f32x8, f32x8),
+}
+
+impl ViscousSums {
+    /// Adds eight fluid pairs of particle `i` (velocity `v_i`, density `ρ_i`) with neighbours of
+    /// velocities `v_j` and specific volumes `V_j`: Monaghan's term where `ARTIFICIAL`
+    /// (`coefficient` its `α c0 h`), the Laplacian's elsewhere. Both solvers' one viscous term.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn add<K: Kernel, const ARTIFICIAL: bool>(
+        &mut self,
+        kernel: &K,
+        coefficient: f32,
+        pair: &Pairs,
+        (vx, vy): (f32x8, f32x8),
+        (vjx, vjy): (f32x8, f32x8),
+        rho_i: f32,
+        volume_j: f32x8,
+    ) {
+        if ARTIFICIAL {
+            let pi = monaghan_pi(
+                kernel,
+                coefficient,
+                pair,
+                (vx - vjx, vy - vjy),
+                rho_i,
+                volume_j,
+            );
+            let term = pair.masked(pi * pair.grad_over_r);
+            self.artificial.0 += term * pair.dx;
+            self.artificial.1 += term * pair.dy;
+        } else {
+            let w = pair.masked(kernel.laplacian_lanes(pair.r, pair.r2) * volume_j);
+            self.laplacian.0 += (vjx - vx) * w;
+            self.laplacian.1 += (vjy - vy) * w;
+        }
+    }
+}
+
 /// Monaghan's artificial viscosity of eight fluid pairs, `Π_ij` (Monaghan 1992, "Smoothed particle
 /// hydrodynamics", Annu. Rev. Astron. Astrophys. 30, eq. (4.2), without its `β` term, as
 /// Marrone et al. 2011 and TrixiParticles.jl take it):
