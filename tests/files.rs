@@ -931,3 +931,47 @@ fn a_live_run_holds_the_lock_of_every_folder_it_writes_into() {
     ]
     .concat());
 }
+
+#[test]
+fn a_resume_removes_the_earlier_parts_temporaries_naming_them() {
+    // A SIGKILLed run's half-written GIF and trace (448 KB and 2.3 MB seen) stayed when its
+    // resume was not given --gif and --trace again.
+    let d = tempfile::tempdir().unwrap();
+    let (run, gif, trace) = (
+        d.path().join("r"),
+        d.path().join("anim.gif"),
+        d.path().join("t.json"),
+    );
+    ok(&[
+        &SMALL[..],
+        &[
+            "20",
+            "--out",
+            s(&run),
+            "--checkpoint-every",
+            "0.001",
+            "--gif",
+            s(&gif),
+            "--trace",
+            s(&trace),
+        ],
+    ]
+    .concat());
+    let stale = [
+        d.path().join(".anim.gif.k1l2m3.sph2d-tmp"),
+        d.path().join(".t.json.n4o5p6.sph2d-tmp"),
+    ];
+    let kept = d.path().join(".other.gif.k1l2m3.sph2d-tmp");
+    for f in stale.iter().chain([&kept]) {
+        std::fs::write(f, b"x").unwrap();
+    }
+    let checkpoint = checkpoints(&run).pop().unwrap();
+    let o = common::sph2d(&["resume", s(&checkpoint), "--steps", "30", "-q"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    for f in &stale {
+        assert!(!f.exists(), "{f:?} left");
+        assert!(err.contains(&format!("removed {}", f.display())), "{err}");
+    }
+    assert!(kept.exists(), "another file's temporary is not the run's");
+}

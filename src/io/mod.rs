@@ -116,9 +116,13 @@ pub fn remove_live_temporaries() {
 
 /// Removes from `dir` the temporary files of outputs whose names `target` accepts, left by a
 /// run that was killed before it could rename or remove them. Other files are never touched.
-pub fn remove_temporaries(dir: &Path, target: impl Fn(&str) -> bool) -> std::io::Result<()> {
+pub fn remove_temporaries(
+    dir: &Path,
+    target: impl Fn(&str) -> bool,
+) -> std::io::Result<Vec<PathBuf>> {
+    let mut removed = Vec::new();
     let Ok(entries) = std::fs::read_dir(dir) else {
-        return Ok(());
+        return Ok(removed);
     };
     for entry in entries {
         let entry = entry?;
@@ -130,9 +134,10 @@ pub fn remove_temporaries(dir: &Path, target: impl Fn(&str) -> bool) -> std::io:
             .map(|(of, _random)| of);
         if of.is_some_and(&target) && entry.file_type()?.is_file() {
             std::fs::remove_file(entry.path())?;
+            removed.push(entry.path());
         }
     }
-    Ok(())
+    Ok(removed)
 }
 
 /// Makes a finished temporary file an ordinary file (a temporary file is private, 0600), syncs

@@ -647,6 +647,11 @@ impl Runner {
         }
         let out_given = changes.out.is_some();
         let earlier_out = spec.outputs.out.clone();
+        let earlier_files: Vec<PathBuf> = [&spec.outputs.gif, &spec.outputs.trace]
+            .into_iter()
+            .flatten()
+            .cloned()
+            .collect();
         if out_given {
             spec.outputs.out = changes.out;
         }
@@ -716,6 +721,7 @@ impl Runner {
             earlier: Some(Earlier {
                 out: earlier_out.as_deref(),
                 series_rows: header.schedule.series_rows,
+                files: &earlier_files,
             }),
             overwrite: changes.overwrite,
             inputs: &inputs,

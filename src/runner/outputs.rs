@@ -48,6 +48,8 @@ pub struct Earlier<'a> {
     pub out: Option<&'a Path>,
     /// The rows of series.csv up to the checkpoint, if the checkpoint counted them.
     pub series_rows: Option<u64>,
+    /// The files the run's earlier part wrote at its end (its GIF and trace).
+    pub files: &'a [PathBuf],
 }
 
 pub(super) struct Outputs {
@@ -328,27 +330,35 @@ fn remove_temporaries(
     files: &[PathBuf],
     checkpoints: &Option<PathBuf>,
     folders: &[(&'static str, Option<&PathBuf>, Patterns)],
-) -> Result<(), RunError> {
+) -> Result<Vec<PathBuf>, RunError> {
     let failed = |path: &Path| {
         let path = path.to_owned();
         move |source| RunError::Write { path, source }
     };
+    let mut removed = Vec::new();
     for file in files {
         let name = file.file_name().map(|n| n.to_string_lossy().into_owned());
         let folder = crate::io::folder_of(file);
-        crate::io::remove_temporaries(folder, |of| Some(of) == name.as_deref())
-            .map_err(failed(folder))?;
+        removed.extend(
+            crate::io::remove_temporaries(folder, |of| Some(of) == name.as_deref())
+                .map_err(failed(folder))?,
+        );
     }
     if let Some(dir) = checkpoints {
-        crate::io::remove_temporaries(dir, |of| matches(of, CHECKPOINT_FILES))
-            .map_err(failed(dir))?;
+        removed.extend(
+            crate::io::remove_temporaries(dir, |of| matches(of, CHECKPOINT_FILES))
+                .map_err(failed(dir))?,
+        );
     }
     for (_, dir, patterns) in folders {
         if let Some(dir) = dir {
-            crate::io::remove_temporaries(dir, |of| matches(of, patterns)).map_err(failed(dir))?;
+            removed.extend(
+                crate::io::remove_temporaries(dir, |of| matches(of, patterns))
+                    .map_err(failed(dir))?,
+            );
         }
     }
-    Ok(())
+    Ok(removed)
 }
 
 impl Outputs {
@@ -572,7 +582,20 @@ impl Outputs {
                 source,
             })?;
         }
-        remove_temporaries(&files, &checkpoints, &folder_outputs)?;
+        // A killed process leaves its half-written files beside their names: those of every
+        // output this run writes, and of the earlier part's GIF and trace, which a resume
+        // without --gif or --trace does not write again.
+        let earlier_files = earlier.map_or(&[][..], |e| e.files);
+        let mut temporaries_of = files.clone();
+        temporaries_of.extend(earlier_files.iter().cloned());
+        for removed in remove_temporaries(&temporaries_of, &checkpoints, &folder_outputs)? {
+            use std::io::Write as _;
+            let _ = writeln!(
+                std::io::stderr(),
+                "sph2d: note: removed {}, a partial file a killed run left",
+                removed.display()
+            );
+        }
         let info = RunInfo::new(opening.run_id.clone(), setup, backend, spec.fixed_dt_s);
         let last_row_step = resumed_rows
             .as_ref()
