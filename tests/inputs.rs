@@ -401,7 +401,9 @@ fn a_checkpoint_with_a_particle_no_run_writes_is_refused() {
     let saved = a_checkpoint(d.path());
     let bad = d.path().join("bad.ckpt");
     type Edit = fn(&mut sph2d::particle::Particle);
-    let cases: [(Edit, &str); 5] = [
+    // A CRC-valid checkpoint with a pressure of 10³⁰ resumed into a "finished" DFSPH run of
+    // 5,425% density error.
+    let cases: [(Edit, &str); 9] = [
         (|p| p.velocity_m_s.x = 1e30, "speed 1.000e30 m/s"),
         (
             |p| p.pressure_pa = f32::NAN,
@@ -412,6 +414,16 @@ fn a_checkpoint_with_a_particle_no_run_writes_is_refused() {
         (
             |p| p.divergence_pressure_pa = -5.0,
             "divergence pressure -5 Pa",
+        ),
+        (|p| p.pressure_pa = 1e30, "pressure 1.0000e30 Pa, more than"),
+        (
+            |p| p.divergence_pressure_pa = 1e30,
+            "divergence pressure 1.0000e30 Pa",
+        ),
+        (|p| p.pressure_pa = -3.0, "pressure -3 Pa, negative"),
+        (
+            |p| p.density_kg_m3 = 5000.0,
+            "density 5.0000e3 kg/m³, more than",
         ),
     ];
     for (edit, needle) in cases {
@@ -784,5 +796,44 @@ fn a_run_ends_on_its_target_time_not_past_it() {
         let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
         let last: Vec<&str> = series.lines().last().unwrap().split(',').collect();
         assert_eq!(last[1].parse::<f64>().unwrap(), until, "{name}: {series}");
+    }
+}
+
+#[test]
+fn a_run_that_diverges_fails_at_its_checkpoint_rather_than_write_one_its_resume_refuses() {
+    // A fixed 5 ms step blows the dam break up; its checkpoints held particles its own resume
+    // refused (a density of 32 tonnes per cubic metre).
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("o");
+    let o = sph2d(&[
+        "run",
+        "--particles",
+        "300",
+        "--dt",
+        "0.005",
+        "--until",
+        "0.5",
+        "--checkpoint-every",
+        "0.05",
+        "--backend",
+        "seq",
+        "-q",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("the run has diverged") && err.contains("particle"),
+        "{err}"
+    );
+    for checkpoint in std::fs::read_dir(out.join("checkpoints")).unwrap() {
+        let path = checkpoint.unwrap().path();
+        let r = sph2d(&["resume", path.to_str().unwrap(), "--steps", "5", "-q"]);
+        assert!(
+            r.status.success(),
+            "{path:?}: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
     }
 }

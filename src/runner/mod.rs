@@ -373,6 +373,10 @@ pub enum RunError {
     EarlierPart { option: &'static str, path: PathBuf },
     #[error("{path} holds particle {id} with {why}; refusing to load it")]
     BadParticle { path: PathBuf, id: u32, why: String },
+    #[error(
+        "at step {step} particle {id} has {why}, which no resume would load: the run has diverged (a checkpoint is not written)"
+    )]
+    Diverged { step: u64, id: u32, why: String },
     #[error("cannot continue {path}")]
     BadSeries {
         path: PathBuf,
@@ -408,7 +412,10 @@ impl RunError {
             RunError::Domains(e) => e.is_refusal(),
             _ => !matches!(
                 self,
-                RunError::Start { .. } | RunError::Write { .. } | RunError::Step(_)
+                RunError::Start { .. }
+                    | RunError::Write { .. }
+                    | RunError::Step(_)
+                    | RunError::Diverged { .. }
             ),
         }
     }
@@ -472,16 +479,38 @@ fn check_particles(particles: &[Particle], setup: &Setup) -> Result<(), (u32, St
     let max_speed = SPEED_FACTOR * (2.0 * g * tank.y).sqrt();
     // A tank on each side: where no particle that left the tank can have got to.
     let (low, high) = (-tank, 2.0 * tank);
+    // Twice the rest density, and the equation of state's pressure there (127 B): far past
+    // the 10% compression a run reports as unphysical, for either solver's pressures.
+    let rho0 = setup.world.rest_density_kg_m3();
+    let max_density = 2.0 * rho0;
+    let max_pressure = setup.world.eos.pressure_pa(max_density);
     for p in particles {
         let finite = p.values().iter().all(|v| v.is_finite());
         let why = if !finite {
             Some("a value that is not a finite number".to_string())
         } else if p.density_kg_m3 <= 0.0 {
             Some(format!("density {} kg/m³, not positive", p.density_kg_m3))
+        } else if p.density_kg_m3 > max_density {
+            Some(format!(
+                "density {:.4e} kg/m³, more than twice the rest density",
+                p.density_kg_m3
+            ))
         } else if p.divergence_pressure_pa < 0.0 {
             Some(format!(
                 "divergence pressure {} Pa, negative",
                 p.divergence_pressure_pa
+            ))
+        } else if p.pressure_pa < 0.0 {
+            Some(format!("pressure {} Pa, negative", p.pressure_pa))
+        } else if let Some((what, pa)) = [
+            ("pressure", p.pressure_pa),
+            ("divergence pressure", p.divergence_pressure_pa),
+        ]
+        .into_iter()
+        .find(|&(_, pa)| pa > max_pressure)
+        {
+            Some(format!(
+                "{what} {pa:.4e} Pa, more than the equation of state gives at twice the rest density ({max_pressure:.4e} Pa)"
             ))
         } else if p.position_m.cmplt(low).any() || p.position_m.cmpgt(high).any() {
             Some(format!("position {} m, far outside the tank", p.position_m))
@@ -937,6 +966,15 @@ impl Runner {
         {
             self.schedule.next_checkpoint_s = ((t / interval).floor() + 1.0) * interval;
             self.schedule.series_rows = self.outputs.series_rows();
+            // What its resume would refuse, the run does not save: it fails here, naming the
+            // particle, rather than leaving a checkpoint that cannot be continued.
+            check_particles(self.sim.particles()?, &self.setup).map_err(|(id, why)| {
+                RunError::Diverged {
+                    step: self.sim.steps(),
+                    id,
+                    why,
+                }
+            })?;
             let header = CheckpointHeader {
                 run_id: self.run_id.clone(),
                 spec: self.spec.clone(),
