@@ -357,10 +357,18 @@ fn stop_signal() -> &'static Arc<AtomicUsize> {
     SIGNAL.get_or_init(Default::default)
 }
 
-/// What a second signal says as it ends the process.
-const SECOND_SIGNAL: &str = "sph2d: a second signal: stopped at once, without finishing the \
-step; run.json still says running, and a --gif or --trace being written is lost (its temporary \
-file removed)";
+/// What a second signal says as it ends the process: what is so at that moment, whether
+/// run.json has its ending yet (`recorded`) and which unfinished outputs were `removed`.
+fn second_signal(recorded: bool, removed: &[std::path::PathBuf]) -> String {
+    let mut words = "sph2d: a second signal: stopped at once".to_string();
+    if !recorded {
+        words += ", without finishing the step (run.json, if any, still says running)";
+    }
+    for path in removed {
+        words += &format!("; the unfinished {} was removed", path.display());
+    }
+    words
+}
 
 /// What the first signal says at once, while the step it stops after runs on (a step can take
 /// seconds; the leading newline keeps it off a progress bar's line).
@@ -388,8 +396,9 @@ fn watch_signals() {
                 let mut seen = false;
                 for signal in signals.forever() {
                     if seen {
-                        crate::io::remove_live_temporaries();
-                        eprintln!("{SECOND_SIGNAL}");
+                        let removed = crate::io::remove_live_temporaries();
+                        let recorded = crate::io::run_recorded().load(Ordering::SeqCst);
+                        eprintln!("{}", second_signal(recorded, &removed));
                         // SAFETY: _exit(2) ends the process without running destructors,
                         // which is what a second signal asks for.
                         unsafe { libc::_exit(128 + signal) };
@@ -779,5 +788,24 @@ pub fn scenarios() {
             g.blocks.len(),
             g.default_until_s
         );
+    }
+}
+
+#[cfg(test)]
+mod test {
+    use super::second_signal;
+
+    #[test]
+    fn the_second_signal_says_what_is_so_when_it_comes() {
+        // It said run.json still said running and the GIF was lost, also once run.json said
+        // interrupted and the GIF was whole.
+        let during = second_signal(false, &["/r/.anim.gif.x1.sph2d-tmp".into()]);
+        assert!(during.contains("still says running"), "{during}");
+        assert!(
+            during.contains("unfinished /r/.anim.gif.x1.sph2d-tmp"),
+            "{during}"
+        );
+        let after = second_signal(true, &[]);
+        assert_eq!(after, "sph2d: a second signal: stopped at once");
     }
 }

@@ -95,23 +95,31 @@ fn live_temporaries() -> &'static std::sync::Mutex<std::collections::BTreeSet<Pa
 /// Removes every temporary file this process is writing: for a process about to end without
 /// unwinding (a second signal). Waits at most a tenth of a second for another thread to let go
 /// of the list.
-pub fn remove_live_temporaries() {
+pub fn remove_live_temporaries() -> Vec<PathBuf> {
     let deadline = std::time::Instant::now() + std::time::Duration::from_millis(100);
     loop {
         match live_temporaries().try_lock() {
             Ok(live) => {
-                for path in live.iter() {
-                    let _ = std::fs::remove_file(path);
-                }
-                return;
+                return live
+                    .iter()
+                    .filter(|path| std::fs::remove_file(path).is_ok())
+                    .cloned()
+                    .collect();
             }
-            Err(std::sync::TryLockError::Poisoned(_)) => return,
+            Err(std::sync::TryLockError::Poisoned(_)) => return Vec::new(),
             Err(std::sync::TryLockError::WouldBlock) if std::time::Instant::now() < deadline => {
                 std::thread::sleep(std::time::Duration::from_millis(1));
             }
-            Err(std::sync::TryLockError::WouldBlock) => return,
+            Err(std::sync::TryLockError::WouldBlock) => return Vec::new(),
         }
     }
+}
+
+/// Whether this process has written how its run ended into run.json (read by the second
+/// signal's words, which must not say it still says running).
+pub fn run_recorded() -> &'static std::sync::atomic::AtomicBool {
+    static RECORDED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+    &RECORDED
 }
 
 /// Removes from `dir` the temporary files of outputs whose names `target` accepts, left by a

@@ -822,7 +822,9 @@ impl Outputs {
         }
         self.info.status = status;
         self.info.error = error;
-        self.write_info()
+        self.write_info()?;
+        crate::io::run_recorded().store(self.dir.is_some(), std::sync::atomic::Ordering::SeqCst);
+        Ok(())
     }
 
     /// Records in run.json that the run failed after its steps: an output written at its end
