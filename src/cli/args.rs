@@ -145,7 +145,8 @@ pub struct RunArgs {
     pub save_state: Option<PathBuf>,
 
     /// Write a Chrome trace-event file (Perfetto, chrome://tracing): a track per actor, a
-    /// span per phase per step, an arrow per message. Meant for short runs.
+    /// span per phase per step; on the batch backends an arrow per message, on the domain
+    /// backends none (their halo messages are not traced). Meant for short runs.
     #[arg(long, value_name = "FILE.json")]
     pub trace: Option<PathBuf>,
 
