@@ -133,6 +133,16 @@ fn a_checkpoint_whose_run_is_out_of_range_is_refused_like_a_config() {
         checkpoint::write(&bad, &c).unwrap();
         refused(&["resume", bad.to_str().unwrap(), "-q"], needle);
     }
+    // render read the same checkpoint's clock unchecked and drew "t = NaN s".
+    let mut c = saved.clone();
+    c.time_s = f64::NAN;
+    checkpoint::write(&bad, &c).unwrap();
+    let png = d.path().join("f.png");
+    refused(
+        &["render", bad.to_str().unwrap(), "-o", png.to_str().unwrap()],
+        "its time",
+    );
+    assert!(!png.exists());
 }
 
 #[test]
@@ -835,5 +845,58 @@ fn a_run_that_diverges_fails_at_its_checkpoint_rather_than_write_one_its_resume_
             "{path:?}: {}",
             String::from_utf8_lossy(&r.stderr)
         );
+    }
+}
+
+#[test]
+fn a_run_json_with_a_length_or_gravity_no_run_writes_is_refused_by_its_readers() {
+    // plot-front drew a run.json with column_width_m 0 or -1 or gravity 0: the curve silently
+    // missing.
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("r");
+    short_run(out.to_str().unwrap(), &[]);
+    let original = std::fs::read_to_string(out.join("run.json")).unwrap();
+    let mut info: serde_json::Value = serde_json::from_str(&original).unwrap();
+    let svg = d.path().join("f.svg");
+    for (key, value) in [
+        ("column_width_m", 0.0),
+        ("column_width_m", -1.0),
+        ("gravity_m_s2", 0.0),
+    ] {
+        let kept = info[key].clone();
+        info[key] = serde_json::json!(value);
+        std::fs::write(out.join("run.json"), info.to_string()).unwrap();
+        refused(
+            &[
+                "plot-front",
+                out.to_str().unwrap(),
+                "-o",
+                svg.to_str().unwrap(),
+            ],
+            &format!("its {key} is {value}"),
+        );
+        assert!(!svg.exists());
+        info[key] = kept;
+    }
+}
+
+#[test]
+fn a_state_file_whose_time_no_run_writes_is_refused() {
+    // render drew "t = NaN s" from a state file's (or a checkpoint's) clock.
+    let d = tempfile::tempdir().unwrap();
+    let state = d.path().join("s.state");
+    let png = d.path().join("f.png");
+    for time_s in [f64::NAN, -1.0, f64::INFINITY] {
+        sph2d::io::state::write(&state, 3, time_s, &[]).unwrap();
+        refused(
+            &[
+                "render",
+                state.to_str().unwrap(),
+                "-o",
+                png.to_str().unwrap(),
+            ],
+            "gives its time as",
+        );
+        assert!(!png.exists());
     }
 }

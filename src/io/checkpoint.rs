@@ -169,6 +169,11 @@ pub fn read<H: serde::de::DeserializeOwned>(path: &Path) -> Result<Checkpoint<H>
         return Err(corrupt("checksum mismatch"));
     }
     let header: H = serde_json::from_slice(&body[16..fixed]).map_err(|_| corrupt("bad header"))?;
+    // Every reader (resume, render) takes the clock as a run writes it.
+    let clock_ok = time_s.is_finite() && time_s >= 0.0 && last_dt_s.is_finite() && last_dt_s >= 0.0;
+    if !clock_ok {
+        return Err(corrupt("its time is not a finite, non-negative number"));
+    }
     Ok(Checkpoint {
         header,
         steps,

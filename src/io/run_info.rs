@@ -124,6 +124,8 @@ pub enum RunInfoError {
     Io(#[from] std::io::Error),
     #[error("it is not an sph2d run.json of this version")]
     Format(#[from] serde_json::Error),
+    #[error("its {key} is {value}, which no run writes (a length, density or gravity is positive)")]
+    Value { key: &'static str, value: f32 },
 }
 
 impl RunInfo {
@@ -172,11 +174,23 @@ impl RunInfo {
         }
     }
 
+    /// Reads a run.json, refusing values no run writes: every reader (plot-front's scales,
+    /// resume's checks) then takes its lengths and gravity as positive.
     pub fn read(path: &Path) -> Result<Self, RunInfoError> {
-        Ok(serde_json::from_slice(&super::read_bounded(
-            path,
-            RUN_INFO_BYTES,
-        )?)?)
+        let info: Self = serde_json::from_slice(&super::read_bounded(path, RUN_INFO_BYTES)?)?;
+        for (key, value) in [
+            ("column_width_m", info.column_width_m),
+            ("tank_width_m", info.tank_width_m),
+            ("tank_height_m", info.tank_height_m),
+            ("spacing_m", info.spacing_m),
+            ("gravity_m_s2", info.gravity_m_s2),
+            ("rest_density_kg_m3", info.rest_density_kg_m3),
+        ] {
+            if !(value > 0.0 && value.is_finite()) {
+                return Err(RunInfoError::Value { key, value });
+            }
+        }
+        Ok(info)
     }
 
     pub fn write(&self, path: &Path) -> std::io::Result<()> {

@@ -74,6 +74,8 @@ pub enum StateError {
     NotAState { path: String },
     #[error("{path} has format version {found}; this sph2d reads version {VERSION}")]
     Version { path: String, found: u32 },
+    #[error("{path} gives its time as {time_s} s, which no run writes")]
+    Time { path: String, time_s: f64 },
     #[error(
         "{path} is truncated or padded: {found} bytes, {expected} expected for {count} particles"
     )]
@@ -154,9 +156,13 @@ pub fn read(path: &Path) -> Result<SavedState, StateError> {
         .chunks_exact(RECORD_BYTES)
         .map(decode)
         .collect();
+    let time_s = f64::from_le_bytes(bytes[28..36].try_into().unwrap());
+    if !(time_s.is_finite() && time_s >= 0.0) {
+        return Err(StateError::Time { path: name, time_s });
+    }
     Ok(SavedState {
         steps: u64_at(&bytes, 20),
-        time_s: f64::from_le_bytes(bytes[28..36].try_into().unwrap()),
+        time_s,
         particles,
     })
 }

@@ -639,16 +639,6 @@ impl Runner {
             source,
         };
         header.spec.validate().map_err(invalid)?;
-        let state_ok = saved.time_s.is_finite()
-            && saved.time_s >= 0.0
-            && saved.last_dt_s.is_finite()
-            && saved.last_dt_s >= 0.0;
-        if !state_ok {
-            return Err(RunError::Checkpoint(CheckpointError::Corrupt(
-                path.display().to_string(),
-                "its time is not a finite, non-negative number",
-            )));
-        }
         let mut spec = header.spec;
         let mut setup = spec.build_for(backend.memory_cost())?;
         let w = &setup.world;
