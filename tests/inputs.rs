@@ -613,8 +613,7 @@ fn a_diffusion_delta_past_what_is_stable_is_refused() {
         std::fs::write(&config, text).unwrap();
         let args = [&SHORT_RUN[..], &["--config", config.to_str().unwrap()]].concat();
         if accepted {
-            let o = sph2d(&args);
-            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            common::ok(&args);
         } else {
             refused(&args, ":3: physics.diffusion_delta");
         }
@@ -633,8 +632,7 @@ fn adamis_wall_pass_with_dfsph_is_refused_naming_the_option() {
         .concat(),
         "--wall-pressure per-pair with --solver dfsph",
     );
-    let o = sph2d(&[&SHORT_RUN[..], &["--wall-pressure", "adami"]].concat());
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    common::ok(&[&SHORT_RUN[..], &["--wall-pressure", "adami"]].concat());
 }
 
 #[test]
@@ -696,12 +694,7 @@ fn overlapping_water_blocks_are_refused_naming_both() {
         std::fs::write(&config, format!("[geometry]\nblocks = {blocks}\n")).unwrap();
         let args = [&SHORT_RUN[..], &["--config", config.to_str().unwrap()]].concat();
         if accepted {
-            let o = sph2d(&args);
-            assert!(
-                o.status.success(),
-                "{blocks}: {}",
-                String::from_utf8_lossy(&o.stderr)
-            );
+            common::ok(&args);
         } else {
             refused(&args, "blocks 1 ([0.0, 0.0]..[0.1, 0.2] m) and 2");
         }
@@ -757,12 +750,7 @@ fn options_that_would_change_nothing_are_refused_naming_where_they_apply() {
             "pressure",
         ],
     ] {
-        let o = sph2d(&[&SHORT_RUN[..], extra].concat());
-        assert!(
-            o.status.success(),
-            "{extra:?}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        common::ok(&[&SHORT_RUN[..], extra].concat());
     }
 }
 
@@ -839,12 +827,7 @@ fn a_run_that_diverges_fails_at_its_checkpoint_rather_than_write_one_its_resume_
     );
     for checkpoint in std::fs::read_dir(out.join("checkpoints")).unwrap() {
         let path = checkpoint.unwrap().path();
-        let r = sph2d(&["resume", path.to_str().unwrap(), "--steps", "5", "-q"]);
-        assert!(
-            r.status.success(),
-            "{path:?}: {}",
-            String::from_utf8_lossy(&r.stderr)
-        );
+        common::ok(&["resume", path.to_str().unwrap(), "--steps", "5", "-q"]);
     }
 }
 
