@@ -883,3 +883,19 @@ fn a_state_file_whose_time_no_run_writes_is_refused() {
         assert!(!png.exists());
     }
 }
+
+#[test]
+fn an_output_folder_under_a_file_is_refused_naming_the_file() {
+    // `--out afile/sub` said only "File exists (os error 17)".
+    let d = tempfile::tempdir().unwrap();
+    let file = d.path().join("afile");
+    std::fs::write(&file, b"mine").unwrap();
+    for option in ["--out", "--frames", "--vtk", "--csv-particles"] {
+        let sub = file.join("sub");
+        refused(
+            &[&SHORT_RUN[..], &[option, sub.to_str().unwrap()]].concat(),
+            &format!("{}: it is a file, not a folder", file.display()),
+        );
+        assert_eq!(std::fs::read(&file).unwrap(), b"mine");
+    }
+}

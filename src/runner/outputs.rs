@@ -85,6 +85,11 @@ impl Created {
         if path.is_dir() {
             return Ok(());
         }
+        // A file where a folder of the path must be (`--out afile/sub`): said as such, where
+        // creating it said only "File exists".
+        if path.exists() {
+            return Err(unwritable(path, "it is a file, not a folder"));
+        }
         // Create (and remember) each missing level, so that all of them can be undone.
         if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
             self.dir(parent)?;
