@@ -601,22 +601,28 @@ fn a_row_file_holding_an_infinite_or_nan_value_is_refused_naming_its_line() {
     assert!(!d.path().join("p.svg").exists(), "nothing drawn");
 }
 
+/// [`SHORT_RUN`] with a config of `text` in `dir`: it runs when `accepted`, else it is refused
+/// with `needle` in its one line.
+fn config_runs_or_is_refused(dir: &std::path::Path, text: &str, accepted: bool, needle: &str) {
+    let config = dir.join("case.toml");
+    std::fs::write(&config, text).unwrap();
+    let args = [&SHORT_RUN[..], &["--config", config.to_str().unwrap()]].concat();
+    if accepted {
+        common::ok(&args);
+    } else {
+        refused(&args, needle);
+    }
+}
+
 #[test]
 fn a_diffusion_delta_past_what_is_stable_is_refused() {
     // δ = 1 was inside the documented range and blew up every diffusive run (density errors of
     // 600-4700%); the range is now what runs with every diffusion (Antuono's blew up at 0.5).
     let d = tempfile::tempdir().unwrap();
     for (delta, accepted) in [("1", false), ("0.5", false), ("0.3", true)] {
-        let config = d.path().join(format!("d{delta}.toml"));
         let text =
             format!("[physics]\ndensity_diffusion = \"molteni\"\ndiffusion_delta = {delta}\n");
-        std::fs::write(&config, text).unwrap();
-        let args = [&SHORT_RUN[..], &["--config", config.to_str().unwrap()]].concat();
-        if accepted {
-            common::ok(&args);
-        } else {
-            refused(&args, ":3: physics.diffusion_delta");
-        }
+        config_runs_or_is_refused(d.path(), &text, accepted, ":3: physics.diffusion_delta");
     }
 }
 
@@ -690,14 +696,9 @@ fn overlapping_water_blocks_are_refused_naming_both() {
             true,
         ),
     ] {
-        let config = d.path().join("blocks.toml");
-        std::fs::write(&config, format!("[geometry]\nblocks = {blocks}\n")).unwrap();
-        let args = [&SHORT_RUN[..], &["--config", config.to_str().unwrap()]].concat();
-        if accepted {
-            common::ok(&args);
-        } else {
-            refused(&args, "blocks 1 ([0.0, 0.0]..[0.1, 0.2] m) and 2");
-        }
+        let text = format!("[geometry]\nblocks = {blocks}\n");
+        let needle = "blocks 1 ([0.0, 0.0]..[0.1, 0.2] m) and 2";
+        config_runs_or_is_refused(d.path(), &text, accepted, needle);
     }
 }
 
