@@ -170,8 +170,7 @@ fn formulation_state(
     config: &BackendConfig,
     steps: u64,
 ) -> (Vec<u8>, Vec<f64>) {
-    let mut physics = overrides.apply(kind.physics());
-    physics.solver.kind = solver;
+    let physics = overrides.apply(kind.physics_for(solver));
     let setup = sph2d::scenario::build(kind, sph2d::scenario::Resolution::Particles(1000), physics)
         .unwrap();
     let mut sim = Simulation::new(&setup, config, None).unwrap();
@@ -285,22 +284,43 @@ fn fingerprint(bytes: &[u8]) -> u64 {
 }
 
 #[test]
-fn mullers_kernel_computes_the_seeds_bits_as_before_the_kernel_became_a_choice() {
+fn the_seeds_options_compute_its_bits_as_before_the_kernel_became_a_choice() {
     // The fingerprints of state files written by the build before kernels were a choice
-    // (f80eb0c): the default formulation must not move while others are added beside it.
+    // (f80eb0c), when the seed's formulation was the default: its options reproduce it.
     let d = tempfile::tempdir().unwrap();
     let state = d.path().join("s.state");
     let out = d.path().join("o");
     let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
-    let base = ["run", "--particles", "2000", "--backend", "seq", "--quiet"];
+    let base = [
+        "run",
+        "--particles",
+        "2000",
+        "--backend",
+        "seq",
+        "--quiet",
+        "--kernel",
+        "muller",
+        "--viscosity",
+        "laplacian",
+    ];
     for (extra, expected) in [
-        (vec!["--steps", "400"], 0xa88d_4b5c_44f2_b6ca_u64),
+        (
+            vec!["--steps", "400", "--wall-pressure", "per-pair"],
+            0xa88d_4b5c_44f2_b6ca_u64,
+        ),
         (
             vec!["--steps", "300", "--solver", "dfsph"],
             0x0821_5043_6105_1e98,
         ),
         (
-            vec!["--steps", "300", "--density-diffusion", "antuono"],
+            vec![
+                "--steps",
+                "300",
+                "--density-diffusion",
+                "antuono",
+                "--wall-pressure",
+                "per-pair",
+            ],
             0x13d7_34a6_4666_e6b3,
         ),
         (
@@ -309,6 +329,8 @@ fn mullers_kernel_computes_the_seeds_bits_as_before_the_kernel_became_a_choice()
                 "400",
                 "--scenario",
                 "lobovsky",
+                "--wall-pressure",
+                "per-pair",
                 "--out",
                 &s(&out),
             ],

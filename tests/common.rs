@@ -122,18 +122,42 @@ pub fn domain_slices(trace: &Path) -> (Vec<DomainSlice>, Vec<String>) {
     (slices, names)
 }
 
+/// The seed's formulation: Müller's kernels, the Laplacian viscosity, the per-pair wall.
+pub fn seed_formulation() -> sph2d::config::PhysicsOverrides {
+    sph2d::config::PhysicsOverrides {
+        kernel: Some(sph2d::kernel::KernelKind::Muller),
+        viscosity: Some(sph2d::solver::viscosity::ViscosityModel::Laplacian),
+        wall_pressure: Some(sph2d::solver::wall_pass::WallPressure::PerPair),
+        ..Default::default()
+    }
+}
+
+/// [`seed_formulation`] with the hydrostatic tank's α = 0.5 of the seed's preset.
+pub fn seed_hydrostatic() -> sph2d::config::PhysicsOverrides {
+    sph2d::config::PhysicsOverrides {
+        viscosity_alpha: Some(0.5),
+        ..seed_formulation()
+    }
+}
+
+/// The passes of a default WCSPH step, as a trace names them.
+pub const WCSPH_PASSES: [&str; 3] = ["density+pressure", "wall pressure", "forces+integration"];
+
 /// Asserts that a traced run of `steps` steps on `domains` domains has a track per domain with
-/// both phases of every step on it, in order, within the run.
-pub fn assert_domain_tracks(trace: &Path, domains: u64, steps: usize) {
+/// the passes of every step on it (`passes`, the step's order), one after another.
+pub fn assert_domain_tracks(trace: &Path, domains: u64, steps: usize, passes: &[&str]) {
     let (slices, names) = domain_slices(trace);
     for d in 0..domains {
         assert!(names.contains(&format!("domain {d}")), "{names:?}");
         let mine: Vec<_> = slices.iter().filter(|s| s.0 == d).collect();
-        assert_eq!(mine.len(), 2 * steps, "domain {d}: {mine:?}");
-        for pair in mine.chunks(2) {
-            assert_eq!(pair[0].1, "density+pressure");
-            assert_eq!(pair[1].1, "forces+integration");
-            assert!(pair[0].2 + pair[0].3 <= pair[1].2 + 1, "{pair:?}");
+        assert_eq!(mine.len(), passes.len() * steps, "domain {d}: {mine:?}");
+        for step in mine.chunks(passes.len()) {
+            for (slice, pass) in step.iter().zip(passes) {
+                assert_eq!(slice.1, *pass, "{step:?}");
+            }
+            for pair in step.windows(2) {
+                assert!(pair[0].2 + pair[0].3 <= pair[1].2 + 1, "{pair:?}");
+            }
         }
     }
 }

@@ -10,8 +10,7 @@ use sph2d::sim::Simulation;
 use sph2d::solver::SolverKind;
 
 fn dfsph_setup(kind: ScenarioKind, particles: u64) -> Setup {
-    let mut physics = kind.physics();
-    physics.solver.kind = SolverKind::Dfsph;
+    let physics = kind.physics_for(SolverKind::Dfsph);
     scenario::build(kind, Resolution::Particles(particles), physics).unwrap()
 }
 
@@ -87,8 +86,7 @@ fn every_backend_takes_the_same_iterations_to_the_same_bits() {
 fn the_full_warm_start_takes_fewer_iterations_and_either_is_the_same_on_every_backend() {
     let mut mean_iterations = Vec::new();
     for warm_start in [1.0, 0.5] {
-        let mut physics = ScenarioKind::DamBreak.physics();
-        physics.solver.kind = SolverKind::Dfsph;
+        let mut physics = ScenarioKind::DamBreak.physics_for(SolverKind::Dfsph);
         physics.solver.density_warm_start = warm_start;
         let setup =
             scenario::build(ScenarioKind::DamBreak, Resolution::Particles(2000), physics).unwrap();
@@ -191,12 +189,11 @@ fn tank_at_rest(kernel: sph2d::kernel::KernelKind) {
     let mut geometry = kind.geometry();
     let (sensors, sensor_heights) = common::hydrostatic_sensors();
     geometry.sensors = sensors;
-    let mut physics = sph2d::config::PhysicsOverrides {
+    let physics = sph2d::config::PhysicsOverrides {
         kernel: Some(kernel),
         ..Default::default()
     }
-    .apply(kind.physics());
-    physics.solver.kind = SolverKind::Dfsph;
+    .apply(kind.physics_for(SolverKind::Dfsph));
     let setup = scenario::build_with(kind, geometry, Resolution::Particles(2500), physics).unwrap();
     let mut sensor_sums = [0.0f64; 3];
     let depth = setup.geometry.blocks[0].max_m.y as f64;

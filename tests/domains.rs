@@ -183,8 +183,9 @@ fn rebalancing_moves_the_slabs_and_changes_no_bit() {
     let mut on = Simulation::new(&setup, &config, None).unwrap();
     let mut off = Simulation::new(&setup, &config, None).unwrap();
     off.domains_mut().unwrap().rebalancing = false;
-    // The column spreads out along the floor: the slabs drawn for it at rest go out of balance.
-    for _ in 0..1500 {
+    // The column spreads out along the floor: the slabs drawn for it at rest go out of balance
+    // (by 3,000 steps: Wendland's wider columns redraw later than Müller's at 1,500).
+    for _ in 0..3000 {
         reference.step().unwrap();
         on.step().unwrap();
         off.step().unwrap();
@@ -353,7 +354,7 @@ fn rebalancing_on_actix_domains_changes_no_bit() {
     let setup = common::setup(ScenarioKind::DamBreak, 1200);
     let mut reference = Simulation::new(&setup, &common::seq(), None).unwrap();
     let mut on = Simulation::new(&setup, &domains(BackendKind::ActixDomains, 3), None).unwrap();
-    for _ in 0..1500 {
+    for _ in 0..3000 {
         reference.step().unwrap();
         on.step().unwrap();
     }
@@ -379,20 +380,18 @@ fn a_looping_program_runs_the_same_iterations_and_bits_on_every_engine() {
         publishes: Fields::DENSITY.union(Fields::PRESSURE),
         reduce: Reduce::Compression,
     };
-    let motion = Program::wcsph().stages()[1].clone();
-    let program = |until| {
-        Program::new(vec![
-            Stage::Loop {
-                body: vec![density, density],
-                min: 2,
-                max: 4,
-                until,
-            },
-            motion.clone(),
-        ])
-        .unwrap()
-    };
     let setup = common::setup(ScenarioKind::DamBreak, 1000);
+    // The world's own step after its density pass: the wall pass and the forces.
+    let after_density = Program::for_world(&setup.world).stages()[1..].to_vec();
+    let program = |until| {
+        let looped = Stage::Loop {
+            body: vec![density, density],
+            min: 2,
+            max: 4,
+            until,
+        };
+        Program::new([vec![looped], after_density.clone()].concat()).unwrap()
+    };
     let wcsph = {
         let mut sim = Simulation::new(&setup, &common::seq(), None).unwrap();
         for _ in 0..50 {
@@ -603,11 +602,10 @@ fn mirrored_walls_give_the_same_bits_on_every_backend() {
     use sph2d::solver::SolverKind;
     for (solver, steps) in [(SolverKind::Wcsph, 200), (SolverKind::Dfsph, 40)] {
         let kind = ScenarioKind::DamBreak;
-        let mut physics = sph2d::scenario::Physics {
+        let physics = sph2d::scenario::Physics {
             walls: sph2d::scenario::WallSlip::Mirror,
-            ..kind.physics()
+            ..kind.physics_for(solver)
         };
-        physics.solver.kind = solver;
         let setup =
             sph2d::scenario::build(kind, sph2d::scenario::Resolution::Particles(1500), physics)
                 .unwrap();

@@ -523,8 +523,8 @@ fn a_resume_to_a_new_target_leaves_no_hole_and_no_second_row() {
     ]
     .concat());
     assert_eq!(series_steps(&out), (0..=60).collect::<Vec<_>>());
-    let middle = checkpoints(&out)[1].clone();
-    assert!(step_of(&middle) < 55, "{middle:?}");
+    let middle = checkpoints(&out)[0].clone();
+    assert!((1..55).contains(&step_of(&middle)), "{middle:?}");
     ok(&["resume", s(&middle), "-q", "--steps", "100"]);
     assert_eq!(series_steps(&out), (0..=100).collect::<Vec<_>>());
     // Step 0, resumed into the run's own series, is not written twice.

@@ -498,22 +498,30 @@ fn a_config_value_that_does_nothing_for_the_backend_is_said() {
 fn a_particle_spacing_too_fine_for_32_bit_kernels_is_refused_before_the_run() {
     // A 1 µm column of 500 particles: a 31 nm spacing, whose poly6 normalisation 4/(π h⁸)
     // overflows to infinity; the run used to start and fail at step 0 with a NaN density
-    // (exit 1), its output folder written.
+    // (exit 1), its output folder written. Wendland's 1/h⁴ holds there, and underflows in a
+    // 1 nm column (the same NaN at step 0, measured).
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("r");
     let out = out.to_str().unwrap();
-    let column = |height: &'static str| {
+    let column = |height: &'static str, kernel: &'static str| {
         let run = ["run", "--scenario", "lobovsky", "--water-height", height];
         [
             &run[..],
-            &["--particles", "500", "--steps", "3", "-q", "--out", out],
+            &["--kernel", kernel, "--particles", "500", "--steps", "3"],
+            &["-q", "--out", out],
         ]
         .concat()
     };
-    refused(&column("1e-6"), "too fine for 32-bit");
-    assert!(!std::path::Path::new(out).exists());
+    for (height, kernel) in [
+        ("1e-6", "muller"),
+        ("1e-9", "wendland-c2"),
+        ("1e-9", "cubic-spline"),
+    ] {
+        refused(&column(height, kernel), "too fine for 32-bit");
+        assert!(!std::path::Path::new(out).exists());
+    }
     // A millimetre column of as many particles runs.
-    let o = sph2d(&column("0.001"));
+    let o = sph2d(&column("0.001", "muller"));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 

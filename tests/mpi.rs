@@ -110,8 +110,9 @@ fn dfsph_on_every_rank_count_gives_seqs_bits_and_iterations() {
 fn rebalanced_ranks_give_seqs_bits() {
     let d = tempfile::tempdir().unwrap();
     let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
-    // The column spreads along the floor: the slabs drawn for it at rest go out of balance.
-    let run = ["run", "--particles", "1200", "--steps", "1500"];
+    // The column spreads along the floor: the slabs drawn for it at rest go out of balance
+    // (by 3,000 steps with Wendland's wider columns).
+    let run = ["run", "--particles", "1200", "--steps", "3000"];
     common::ok(
         &[
             &run[..],
@@ -401,7 +402,7 @@ fn the_trace_has_a_track_per_rank() {
             trace,
         ],
     );
-    common::assert_domain_tracks(&path, 3, 6);
+    common::assert_domain_tracks(&path, 3, 6, &common::WCSPH_PASSES);
 }
 
 #[test]

@@ -11,54 +11,60 @@ use sph2d::solver::SolverKind;
 
 #[test]
 fn a_tank_at_rest_has_hydrostatic_pressure() {
-    hydrostatic_pressure(DensityDiffusion::None, KernelKind::Muller);
+    // The default formulation: Wendland's kernel, Monaghan's viscosity, Adami's wall pass.
+    hydrostatic_pressure_with(Default::default());
+}
+
+#[test]
+fn a_tank_at_rest_has_hydrostatic_pressure_with_the_seeds_formulation() {
+    hydrostatic_pressure_with(common::seed_hydrostatic());
 }
 
 #[test]
 fn a_tank_at_rest_has_hydrostatic_pressure_with_each_consistent_kernel() {
     // No lattice constant: the kernel's own gradient holds the water's weight.
     for kernel in [KernelKind::WendlandC2, KernelKind::CubicSpline] {
-        hydrostatic_pressure(DensityDiffusion::None, kernel);
-    }
-}
-
-#[test]
-fn a_tank_at_rest_has_hydrostatic_pressure_with_adamis_wall_pass() {
-    // The engineering formulation: Wendland's kernel, Monaghan's viscosity, each wall particle
-    // one pressure from the water around it; with summation density and with Molteni's
-    // diffusion. (With summation density and the per-pair wall this formulation does not hold
-    // the tank: its 99th percentile speed reached 1.8 m/s, measured.)
-    for diffusion in [DensityDiffusion::None, DensityDiffusion::Molteni] {
         hydrostatic_pressure_with(sph2d::config::PhysicsOverrides {
-            density_diffusion: Some(diffusion),
-            kernel: Some(KernelKind::WendlandC2),
-            viscosity: Some(sph2d::solver::viscosity::ViscosityModel::Artificial),
-            wall_pressure: Some(sph2d::solver::wall_pass::WallPressure::Adami),
-            ..Default::default()
+            kernel: Some(kernel),
+            ..common::seed_hydrostatic()
         });
     }
 }
 
 #[test]
-fn a_tank_at_rest_has_hydrostatic_pressure_with_density_diffusion() {
-    // Molteni's term leaves the pressure 7.6% low at the floor (measured): one-sided at the wall, it pulls
-    // the densest water towards the bulk's density. Fourtakas's removes the hydrostatic part.
-    hydrostatic_pressure(DensityDiffusion::Fourtakas, KernelKind::Muller);
+fn a_tank_at_rest_has_hydrostatic_pressure_with_molteni_diffusion() {
+    // With the wall pass, Molteni's term holds the floor's pressure; with the seed's per-pair
+    // wall it left it 7.6% low (measured): one-sided at the wall, it pulled the densest water
+    // towards the bulk's density. (With summation density and the per-pair wall, Wendland's
+    // kernel and Monaghan's viscosity do not hold the tank: its 99th percentile speed reached
+    // 1.8 m/s, measured.)
+    hydrostatic_pressure_with(sph2d::config::PhysicsOverrides {
+        density_diffusion: Some(DensityDiffusion::Molteni),
+        ..Default::default()
+    });
+}
+
+#[test]
+fn a_tank_at_rest_has_hydrostatic_pressure_with_fourtakas_diffusion() {
+    // Fourtakas's removes the hydrostatic part of Molteni's, with either wall.
+    for formulation in [Default::default(), common::seed_hydrostatic()] {
+        hydrostatic_pressure_with(sph2d::config::PhysicsOverrides {
+            density_diffusion: Some(DensityDiffusion::Fourtakas),
+            ..formulation
+        });
+    }
 }
 
 #[test]
 fn a_tank_at_rest_has_hydrostatic_pressure_with_antuonos_diffusion() {
     // Antuono's term leaves the density difference along the measured gradient alone: the
     // hydrostatic one, without being told g.
-    hydrostatic_pressure(DensityDiffusion::Antuono, KernelKind::Muller);
-}
-
-fn hydrostatic_pressure(density_diffusion: DensityDiffusion, kernel: KernelKind) {
-    hydrostatic_pressure_with(sph2d::config::PhysicsOverrides {
-        density_diffusion: Some(density_diffusion),
-        kernel: Some(kernel),
-        ..Default::default()
-    });
+    for formulation in [Default::default(), common::seed_hydrostatic()] {
+        hydrostatic_pressure_with(sph2d::config::PhysicsOverrides {
+            density_diffusion: Some(DensityDiffusion::Antuono),
+            ..formulation
+        });
+    }
 }
 
 fn hydrostatic_pressure_with(overrides: sph2d::config::PhysicsOverrides) {
@@ -69,10 +75,9 @@ fn hydrostatic_pressure_with(overrides: sph2d::config::PhysicsOverrides) {
     let mut geometry = kind.geometry();
     let (sensors, sensor_heights) = common::hydrostatic_sensors();
     geometry.sensors = sensors;
-    let physics = overrides.apply(kind.physics());
+    let physics = overrides.for_scenario(kind);
     let setup =
         sph2d::scenario::build_with(kind, geometry, Resolution::Particles(4000), physics).unwrap();
-    assert_eq!(Some(setup.world.kernel.kind()), overrides.kernel);
     let depth = setup.geometry.blocks[0].max_m.y as f64;
     let mut sensor_sums = [0.0f64; 3];
     let rho_g = 1000.0f64 * 9.81;
@@ -138,9 +143,9 @@ fn hydrostatic_pressure_with(overrides: sph2d::config::PhysicsOverrides) {
     // Monaghan's α = 0.01 damps the sloshing of the release from the lattice ten times more
     // slowly than the seed's α = 0.1 on every pair: its 99th percentile peaked at 5.6% (summed)
     // and 7.8% (Molteni) of √(gH) over 0.5–1 s, measured, against under 5% for the seed's.
-    let at_rest = match overrides.viscosity {
-        Some(sph2d::solver::viscosity::ViscosityModel::Artificial) => 0.1,
-        _ => 0.05,
+    let at_rest = match physics.viscosity {
+        sph2d::solver::viscosity::ViscosityModel::Artificial => 0.1,
+        sph2d::solver::viscosity::ViscosityModel::Laplacian => 0.05,
     };
     assert!(
         (p99_peak as f64) < at_rest * wave_speed,
@@ -157,26 +162,52 @@ fn hydrostatic_pressure_with(overrides: sph2d::config::PhysicsOverrides) {
 }
 
 #[test]
-fn the_dam_break_front_follows_the_experiment_and_stays_physical() {
-    dam_break_front(DensityDiffusion::None);
+fn the_dam_break_front_leads_the_experiment_and_stays_physical() {
+    dam_break_front(Default::default(), Front::Leads);
 }
 
 #[test]
-fn the_dam_break_front_follows_the_experiment_with_density_diffusion() {
-    dam_break_front(DensityDiffusion::Fourtakas);
+fn the_dam_break_front_leads_the_experiment_with_density_diffusion() {
+    for diffusion in [DensityDiffusion::Fourtakas, DensityDiffusion::Antuono] {
+        let overrides = sph2d::config::PhysicsOverrides {
+            density_diffusion: Some(diffusion),
+            ..Default::default()
+        };
+        dam_break_front(overrides, Front::Leads);
+    }
 }
 
 #[test]
-fn the_dam_break_front_follows_the_experiment_with_antuonos_diffusion() {
-    dam_break_front(DensityDiffusion::Antuono);
+fn the_seeds_dam_break_front_follows_the_experiment_by_its_friction() {
+    for diffusion in [
+        DensityDiffusion::None,
+        DensityDiffusion::Fourtakas,
+        DensityDiffusion::Antuono,
+    ] {
+        let overrides = sph2d::config::PhysicsOverrides {
+            density_diffusion: Some(diffusion),
+            ..common::seed_formulation()
+        };
+        dam_break_front(overrides, Front::Follows);
+    }
 }
 
-fn dam_break_front(density_diffusion: DensityDiffusion) {
+/// Where the dam break's front stands against Koshizuka & Oka's experiment.
+#[derive(Clone, Copy, Debug)]
+enum Front {
+    /// Within 10% of its Z at each of its times: the seed's, whose viscosity drags the water
+    /// along the walls as friction (REPORT §3).
+    Follows,
+    /// Reaching each of its Z earlier in T = t√(2g/L), as a release at once does (an
+    /// experiment's gate takes time to open: K&O's own computation leads their measurement by
+    /// 0.20–0.29 in Z; docs/bench/engineering-formulation.txt measures a lead of 0.15–0.35 in T
+    /// at 5,000–20,000 particles): by 0.05 to 0.5 at this resolution.
+    Leads,
+}
+
+fn dam_break_front(overrides: sph2d::config::PhysicsOverrides, expected: Front) {
     let kind = ScenarioKind::DamBreak;
-    let physics = sph2d::scenario::Physics {
-        density_diffusion,
-        ..kind.physics()
-    };
+    let physics = overrides.for_scenario(kind);
     let setup = sph2d::scenario::build(kind, Resolution::Particles(1000), physics).unwrap();
     let l = setup.geometry.base_length_m as f64;
     let g = 9.81f64;
@@ -221,15 +252,26 @@ fn dam_break_front(density_diffusion: DensityDiffusion) {
         }
         i = j.max(i + 1);
     }
-    // And it follows the experiment within 10% where the experiment has points.
     for &(t_exp, z_exp) in &common::KOSHIZUKA_OKA[2..7] {
-        let t = t_exp / scale;
-        let k = front.iter().position(|&(tt, _)| tt >= t).unwrap();
-        let z = front[k].1 as f64 / l;
-        assert!(
-            (z / z_exp - 1.0).abs() < 0.1,
-            "at T = {t_exp}: Z = {z}, experiment {z_exp}"
-        );
+        match expected {
+            Front::Follows => {
+                let k = front.iter().position(|&(t, _)| t >= t_exp / scale).unwrap();
+                let z = front[k].1 as f64 / l;
+                assert!(
+                    (z / z_exp - 1.0).abs() < 0.1,
+                    "{overrides:?}: at T = {t_exp}: Z = {z}, experiment {z_exp}"
+                );
+            }
+            Front::Leads => {
+                let reached = front.iter().find(|&&(_, x)| x as f64 / l >= z_exp).unwrap();
+                let lead = t_exp - reached.0 * scale;
+                assert!(
+                    (0.05..0.5).contains(&lead),
+                    "{overrides:?}: Z = {z_exp} at T = {}, the experiment's {t_exp}",
+                    reached.0 * scale
+                );
+            }
+        }
     }
     assert!(sim.steps() > 100);
 }
@@ -300,15 +342,16 @@ fn particles_at_a_wall_see_a_full_kernel() {
 }
 
 #[test]
-fn free_slip_walls_do_not_drag_the_front_and_no_slip_walls_do() {
+fn free_slip_walls_do_not_drag_the_front_and_the_seeds_no_slip_walls_do() {
     // Lobovský's tank at a coarse resolution to t = 0.2 s (T = 1.14): the front runs along the
-    // floor. Without the viscosity's wall term it is ahead, and still behind the shallow-water
-    // bound 2√(gH) t of Ritter 1892.
-    let front = |walls| {
+    // floor, behind the shallow-water bound 2√(gH) t of Ritter 1892. The seed's viscosity acts
+    // against no-slip walls as friction and holds it back; water's own viscosity, the default's
+    // at no-slip walls, does not (within 2%, at a front of 0.32 m).
+    let front = |walls, formulation: sph2d::config::PhysicsOverrides| {
         let kind = ScenarioKind::Lobovsky;
         let physics = sph2d::scenario::Physics {
             walls,
-            ..kind.physics()
+            ..formulation.for_scenario(kind)
         };
         let setup = sph2d::scenario::build(kind, Resolution::Particles(1500), physics).unwrap();
         let mut last = 0.0;
@@ -316,10 +359,24 @@ fn free_slip_walls_do_not_drag_the_front_and_no_slip_walls_do() {
         last - 0.6
     };
     use sph2d::scenario::WallSlip;
-    let (free, no_slip) = (front(WallSlip::FreeSlip), front(WallSlip::NoSlip));
     let ritter = 2.0 * (9.81f32 * 0.3).sqrt() * 0.2;
+    let seed = common::seed_formulation();
+    let (free, no_slip) = (
+        front(WallSlip::FreeSlip, seed),
+        front(WallSlip::NoSlip, seed),
+    );
     assert!(
         free > 1.1 * no_slip,
+        "seed: free slip {free} m, no slip {no_slip} m"
+    );
+    assert!(free < ritter, "seed: free slip {free} m, Ritter {ritter} m");
+    let default = Default::default();
+    let (free, no_slip) = (
+        front(WallSlip::FreeSlip, default),
+        front(WallSlip::NoSlip, default),
+    );
+    assert!(
+        (no_slip / free - 1.0).abs() < 0.02,
         "free slip {free} m, no slip {no_slip} m"
     );
     assert!(free < ritter, "free slip {free} m, Ritter {ritter} m");
@@ -343,8 +400,7 @@ fn clinging_with(
     particles: u64,
 ) -> (usize, f32, f32) {
     let kind = ScenarioKind::DamBreak;
-    let mut physics = overrides.apply(kind.physics());
-    physics.solver.kind = solver;
+    let physics = overrides.apply(kind.physics_for(solver));
     let setup = sph2d::scenario::build(kind, Resolution::Particles(particles), physics).unwrap();
     let dx = setup.world.spacing_m;
     let sim = common::run_until(&setup, 0.25, |_, _| {});
@@ -366,7 +422,7 @@ fn clinging_with(
 }
 
 #[test]
-fn water_falls_from_mirrored_walls_and_clings_to_no_slip_ones() {
+fn water_falls_from_mirrored_walls_and_clings_to_the_seeds_no_slip_ones() {
     use sph2d::scenario::WallSlip;
     for solver in SolverKind::ALL {
         let (count, vy, surface_vy) = clinging(WallSlip::Mirror, solver);
@@ -379,9 +435,13 @@ fn water_falls_from_mirrored_walls_and_clings_to_no_slip_ones() {
             "{solver:?}: they fall at {vy} m/s, the surface at {surface_vy} m/s"
         );
     }
-    // The count sees what the viscosity's no-slip wall term does (REPORT §3).
-    let (count, _, _) = clinging(WallSlip::NoSlip, SolverKind::Wcsph);
-    assert!(count > 10, "no slip: {count}");
+    // The count sees what the seed's viscosity does against no-slip walls (REPORT §3).
+    let seed = sph2d::config::PhysicsOverrides {
+        walls: Some(WallSlip::NoSlip),
+        ..common::seed_formulation()
+    };
+    let (count, _, _) = clinging_with(seed, SolverKind::Wcsph, 2000);
+    assert!(count > 10, "the seed's no slip: {count}");
 }
 
 #[test]
@@ -434,7 +494,7 @@ fn measure_clinging_at_10082_particles() {
         ..engineering
     };
     for (name, overrides, solvers) in [
-        ("seed", Default::default(), &SolverKind::ALL[..]),
+        ("seed", common::seed_formulation(), &SolverKind::ALL[..]),
         ("engineering", engineering, &SolverKind::ALL[..]),
         ("engineering+adami", adami, &[SolverKind::Wcsph][..]),
     ] {

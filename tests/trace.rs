@@ -71,7 +71,7 @@ fn the_trace_has_actor_tracks_phase_spans_and_message_flows() {
 }
 
 #[test]
-fn the_domains_have_a_track_each_with_both_phases_of_every_step() {
+fn the_domains_have_a_track_each_with_the_passes_of_every_step() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("trace.json");
     common::ok(&[
@@ -90,7 +90,7 @@ fn the_domains_have_a_track_each_with_both_phases_of_every_step() {
         "--trace",
         path.to_str().unwrap(),
     ]);
-    common::assert_domain_tracks(&path, 3, 6);
+    common::assert_domain_tracks(&path, 3, 6, &common::WCSPH_PASSES);
 }
 
 /// A trace that cannot be written (here a file-size limit, as a full disk would) is said in one

@@ -77,21 +77,22 @@ pub struct RunArgs {
     /// density, spiky for forces, the viscosity kernel's Laplacian: the seed's), wendland-c2 or
     /// cubic-spline (one kernel for W, ∇W and the viscous Laplacian, as DualSPHysics and
     /// TrixiParticles.jl write them; support 2.83 spacings unless physics.support_factor is
-    /// given) [default: muller].
+    /// given) [default: wendland-c2].
     #[arg(long, value_enum)]
     pub kernel: Option<crate::kernel::KernelKind>,
 
     /// The fluid's viscosity: laplacian (ν = α h c0/8 on every pair and against the walls:
     /// the seed's) or artificial (Monaghan's Π on approaching fluid pairs, as the δ-SPH codes;
     /// water's ν against no-slip walls, none against free-slip ones; α 0.01 unless
-    /// physics.viscosity_alpha is given) [default: laplacian].
+    /// physics.viscosity_alpha is given) [default: artificial; with --solver dfsph, laplacian:
+    /// Monaghan's, at DFSPH's first, long steps, lets its solves run out of iterations].
     #[arg(long, value_enum)]
     pub viscosity: Option<crate::solver::viscosity::ViscosityModel>,
 
     /// How the walls' pressure is found: per-pair (each fluid–wall pair mirrors the fluid
     /// particle's pressure with the hydrostatic term: the seed's) or adami (a pass over the wall
     /// particles gives each one pressure from its fluid neighbours and, for no slip, a velocity:
-    /// Adami, Hu & Adams 2012 eq. (27); WCSPH) [default: per-pair].
+    /// Adami, Hu & Adams 2012 eq. (27); WCSPH) [default: adami; DFSPH keeps its own walls].
     #[arg(long, value_enum)]
     pub wall_pressure: Option<crate::solver::wall_pass::WallPressure>,
 
@@ -346,18 +347,18 @@ pub struct BenchArgs {
     pub density_diffusions: Vec<crate::scenario::DensityDiffusion>,
 
     /// Kernels to compare (each with its default support).
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "muller")]
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "wendland-c2")]
     pub kernels: Vec<crate::kernel::KernelKind>,
 
-    /// The viscosity of every measurement (as `run --viscosity`; another than the laplacian
-    /// brings its α).
-    #[arg(long, value_enum, default_value = "laplacian")]
-    pub viscosity: crate::solver::viscosity::ViscosityModel,
+    /// The viscosity of every measurement (as `run --viscosity`, with its α) [default: each
+    /// solver's, as `run`: artificial for WCSPH, laplacian for DFSPH].
+    #[arg(long, value_enum)]
+    pub viscosity: Option<crate::solver::viscosity::ViscosityModel>,
 
     /// WCSPH's wall pressure in every measurement (as `run --wall-pressure`; DFSPH keeps its
-    /// own walls).
-    #[arg(long, value_enum, default_value = "per-pair")]
-    pub wall_pressure: crate::solver::wall_pass::WallPressure,
+    /// own walls) [default: adami].
+    #[arg(long, value_enum)]
+    pub wall_pressure: Option<crate::solver::wall_pass::WallPressure>,
 
     /// Fluid particle counts (comma-separated).
     #[arg(long, value_delimiter = ',', default_value = "400,10000")]

@@ -93,6 +93,13 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
                 "the actor backends (actix, actix-sync, channels)",
             )
             .instead("add one of them to --backends, or leave it out"),
+            Use::new(
+                "--wall-pressure",
+                args.wall_pressure.is_some(),
+                args.solvers.contains(&SolverKind::Wcsph),
+                "WCSPH (DFSPH keeps its own walls)",
+            )
+            .instead("add wcsph to --solvers, or leave it out"),
         ],
         "this sweep",
     )?;
@@ -108,22 +115,24 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
     ownership::check_files(&outputs)?;
     let kind = ScenarioKind::DamBreak;
     let (viscosity, wall_pressure) = (args.viscosity, args.wall_pressure);
-    let build = |n: u64, (solver, diffusion, kernel): Model| {
-        // A kernel brings its own support, a viscosity its α, as on `run`'s command line; the
-        // wall pass is WCSPH's.
-        let mut physics = crate::config::PhysicsOverrides {
+    // A model's physics as `run`'s command line gives it: a kernel brings its own support, a
+    // viscosity its α, and what is not named is the solver's default; the wall pass is WCSPH's.
+    let physics_of = |(solver, diffusion, kernel): Model| {
+        crate::config::PhysicsOverrides {
             kernel: Some(kernel),
-            viscosity: Some(viscosity),
-            wall_pressure: Some(match solver {
-                SolverKind::Wcsph => wall_pressure,
-                SolverKind::Dfsph => crate::solver::wall_pass::WallPressure::PerPair,
-            }),
+            viscosity,
+            wall_pressure: wall_pressure.filter(|_| solver == SolverKind::Wcsph),
+            density_diffusion: Some(diffusion),
+            solver: crate::config::SolverOverrides {
+                kind: Some(solver),
+                ..Default::default()
+            },
             ..Default::default()
         }
-        .apply(kind.physics());
-        physics.solver.kind = solver;
-        physics.density_diffusion = diffusion;
-        scenario::build(kind, Resolution::Particles(n), physics)
+        .for_scenario(kind)
+    };
+    let build = |n: u64, model: Model| {
+        scenario::build(kind, Resolution::Particles(n), physics_of(model))
             .map_err(crate::runner::RunError::from)
     };
     check("--solvers", !args.solvers.is_empty(), "must name a solver")?;
@@ -238,11 +247,8 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
                 solver: solvers[k].0,
                 diffusion: solvers[k].1,
                 kernel: solvers[k].2,
-                viscosity,
-                wall_pressure: match solvers[k].0 {
-                    SolverKind::Wcsph => wall_pressure,
-                    SolverKind::Dfsph => crate::solver::wall_pass::WallPressure::PerPair,
-                },
+                viscosity: physics_of(solvers[k]).viscosity,
+                wall_pressure: physics_of(solvers[k]).wall_pressure,
                 config: configs[c],
                 particles: sizes[s],
                 steps: closest_steps,
@@ -253,7 +259,6 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         })
         .collect();
     if !args.quiet {
-        say!("viscosity {viscosity}, wcsph's wall pressure {wall_pressure}\n");
         say!("{}", table(&rows));
         say!("{}", breakdown(&rows));
     }
@@ -272,13 +277,14 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
 /// A solver, for WCSPH its density diffusion, and the kernel.
 type Model = (SolverKind, DensityDiffusion, KernelKind);
 
-/// `wcsph`, `wcsph+fourtakas`, `dfsph`; with another kernel than Müller's, `dfsph/wendland-c2`.
+/// `wcsph`, `wcsph+fourtakas`, `dfsph`; with another kernel than the default (Wendland's),
+/// `dfsph/muller`.
 fn model_name((solver, diffusion, kernel): Model) -> String {
     let mut name = match diffusion {
         DensityDiffusion::None => solver.name().to_string(),
         d => format!("{}+{}", solver.name(), d.name()),
     };
-    if kernel != KernelKind::Muller {
+    if kernel != crate::scenario::Physics::default().kernel {
         name = format!("{name}/{}", kernel.name());
     }
     name

@@ -275,15 +275,9 @@ fn spec(args: &RunArgs, file: &Settings) -> Result<(RunSpec, Vec<Located<PathBuf
     physics.kernel = args.kernel.or(physics.kernel);
     physics.viscosity = args.viscosity.or(physics.viscosity);
     physics.wall_pressure = args.wall_pressure.or(physics.wall_pressure);
-    let mut physics = physics.apply(scenario.physics());
-    // A preset's diffusion is WCSPH's: DFSPH, whose density is summed, runs the preset without
-    // it; asked for by name with DFSPH, it is refused (`RunSpec::validate`).
-    if physics.solver.kind == crate::solver::SolverKind::Dfsph
-        && args.density_diffusion.is_none()
-        && file.physics.density_diffusion.is_none()
-    {
-        physics.density_diffusion = crate::scenario::DensityDiffusion::None;
-    }
+    // A preset's diffusion and wall pass are WCSPH's: asked for by name with DFSPH, they are
+    // refused (`RunSpec::validate`).
+    let physics = physics.for_scenario(scenario);
     let spec = RunSpec {
         scenario,
         physics,

@@ -256,6 +256,13 @@ impl SolverOverrides {
 }
 
 impl PhysicsOverrides {
+    /// `kind`'s physics for the solver these overrides name (WCSPH if none:
+    /// [`ScenarioKind::physics_for`]), with the overrides applied: the one place a run, a
+    /// resume's check and a benchmark take their physics from.
+    pub fn for_scenario(&self, kind: ScenarioKind) -> Physics {
+        self.apply(kind.physics_for(self.solver.kind.unwrap_or_default()))
+    }
+
     pub fn apply(&self, p: Physics) -> Physics {
         Physics {
             solver: self.solver.apply(p.solver),
@@ -686,7 +693,8 @@ density_diffusion = "{diffusion}"     # wcsph: none (summation density) | molten
 diffusion_delta = {delta}        # the diffusion's delta, in [0, 0.3] (larger can blow up)
 
 [solver]
-kind = "wcsph"               # wcsph (weakly compressible) | dfsph (divergence-free, implicit)
+kind = "wcsph"               # wcsph (weakly compressible) | dfsph (divergence-free, implicit; remove
+                           # [physics]' viscosity, alpha, wall_pressure and diffusion for its own)
 # density_tolerance = 0.0005    # dfsph: mean predicted compression allowed, fraction of rho0, in (0, 0.1]
 # divergence_tolerance = 0.001  # dfsph: dt * mean compression rate allowed, fraction of rho0, in (0, 1]
 # cfl_factor = 0.4              # dfsph: dt = cfl_factor * spacing / max speed, in (0, 1]

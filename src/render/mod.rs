@@ -64,7 +64,10 @@ pub fn draw(particles: &[Particle], world: &World, time_s: f64, color: ColorBy) 
     let tank = world.boundary.tank_m;
     let scale = ((WIDTH_PX - 2.0 * MARGIN_PX) / (tank.x + 2.0 * wall_m))
         .min((MAX_HEIGHT_PX as f32 - 2.0 * MARGIN_PX) / (tank.y + 2.0 * wall_m));
-    let height = ((tank.y + 2.0 * wall_m) * scale + 2.0 * MARGIN_PX).ceil() as u32;
+    // At the bound, the product's rounding can put it a hair above: the bound holds.
+    let height = ((tank.y + 2.0 * wall_m) * scale + 2.0 * MARGIN_PX)
+        .ceil()
+        .min(MAX_HEIGHT_PX as f32) as u32;
     let width = (WIDTH_PX + BAR_PX) as u32;
     let mut pixmap = Pixmap::new(width, height.max(160)).expect("a non-empty picture");
     pixmap.fill(Color::WHITE);

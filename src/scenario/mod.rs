@@ -55,32 +55,43 @@ impl ScenarioKind {
         }
     }
 
-    /// The physics this preset runs with by default.
-    ///
-    /// The hydrostatic tank uses a larger viscosity (α = 0.5): its equilibrium does not depend
-    /// on viscosity, and the test it serves wants the sloshing of the start damped quickly.
-    /// Lobovský's tank has free-slip walls: its front runs 1.01 m along the floor, and the
-    /// viscosity's drag there would bring it to the wall more than a third late; and WCSPH's density
-    /// diffusion (Fourtakas's), without which its wall pressure is noise (REPORT §5.8); DFSPH's
-    /// density solve starts from half the last step's pressure, as SPlisHSPlasH's does: all of
-    /// it makes the wall pressure noisier ([`crate::solver::dfsph::density_warm_start`]).
+    /// The physics this preset runs with by default under WCSPH: [`Self::physics_for`].
     pub fn physics(self) -> Physics {
-        match self {
-            ScenarioKind::Hydrostatic => Physics {
-                viscosity_alpha: 0.5,
-                ..Physics::default()
-            },
-            ScenarioKind::Lobovsky => Physics {
-                walls: WallSlip::FreeSlip,
-                density_diffusion: DensityDiffusion::Fourtakas,
-                solver: crate::solver::Solver {
-                    density_warm_start: 0.5,
-                    ..crate::solver::Solver::default()
-                },
-                ..Physics::default()
-            },
-            _ => Physics::default(),
+        self.physics_for(crate::solver::SolverKind::Wcsph)
+    }
+
+    /// The physics this preset runs with by default under `solver`.
+    ///
+    /// Both solvers take Wendland's kernel. WCSPH runs the engineering formulation
+    /// ([`Physics::default`]). DFSPH keeps its own walls (the wall pass is WCSPH's) and the
+    /// Laplacian viscosity: with Monaghan's, nothing bounds its first steps (5 ms) and the solves
+    /// run out of iterations as the column is released (docs/bench/engineering-formulation.txt);
+    /// and it sums its density, so it runs a preset without WCSPH's diffusion.
+    /// The hydrostatic tank under the Laplacian uses α = 0.5: its equilibrium does not depend on
+    /// viscosity, and the tests it serves want the sloshing of the start damped quickly.
+    /// Lobovský's tank has free-slip walls: its front runs 1.01 m along the floor, and a
+    /// viscosity's drag there would bring it to the wall late; WCSPH's density diffusion
+    /// (Fourtakas's), without which its wall pressure is noise (REPORT §5.8); DFSPH's density
+    /// solve starts from half the last step's pressure, as SPlisHSPlasH's does: all of it makes
+    /// the wall pressure noisier ([`crate::solver::dfsph::density_warm_start`]).
+    pub fn physics_for(self, solver: crate::solver::SolverKind) -> Physics {
+        let mut physics = Physics::default();
+        physics.solver.kind = solver;
+        if self == ScenarioKind::Lobovsky {
+            physics.walls = WallSlip::FreeSlip;
+            physics.density_diffusion = DensityDiffusion::Fourtakas;
+            physics.solver.density_warm_start = 0.5;
         }
+        if solver == crate::solver::SolverKind::Dfsph {
+            physics.wall_pressure = WallPressure::PerPair;
+            physics.viscosity = ViscosityModel::Laplacian;
+            physics.viscosity_alpha = match self {
+                ScenarioKind::Hydrostatic => 0.5,
+                _ => ViscosityModel::Laplacian.default_alpha(),
+            };
+            physics.density_diffusion = DensityDiffusion::None;
+        }
+        physics
     }
 
     pub fn geometry(self) -> Geometry {
@@ -160,12 +171,13 @@ pub struct Physics {
     pub gravity_m_s2: f32,
     /// `c0` as a multiple of the scenario's expected speed; at least 10 keeps density within ~1%.
     pub sound_speed_factor: f32,
-    /// The dimensionless viscosity α; the kinematic viscosity is `ν = α h c0 / 8`, the 2D
-    /// equivalence of Monaghan's artificial viscosity (Monaghan 2005, "Smoothed particle
-    /// hydrodynamics", Rep. Prog. Phys. 68, §4.4). The default 0.1 keeps the particle disorder
-    /// of weakly compressible SPH in check; REPORT.md shows the dam-break front it gives.
+    /// The dimensionless viscosity α of the model [`Physics::viscosity`]: Monaghan's `Π_ij`
+    /// (0.01 by default, as Marrone et al. 2011), or the Laplacian's `ν = α h c0 / 8`, the 2D
+    /// equivalence of Monaghan's α (Monaghan 2005, "Smoothed particle hydrodynamics",
+    /// Rep. Prog. Phys. 68, §4.4; 0.1 by default, the seed's).
     pub viscosity_alpha: f32,
-    /// Kernel support radius as a multiple of the spacing: 2.6 is a smoothing length of 1.3 Δx.
+    /// Kernel support radius as a multiple of the spacing: 2√2 for Wendland's kernel is
+    /// DualSPHysics' `h = √2 Δx`; 2.6 for Müller's is a smoothing length of 1.3 Δx.
     pub support_factor: f32,
     /// The kernel every operator uses (absent from the files of runs before it was a choice:
     /// Müller's).
@@ -201,11 +213,11 @@ impl Default for Physics {
             rest_density_kg_m3: 1000.0,
             gravity_m_s2: 9.81,
             sound_speed_factor: 10.0,
-            viscosity_alpha: 0.1,
-            support_factor: KernelKind::Muller.default_support_factor(),
-            kernel: KernelKind::Muller,
-            viscosity: ViscosityModel::Laplacian,
-            wall_pressure: WallPressure::PerPair,
+            viscosity_alpha: ViscosityModel::Artificial.default_alpha(),
+            support_factor: KernelKind::WendlandC2.default_support_factor(),
+            kernel: KernelKind::WendlandC2,
+            viscosity: ViscosityModel::Artificial,
+            wall_pressure: WallPressure::Adami,
             walls: WallSlip::NoSlip,
             density_diffusion: DensityDiffusion::None,
             diffusion_delta: default_diffusion_delta(),
@@ -458,13 +470,20 @@ pub fn build_checked(
     } else {
         1.0
     };
-    // Poly6's 4/(π h⁸) is the first constant to overflow as the spacing shrinks (below a
-    // support of about 17 µm); the spiky and viscosity kernels' 1/h⁵ go later, and the other
-    // kernels' 1/h⁴ later still.
+    // A kernel's constants overflow (or underflow to zero and divide) as the spacing shrinks:
+    // poly6's 4/(π h⁸) first (below a support of about 17 µm), the spiky and viscosity kernels'
+    // 1/h⁵ later, Wendland's and the cubic spline's 1/h⁴ below about 0.3 nm. The density of a
+    // particle on the lattice and a pair's gradient one spacing apart must be finite.
     let finite = |x: f32| x.is_finite() && x > 0.0;
-    if !(finite(kernel.norm() * particle_mass_kg) && finite(pressure_gradient_normalisation)) {
+    let gradient = kernel.grad_over_r(spacing_m);
+    if !(finite(kernel.norm() * particle_mass_kg)
+        && gradient.is_finite()
+        && gradient != 0.0
+        && finite(pressure_gradient_normalisation))
+    {
         return Err(SetupError::Resolution(format!(
-            "the particle spacing ({spacing_m:e} m) is too fine for 32-bit kernel sums: the density kernel's 4/(π h⁸) overflows below a support of about 17 µm; use fewer --particles, a larger --spacing or a larger tank"
+            "the particle spacing ({spacing_m:e} m) is too fine for 32-bit kernel sums: the {} kernel's constants overflow (Müller's below a support of about 17 µm, the others' below about 0.3 nm); use fewer --particles, a larger --spacing or a larger tank",
+            physics.kernel.name()
         )));
     }
     let sound_speed_m_s =

@@ -86,19 +86,19 @@ fn the_walls_are_deep_enough_for_the_kernel() {
 
 #[test]
 fn the_gradient_normalisation_is_the_lattice_consistency_sum() {
-    let setup = build(
-        ScenarioKind::DamBreak,
-        Resolution::Particles(1000),
-        Physics::default(),
-    )
-    .unwrap();
+    let muller = Physics {
+        kernel: crate::kernel::KernelKind::Muller,
+        support_factor: crate::kernel::KernelKind::Muller.default_support_factor(),
+        ..Physics::default()
+    };
+    let setup = build(ScenarioKind::DamBreak, Resolution::Particles(1000), muller).unwrap();
     let w = &setup.world;
     // Spiky at 2.6 Δx on a square lattice: the discrete gradient is about 6% weak.
     assert!((1.0 / w.pressure_gradient_normalisation - 0.942).abs() < 0.01);
     // A wider support needs less correction.
     let wide = Physics {
         support_factor: 4.0,
-        ..Physics::default()
+        ..muller
     };
     let setup = build(ScenarioKind::DamBreak, Resolution::Particles(1000), wide).unwrap();
     assert!((1.0 / setup.world.pressure_gradient_normalisation - 0.985).abs() < 0.01);
@@ -239,4 +239,46 @@ fn every_presets_lengths_are_those_of_its_blocks() {
     }];
     tall.fit_lengths_to_blocks();
     assert_eq!((tall.base_length_m, tall.speed_height_m), (0.2, 0.4));
+}
+
+#[test]
+fn every_preset_runs_the_engineering_formulation_and_dfsph_its_own_walls_and_the_laplacian() {
+    use crate::solver::SolverKind;
+    use crate::solver::viscosity::ViscosityModel;
+    use crate::solver::wall_pass::WallPressure;
+    let wendland = crate::kernel::KernelKind::WendlandC2;
+    for kind in ScenarioKind::ALL {
+        let w = kind.physics_for(SolverKind::Wcsph);
+        assert_eq!(
+            (w.kernel, w.viscosity, w.wall_pressure, w.viscosity_alpha),
+            (
+                wendland,
+                ViscosityModel::Artificial,
+                WallPressure::Adami,
+                0.01
+            ),
+            "{kind:?}"
+        );
+        assert_eq!(w.support_factor, wendland.default_support_factor());
+        let d = kind.physics_for(SolverKind::Dfsph);
+        assert_eq!(
+            (d.kernel, d.viscosity, d.wall_pressure, d.density_diffusion),
+            (
+                wendland,
+                ViscosityModel::Laplacian,
+                WallPressure::PerPair,
+                DensityDiffusion::None
+            ),
+            "{kind:?}"
+        );
+        // The command line's overrides pick the preset of the solver they name.
+        let dfsph = crate::config::PhysicsOverrides {
+            solver: crate::config::SolverOverrides {
+                kind: Some(SolverKind::Dfsph),
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        assert_eq!(dfsph.for_scenario(kind), d);
+    }
 }

@@ -46,6 +46,9 @@ fn the_columns_follow_the_particles_through_a_sort_and_both_phases() {
             if phase == Phase::DensityPressure {
                 snapshot.refresh_pressure(crate::solver::Solve::Density);
                 assert_columns_match(&snapshot);
+                // The forces read the walls' values from the pass between the two.
+                let walls = 0..world.boundary.positions_m.len();
+                crate::solver::wall_pass::wall_pass(walls, &mut snapshot, world);
             }
         }
     }
