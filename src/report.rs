@@ -16,8 +16,20 @@ pub fn chain(error: &(dyn Error + 'static)) -> String {
     line
 }
 
+/// `1 file`, `2 files`: a count with its noun in the number it takes.
+pub fn count(n: u64, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
 #[cfg(test)]
 mod test {
+    #[test]
+    fn a_count_takes_its_nouns_number() {
+        assert_eq!(super::count(1, "file", "files"), "1 file");
+        assert_eq!(super::count(0, "file", "files"), "0 files");
+        assert_eq!(super::count(3, "time", "times"), "3 times");
+    }
+
     #[derive(Debug, thiserror::Error)]
     #[error("cannot write out.csv")]
     struct Outer(#[source] std::io::Error);

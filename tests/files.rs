@@ -114,6 +114,28 @@ fn a_folder_with_another_runs_files_is_refused_unless_overwrite_clears_them() {
 }
 
 #[test]
+fn overwrite_deletes_only_the_names_a_run_writes() {
+    // A frames folder with an earlier run's frame and a user's pictures whose names begin and
+    // end like a frame's: --overwrite used to delete every `frame_*.png`.
+    let d = tempfile::tempdir().unwrap();
+    let frames = d.path().join("pics");
+    ok(&[&SMALL[..], &["3", "--frames", s(&frames)]].concat());
+    let users = ["frame_holiday.png", "frame_0000000001.png", "frame_12.png"];
+    for name in users {
+        std::fs::write(frames.join(name), b"a user's picture").unwrap();
+    }
+    ok(&[&SMALL[..], &["3", "--frames", s(&frames), "--overwrite"]].concat());
+    for name in users {
+        assert_eq!(
+            std::fs::read(frames.join(name)).unwrap(),
+            b"a user's picture",
+            "{name}"
+        );
+    }
+    assert!(frames.join("frame_00000000.png").is_file());
+}
+
+#[test]
 fn a_folder_in_use_by_a_live_run_is_refused_and_a_killed_run_leaves_no_lock() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("o");

@@ -520,6 +520,25 @@ fn a_particle_spacing_too_fine_for_32_bit_kernels_is_refused_before_the_run() {
         refused(&column(height, kernel), "too fine for 32-bit");
         assert!(!std::path::Path::new(out).exists());
     }
+    // A tank of 1e-30 m: its spacing rounds to zero, and the grid said it would have
+    // 18446744073709551615 cells.
+    let tiny = d.path().join("tiny.toml");
+    std::fs::write(
+        &tiny,
+        "[scenario]\nname = \"hydrostatic\"\nparticles = 300\n[geometry]\ntank_width_m = 1e-30\ntank_height_m = 1e-30\nblocks = [ { min_m = [0, 0], max_m = [1e-30, 1e-30] } ]\n",
+    )
+    .unwrap();
+    refused(
+        &[
+            "run",
+            "--config",
+            tiny.to_str().unwrap(),
+            "--steps",
+            "2",
+            "-q",
+        ],
+        "tiny.toml:3: scenario.particles: the particle spacing (0e0 m) is too fine for 32-bit",
+    );
     // A millimetre column of as many particles runs.
     let o = sph2d(&column("0.001", "muller"));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -907,4 +926,40 @@ fn an_output_folder_under_a_file_is_refused_naming_the_file() {
         );
         assert_eq!(std::fs::read(&file).unwrap(), b"mine");
     }
+}
+
+#[test]
+fn a_command_lines_numbers_are_refused_by_the_option_that_takes_them() {
+    // A negative value was taken for another option ("unexpected argument '-1'"); a zero
+    // count was refused naming the config key `scenario.particles`; a step count past any
+    // useful run was taken (a config refuses it).
+    refused(
+        &[
+            "run",
+            "--solver",
+            "dfsph",
+            "--density-tolerance",
+            "-1",
+            "-q",
+        ],
+        "--density-tolerance = -1.0 is out of range",
+    );
+    refused(
+        &["run", "--gravity", "-9.81", "-q"],
+        "unexpected argument '--gravity'",
+    );
+    refused(
+        &["run", "--particles", "0", "-q"],
+        "'--particles <PARTICLES>': must be at least 1",
+    );
+    refused(&["bench", "--particles", "400,0"], "must be at least 1");
+    refused(
+        &["run", "--steps", "18446744073709551615", "-q"],
+        "is not in 1..=1000000000000",
+    );
+    // A config that cannot be read is named without a line: it has none.
+    refused(
+        &["run", "--config", "/nonexistent/a.toml", "-q"],
+        "/nonexistent/a.toml: cannot read",
+    );
 }

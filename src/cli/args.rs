@@ -14,13 +14,17 @@ pub struct Cli {
     pub command: Option<Command>,
 }
 
+/// A negative number is an option's value (refused by its range, named), not another option.
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Run a scenario and report on it.
+    #[command(allow_negative_numbers = true)]
     Run(RunArgs),
     /// Continue a run from a checkpoint, bit for bit, with the same outputs.
+    #[command(allow_negative_numbers = true)]
     Resume(ResumeArgs),
     /// Draw one saved state or checkpoint as PNG.
+    #[command(allow_negative_numbers = true)]
     Render(RenderArgs),
     /// List the scenario presets.
     Scenarios,
@@ -31,6 +35,7 @@ pub enum Command {
     /// Plot a run's wall pressure sensors (its sensors.csv) against Lobovský's, as SVG.
     PlotPressure(PlotPressureArgs),
     /// Measure steps/s of backends, particle counts, workers, batches and snapshot modes.
+    #[command(allow_negative_numbers = true)]
     Bench(BenchArgs),
 }
 
@@ -105,7 +110,7 @@ pub struct RunArgs {
     pub scenario: Option<ScenarioKind>,
 
     /// Approximate number of fluid particles [default: 10000].
-    #[arg(long, conflicts_with = "spacing")]
+    #[arg(long, conflicts_with = "spacing", value_parser = at_least_one)]
     pub particles: Option<u64>,
 
     /// Particle spacing in metres, instead of --particles (adjusted to divide the
@@ -123,7 +128,7 @@ pub struct RunArgs {
     pub until: Option<f64>,
 
     /// Number of time steps to run, instead of --until.
-    #[arg(long)]
+    #[arg(long, value_parser = steps_parser())]
     pub steps: Option<u64>,
 
     /// A fixed time step in seconds, instead of the adaptive CFL/force/viscous step.
@@ -235,7 +240,7 @@ pub struct ResumeArgs {
     pub until: Option<f64>,
 
     /// Run until this many steps in all instead of the original target.
-    #[arg(long)]
+    #[arg(long, value_parser = steps_parser())]
     pub steps: Option<u64>,
 
     #[command(flatten)]
@@ -285,7 +290,7 @@ pub struct RenderArgs {
     pub scenario: Option<ScenarioKind>,
 
     /// For a state file: its --particles [default: 10000].
-    #[arg(long, conflicts_with = "spacing")]
+    #[arg(long, conflicts_with = "spacing", value_parser = at_least_one)]
     pub particles: Option<u64>,
 
     /// For a state file: its --spacing.
@@ -361,7 +366,12 @@ pub struct BenchArgs {
     pub wall_pressure: Option<crate::solver::wall_pass::WallPressure>,
 
     /// Fluid particle counts (comma-separated).
-    #[arg(long, value_delimiter = ',', default_value = "400,10000")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "400,10000",
+        value_parser = at_least_one
+    )]
     pub particles: Vec<u64>,
 
     /// Worker counts for the parallel backends (comma-separated).
@@ -381,7 +391,7 @@ pub struct BenchArgs {
     pub domains: Vec<usize>,
 
     /// Timed steps per measurement [default: as many as --seconds takes].
-    #[arg(long)]
+    #[arg(long, value_parser = steps_parser())]
     pub steps: Option<u64>,
 
     /// Time each measurement for about this long, when --steps is not given [default: 0.5].
@@ -407,4 +417,19 @@ pub struct BenchArgs {
     /// No progress bar and no tables.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// A step count: at least one, at most [`crate::config::limits::MOST_STEPS`] (a config's
+/// `scenario.steps` has the same range).
+fn steps_parser() -> clap::builder::RangedU64ValueParser {
+    clap::value_parser!(u64).range(1..=crate::config::limits::MOST_STEPS)
+}
+
+/// A count of at least one.
+fn at_least_one(text: &str) -> Result<u64, String> {
+    match text.parse::<u64>() {
+        Ok(0) => Err("must be at least 1".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(e.to_string()),
+    }
 }

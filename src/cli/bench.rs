@@ -27,11 +27,6 @@ fn check(name: &str, ok: bool, what: &str) -> Result<(), CliError> {
 
 pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
     check(
-        "--particles",
-        args.particles.iter().all(|&n| n > 0),
-        "must all be at least 1",
-    )?;
-    check(
         "--workers",
         args.workers.iter().all(|w| (1..=1024).contains(w)),
         "must be 1 to 1024",

@@ -537,6 +537,9 @@ fn drive(mut runner: Runner, quiet: bool) -> (Result<(), CliError>, crate::runne
 
 /// Runs to the end with a progress bar; reports, and maps the ending to an exit status.
 fn drive_to_end(runner: &mut Runner, quiet: bool) -> Result<(), CliError> {
+    for warning in crate::sensor::Sensor::coarse_faces(&runner.sim.world().sensors) {
+        eprintln!("sph2d: warning: {warning}");
+    }
     watch_signals();
     let bar = progress_bar(quiet);
     let start = Instant::now();
@@ -667,7 +670,8 @@ fn print_summary(runner: &Runner, s: &RunSummary) {
             per_step(c.domain_steps.overhead()),
         );
         if let Some(domains) = runner.sim.domains() {
-            sayln!("slabs redrawn {} times for balance", domains.rebalances);
+            let times = crate::report::count(domains.rebalances, "time", "times");
+            sayln!("slabs redrawn {times} for balance");
         }
         let busy: Vec<f64> = c
             .domain_steps

@@ -131,7 +131,10 @@ pub const CHECKPOINT_EVERY: Limit = Limit::new("output.checkpoint_every_s", 0.0,
 
 /// The most steps a fixed time step may take to reach `until_s`: more is a run that would not
 /// end in any useful time (and, past 2^53, one whose clock stops advancing).
-pub const MAX_STEPS: f64 = 1e12;
+pub const MAX_STEPS: f64 = MOST_STEPS as f64;
+
+/// The most steps a run may be asked for, by `--steps` or `scenario.steps`.
+pub const MOST_STEPS: u64 = 1_000_000_000_000;
 
 #[cfg(test)]
 mod test {

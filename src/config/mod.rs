@@ -149,13 +149,22 @@ pub struct Located<T> {
     pub line: usize,
 }
 
-/// A config error: `file:line: key: what` in one line.
+/// A config error: `file:line: key: what` in one line (`file: what` for the whole file, line 0).
 #[derive(Debug, thiserror::Error, PartialEq)]
-#[error("{file}:{line}: {what}")]
+#[error("{file}{}: {what}", at_line(*.line))]
 pub struct ConfigError {
     pub file: String,
     pub line: usize,
     pub what: String,
+}
+
+/// `:line`, or nothing for an error of the whole file (line 0: it could not be read).
+fn at_line(line: usize) -> String {
+    if line == 0 {
+        String::new()
+    } else {
+        format!(":{line}")
+    }
 }
 
 /// An error found later (building the scenario, opening an output) about a value that came from
@@ -599,7 +608,7 @@ pub fn parse(text: &str, file: &str) -> Result<Settings, ConfigError> {
         particles: int("scenario.particles", &sc.particles, 1..=i64::MAX)?,
         spacing_m: single(limits::SPACING, &sc.spacing_m)?.map(f64::from),
         until_s: float(limits::UNTIL, &sc.until_s)?,
-        steps: int("scenario.steps", &sc.steps, 1..=i64::MAX)?,
+        steps: int("scenario.steps", &sc.steps, 1..=limits::MOST_STEPS as i64)?,
         dt_s: single(limits::DT, &sc.dt_s)?.map(f64::from),
         tank_m: (
             single(limits::TANK_WIDTH, &geo.tank_width_m)?.map(f64::from),

@@ -359,7 +359,8 @@ pub enum RunError {
     )]
     StrayCheckpoint { path: PathBuf, why: String },
     #[error(
-        "{dir} holds {count} files of an earlier run's {role} (the first {first}); a new run's would mix with them: choose a new folder, or pass --overwrite to delete them first"
+        "{dir} holds {} of an earlier run's {role} (the first {first}); a new run's would mix with them: choose a new folder, or pass --overwrite to delete them first",
+        crate::report::count(*count as u64, "file", "files")
     )]
     EarlierOutputs {
         role: &'static str,

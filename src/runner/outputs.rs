@@ -13,7 +13,7 @@ use crate::diagnostics::Diagnostics;
 use crate::io::checkpoint::{self, Checkpoint};
 use crate::io::ownership;
 use crate::io::particles::{self, Collection};
-use crate::io::paths::{self, Claim};
+use crate::io::paths::Claim;
 use crate::io::run_info::{RunInfo, RunStatus, RunSummary};
 use crate::io::sensors::{self, SensorWriter};
 use crate::io::series::{SeriesRow, SeriesWriter};
@@ -123,7 +123,7 @@ fn check_writable(path: &Path) -> Result<(), RunError> {
     })
 }
 
-/// Every input's and output's claim on a file, for [`paths::check`].
+/// Every input's and output's claim on a file, for [`crate::io::paths::check`].
 fn claims(o: &OutputSpec, inputs: &[(&'static str, PathBuf)]) -> Vec<Claim> {
     let mut claims: Vec<Claim> = inputs
         .iter()
@@ -232,7 +232,8 @@ impl Existing {
             found.push("sensors.csv".to_string());
         }
         if !self.checkpoints.is_empty() {
-            found.push(format!("{} checkpoints", self.checkpoints.len()));
+            let n = self.checkpoints.len() as u64;
+            found.push(crate::report::count(n, "checkpoint", "checkpoints"));
         }
         found.join(", ")
     }
@@ -287,17 +288,28 @@ fn is_checkpoint_of(path: &Path, run_id: &str) -> bool {
     checkpoint::read_header::<CheckpointHeader>(path).is_ok_and(|h| h.run_id == run_id)
 }
 
-/// The files a folder output writes, as `(prefix, suffix)` of their names.
-type Patterns = &'static [(&'static str, &'static str)];
-const CHECKPOINT_FILES: Patterns = &[("checkpoint_", ".ckpt")];
-const FRAMES: Patterns = &[("frame_", ".png")];
-const VTK: Patterns = &[("particles_", ".vtp"), ("particles.pvd", "")];
-const CSV_PARTICLES: Patterns = &[("particles_", ".csv")];
+/// The files a folder output writes, as `(prefix, suffix, digits)` of their names: the step
+/// between them, zero-padded to `digits` (0: the name is `prefix` + `suffix` itself).
+type Patterns = &'static [(&'static str, &'static str, usize)];
+const CHECKPOINT_FILES: Patterns = &[("checkpoint_", ".ckpt", 10)];
+const FRAMES: Patterns = &[("frame_", ".png", 8)];
+const VTK: Patterns = &[("particles_", ".vtp", 8), ("particles.pvd", "", 0)];
+const CSV_PARTICLES: Patterns = &[("particles_", ".csv", 8)];
 
+/// Whether `name` is one a run writes by `patterns` (so `--overwrite` may delete it, and a new
+/// run's would mix with it): exactly, not a user's `frame_holiday.png` or `frame_0000000001.png`.
 fn matches(name: &str, patterns: Patterns) -> bool {
-    patterns
-        .iter()
-        .any(|(prefix, suffix)| paths::matches_pattern(name, prefix, suffix))
+    patterns.iter().any(|&(prefix, suffix, digits)| {
+        let Some(step) = name
+            .strip_prefix(prefix)
+            .and_then(|rest| rest.strip_suffix(suffix))
+        else {
+            return false;
+        };
+        let padded = step.len() == digits || (step.len() > digits && !step.starts_with('0'));
+        (digits == 0 && step.is_empty())
+            || (digits > 0 && padded && step.bytes().all(|b| b.is_ascii_digit()))
+    })
 }
 
 /// The files in `dir` that an output writing `patterns` would write or mix with.

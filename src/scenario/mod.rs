@@ -419,6 +419,35 @@ pub fn build_checked(
         fluid_count += e.x as u64 * e.y as u64;
     }
     let support_m = physics.support_factor * spacing_m;
+    let kernel = physics.kernel.build(support_m);
+    let particle_mass_kg =
+        physics.rest_density_kg_m3 / lattice_density_sum(&kernel, support_m, spacing_m);
+    let pressure_gradient_normalisation = if kernel.lattice_normalised_gradient() {
+        1.0 / lattice_gradient_sum(
+            &kernel,
+            support_m,
+            spacing_m,
+            particle_mass_kg / physics.rest_density_kg_m3,
+        )
+    } else {
+        1.0
+    };
+    // A kernel's constants overflow (or underflow to zero and divide) as the spacing shrinks:
+    // poly6's 4/(π h⁸) first (below a support of about 17 µm), the spiky and viscosity kernels'
+    // 1/h⁵ later, Wendland's and the cubic spline's 1/h⁴ below about 0.3 nm. The density of a
+    // particle on the lattice and a pair's gradient one spacing apart must be finite.
+    let finite = |x: f32| x.is_finite() && x > 0.0;
+    let gradient = kernel.grad_over_r(spacing_m);
+    if !(finite(kernel.norm() * particle_mass_kg)
+        && gradient.is_finite()
+        && gradient != 0.0
+        && finite(pressure_gradient_normalisation))
+    {
+        return Err(SetupError::Resolution(format!(
+            "the particle spacing ({spacing_m:e} m) is too fine for 32-bit kernel sums: the {} kernel's constants overflow (Müller's below a support of about 17 µm, the others' below about 0.3 nm); use fewer --particles, a larger --spacing or a larger tank",
+            physics.kernel.name()
+        )));
+    }
     let layers = (physics.support_factor.ceil() as usize).max(1);
     let boundary_count = Boundary::count(geometry.tank_m, spacing_m, layers) as u64;
     // The grid covers the tank and its walls, with one cell to spare on each side.
@@ -457,35 +486,6 @@ pub fn build_checked(
     let grid = Grid::new(-margin, geometry.tank_m + margin, support_m);
     let boundary = Boundary::tank(geometry.tank_m, spacing_m, layers, grid.clone());
 
-    let kernel = physics.kernel.build(support_m);
-    let particle_mass_kg =
-        physics.rest_density_kg_m3 / lattice_density_sum(&kernel, support_m, spacing_m);
-    let pressure_gradient_normalisation = if kernel.lattice_normalised_gradient() {
-        1.0 / lattice_gradient_sum(
-            &kernel,
-            support_m,
-            spacing_m,
-            particle_mass_kg / physics.rest_density_kg_m3,
-        )
-    } else {
-        1.0
-    };
-    // A kernel's constants overflow (or underflow to zero and divide) as the spacing shrinks:
-    // poly6's 4/(π h⁸) first (below a support of about 17 µm), the spiky and viscosity kernels'
-    // 1/h⁵ later, Wendland's and the cubic spline's 1/h⁴ below about 0.3 nm. The density of a
-    // particle on the lattice and a pair's gradient one spacing apart must be finite.
-    let finite = |x: f32| x.is_finite() && x > 0.0;
-    let gradient = kernel.grad_over_r(spacing_m);
-    if !(finite(kernel.norm() * particle_mass_kg)
-        && gradient.is_finite()
-        && gradient != 0.0
-        && finite(pressure_gradient_normalisation))
-    {
-        return Err(SetupError::Resolution(format!(
-            "the particle spacing ({spacing_m:e} m) is too fine for 32-bit kernel sums: the {} kernel's constants overflow (Müller's below a support of about 17 µm, the others' below about 0.3 nm); use fewer --particles, a larger --spacing or a larger tank",
-            physics.kernel.name()
-        )));
-    }
     let sound_speed_m_s =
         physics.sound_speed_factor * geometry.expected_speed_m_s(physics.gravity_m_s2);
     let smoothing_length_m = 0.5 * support_m;

@@ -238,6 +238,44 @@ impl Sensor {
     fn face_m(&self) -> f64 {
         (self.face_end_m - self.face_start_m) as f64
     }
+
+    /// The wall particles (their indices along the wall) this face lies on.
+    fn segments(&self) -> std::ops::RangeInclusive<i64> {
+        let index = |along_m: f32| (along_m / self.segment_m).floor() as i64;
+        index(self.face_start_m)..=index(self.face_end_m.next_down())
+    }
+
+    /// A warning for each face narrower than its wall's particle spacing (it reads its share of
+    /// the one or two particles under it, not a load of its own width), and for each two such
+    /// faces on the same particles, which read the same.
+    pub fn coarse_faces(sensors: &[Sensor]) -> Vec<String> {
+        let narrow: Vec<&Sensor> = sensors
+            .iter()
+            .filter(|s| s.face_m() < s.segment_m as f64)
+            .collect();
+        let mut warnings: Vec<String> = narrow
+            .iter()
+            .map(|s| {
+                format!(
+                    "sensor {:?}: its face ({} m) is narrower than the wall particles' spacing ({} m): it reads its share of the particle under it",
+                    s.name,
+                    metres(s.face_end_m - s.face_start_m),
+                    metres(s.segment_m)
+                )
+            })
+            .collect();
+        for (i, a) in narrow.iter().enumerate() {
+            for b in &narrow[i + 1..] {
+                if a.wall == b.wall && a.segments() == b.segments() {
+                    warnings.push(format!(
+                        "sensors {:?} and {:?} lie on the same wall particles: they read the same",
+                        a.name, b.name
+                    ));
+                }
+            }
+        }
+        warnings
+    }
 }
 
 /// One sensor's exact sum: the normal load on its face, in N per metre of depth.

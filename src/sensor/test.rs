@@ -228,3 +228,37 @@ fn a_long_sensor_name_is_refused_without_echoing_it() {
     assert!(error.len() < 200, "{error}");
     assert!(error.contains("5000"), "{error}");
 }
+
+#[test]
+fn faces_narrower_than_the_spacing_are_warned_of_and_two_on_one_particle_read_the_same() {
+    // A 5 mm lattice: faces of 1 mm on the right wall, two on the same particle (the one
+    // around y = 0.0525 m) and one on another; a 10 mm face has none of it.
+    let narrow = |name: &str, at_m: f32| SensorSpec {
+        name: name.into(),
+        wall: Wall::Right,
+        at_m,
+        face_m: 0.001,
+    };
+    let specs = [
+        narrow("A", 0.052),
+        narrow("B", 0.053),
+        narrow("C", 0.03),
+        spec(Wall::Right, 0.07),
+    ];
+    let (world, water) = tank_of(&specs, SolverKind::Wcsph, 9.81, |y| {
+        1000.0 * 9.81 * (0.1 - y)
+    });
+    let warnings = Sensor::coarse_faces(&world.sensors);
+    assert_eq!(warnings.len(), 4, "{warnings:#?}");
+    for name in ["A", "B", "C"] {
+        assert!(
+            warnings
+                .iter()
+                .any(|w| w.starts_with(&format!("sensor \"{name}\": its face")))
+        );
+    }
+    assert!(warnings[3].contains("\"A\" and \"B\" lie on the same wall particles"));
+    let read = readings(&world, &water);
+    assert_eq!(read[0], read[1], "the same particle, the same reading");
+    assert_ne!(read[0], read[2]);
+}
