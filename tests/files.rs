@@ -579,7 +579,11 @@ fn a_stray_checkpoint_is_named_and_nothing_suggests_deleting_the_run() {
     let foreign = a.join("checkpoints/checkpoint_0000000001.ckpt");
     let unreadable = a.join("checkpoints/checkpoint_0000000002.ckpt");
     std::fs::copy(checkpoints(&b)[0].clone(), &foreign).unwrap();
-    for (stray, why) in [(&foreign, "it is run "), (&unreadable, "cannot be read")] {
+    // An unreadable one may be the run's own, damaged: not called another run's.
+    for (stray, why) in [
+        (&foreign, "but it is another run's"),
+        (&unreadable, "but it cannot be read"),
+    ] {
         if stray == &unreadable {
             std::fs::remove_file(&foreign).unwrap();
             std::fs::write(&unreadable, b"half a checkpoint").unwrap();
@@ -587,7 +591,7 @@ fn a_stray_checkpoint_is_named_and_nothing_suggests_deleting_the_run() {
         let before = contents(d.path());
         for extra in [&[][..], &["--overwrite"]] {
             let args = [&["resume", s(&own), "-q", "--steps", "50"][..], extra].concat();
-            let err = refused(&args, "is not a checkpoint of the run being resumed");
+            let err = refused(&args, "lies among the resumed run's checkpoints");
             assert!(err.contains(s(stray)) && err.contains(why), "{err}");
             assert!(!err.contains("--overwrite"), "{err}");
             assert_eq!(contents(d.path()), before, "{extra:?} changed nothing");
@@ -996,4 +1000,32 @@ fn a_resume_removes_the_earlier_parts_temporaries_naming_them() {
         assert!(err.contains(&format!("removed {}", f.display())), "{err}");
     }
     assert!(kept.exists(), "another file's temporary is not the run's");
+}
+
+#[test]
+fn a_configs_output_under_a_file_is_refused_naming_its_line_and_key() {
+    // `out = "/dev/null/o"` said only "cannot write /dev/null: it is a file, not a folder".
+    let d = tempfile::tempdir().unwrap();
+    let file = d.path().join("afile");
+    std::fs::write(&file, b"a user's file").unwrap();
+    for (key, line) in [("out", 5), ("frames", 5), ("vtk", 5), ("csv_particles", 5)] {
+        let config = d.path().join("c.toml");
+        std::fs::write(
+            &config,
+            format!(
+                "[scenario]\nname = \"dam-break\"\nparticles = 300\n[output]\n{key} = \"{}\"\n",
+                file.join("sub").display()
+            ),
+        )
+        .unwrap();
+        let err = refused(
+            &["run", "--config", s(&config), "--steps", "2", "-q"],
+            "it is a file, not a folder",
+        );
+        assert!(
+            err.contains(&format!("c.toml:{line}: output.{key}")),
+            "{key}: {err}"
+        );
+    }
+    assert_eq!(std::fs::read(&file).unwrap(), b"a user's file");
 }

@@ -426,6 +426,27 @@ fn a_resume_refuses_row_files_with_rows_missing_before_its_checkpoint() {
             None => assert!(!folder.join("series.csv").exists(), "{name}"),
         }
     }
+    // Rows lost after an older checkpoint's: the refusal names the one that resumes whole.
+    assert!(checkpoints.len() >= 2, "{checkpoints:?}");
+    let older = &checkpoints[checkpoints.len() - 2];
+    std::fs::write(folder.join("series.csv"), &series).unwrap();
+    let kept = [lines[0].to_string()]
+        .into_iter()
+        .chain(series_rows_to(&folder, step_of(older)))
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n";
+    std::fs::write(folder.join("series.csv"), &kept).unwrap();
+    let o = common::sph2d(&["resume", newest.to_str().unwrap(), "--steps", "200", "-q"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!(
+            "resume from {}, whose rows it still holds",
+            older.display()
+        )),
+        "{err}"
+    );
     std::fs::write(folder.join("series.csv"), &series).unwrap();
     std::fs::remove_file(folder.join("sensors.csv")).unwrap();
     let o = common::sph2d(&["resume", newest.to_str().unwrap(), "--steps", "200", "-q"]);

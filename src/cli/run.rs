@@ -330,12 +330,16 @@ fn located(
             return at(key, line, e);
         }
     }
-    // The output whose path is the longest prefix of the failing path.
+    // The output whose path is the longest prefix of the failing path, or lies under it (a
+    // folder above the output could not be made: `out = "/dev/null/o"`).
     let failing = e.path().map(paths::canonical);
     let origin = failing.and_then(|failing| {
         from_file
             .iter()
-            .filter(|l| failing.starts_with(paths::canonical(&l.value)))
+            .filter(|l| {
+                let output = paths::canonical(&l.value);
+                failing.starts_with(&output) || output.starts_with(&failing)
+            })
             .max_by_key(|l| l.value.as_os_str().len())
     });
     match origin {

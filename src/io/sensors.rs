@@ -42,6 +42,9 @@ pub struct SensorWriter {
     out: std::io::BufWriter<std::fs::File>,
     scales: Scales,
     line: String,
+    /// A resume's cut of the file at its checkpoint's row, made at the first new row (or a
+    /// sync): a resume that fails before it leaves the rows after the checkpoint.
+    cut_to: Option<u64>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -142,8 +145,20 @@ impl SensorWriter {
             super::write_atomically(path, |out| std::io::copy(&mut from, out).map(drop))?;
         }
         let file = std::fs::OpenOptions::new().write(true).open(path)?;
-        file.set_len(keep)?;
-        Self::open(file, scales)
+        let mut writer = Self::open(file, scales)?;
+        writer.cut_to = Some(keep);
+        Ok(writer)
+    }
+
+    /// The file, cut first if a resume is to be.
+    fn out(&mut self) -> std::io::Result<&mut std::io::BufWriter<std::fs::File>> {
+        if let Some(keep) = self.cut_to.take() {
+            self.out.flush()?;
+            let file = self.out.get_mut();
+            file.set_len(keep)?;
+            file.seek(std::io::SeekFrom::End(0))?;
+        }
+        Ok(&mut self.out)
     }
 
     fn open(mut file: std::fs::File, scales: Scales) -> std::io::Result<Self> {
@@ -152,6 +167,7 @@ impl SensorWriter {
             out: std::io::BufWriter::new(file),
             scales,
             line: String::new(),
+            cut_to: None,
         })
     }
 
@@ -165,14 +181,18 @@ impl SensorWriter {
             let _ = write!(line, ",{p},{}", p / self.scales.pressure_pa);
         }
         line.push('\n');
-        self.out.write_all(line.as_bytes())?;
-        self.out.flush()
+        let line = std::mem::take(&mut self.line);
+        let out = self.out()?;
+        let written = out.write_all(line.as_bytes()).and_then(|()| out.flush());
+        self.line = line;
+        written
     }
 
     /// Puts the rows written so far on the disk: a checkpoint that counts them follows.
     pub fn sync(&mut self) -> std::io::Result<()> {
-        self.out.flush()?;
-        self.out.get_ref().sync_data()
+        let out = self.out()?;
+        out.flush()?;
+        out.get_ref().sync_data()
     }
 }
 
@@ -220,4 +240,36 @@ pub struct Sensors {
     pub names: Vec<String>,
     /// `(t_star, [p_star per sensor])`.
     pub rows: Vec<(f64, Vec<f64>)>,
+}
+
+#[cfg(test)]
+mod test {
+    use super::*;
+
+    #[test]
+    fn a_resume_cuts_the_file_at_its_first_row_not_before() {
+        let d = tempfile::tempdir().unwrap();
+        let path = d.path().join("sensors.csv");
+        let names = vec!["S1".to_string()];
+        let scales = Scales {
+            per_s: 1.0,
+            pressure_pa: 1.0,
+        };
+        let mut w = SensorWriter::create(&path, &names, scales).unwrap();
+        for step in 1..=4 {
+            w.row(step, step as f64, &[10.0 * step as f64]).unwrap();
+        }
+        drop(w);
+        let whole = std::fs::read(&path).unwrap();
+        let keep = SensorWriter::kept_bytes(&path, &names, 2).unwrap().unwrap();
+        // Opened to resume from step 2: rows 3 and 4 stay until the resumed run writes.
+        let mut w =
+            SensorWriter::resume(&path, &names, scales, Some((path.clone(), keep))).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), whole);
+        w.row(3, 3.0, &[31.0]).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let steps: Vec<&str> = text.lines().skip(1).map(|l| &l[..1]).collect();
+        assert_eq!(steps, ["1", "2", "3"], "{text}");
+        assert!(text.contains(",31,"), "{text}");
+    }
 }

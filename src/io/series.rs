@@ -74,9 +74,19 @@ pub enum SeriesError {
     #[error("line {line} holds a value that is not a finite number, which no run writes")]
     NotFinite { line: usize },
     #[error(
-        "it holds {held} rows up to the checkpoint's step {step}, where the run wrote {expected}: rows are missing (deleted, cut or edited); restore it, or resume from the run's checkpoint whose rows it still holds"
+        "it holds {held} rows up to the checkpoint's step {step}, where the run wrote {expected}: rows are missing (deleted, cut or edited); restore it, or {}",
+        match whole {
+            Some(path) => format!("resume from {}, whose rows it still holds", path.display()),
+            None => "start the run again: no checkpoint of it is older than the rows lost".into(),
+        }
     )]
-    Missing { held: u64, expected: u64, step: u64 },
+    Missing {
+        held: u64,
+        expected: u64,
+        step: u64,
+        /// The newest of the run's older checkpoints whose rows the series still holds.
+        whole: Option<std::path::PathBuf>,
+    },
 }
 
 /// The longest series.csv read: a run writes a few hundred rows of a few hundred bytes.
@@ -108,7 +118,12 @@ pub fn read(path: &Path) -> Result<Vec<SeriesRow>, SeriesError> {
 }
 
 pub struct SeriesWriter {
-    out: csv::Writer<std::fs::File>,
+    path: std::path::PathBuf,
+    /// A resume's rows up to its checkpoint, which replace the file at the first new row (or a
+    /// sync): a resume that fails before it leaves the earlier rows, and those after the
+    /// checkpoint, where they were.
+    before: Option<Vec<SeriesRow>>,
+    out: Option<csv::Writer<std::fs::File>>,
 }
 
 impl SeriesWriter {
@@ -116,40 +131,101 @@ impl SeriesWriter {
         let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
         writeln!(out, "{}", header())?;
         out.flush()?;
-        Self::append(path)
-    }
-
-    fn append(path: &Path) -> std::io::Result<Self> {
-        let file = std::fs::OpenOptions::new().append(true).open(path)?;
         Ok(Self {
-            out: csv::WriterBuilder::new()
-                .has_headers(false)
-                .from_writer(file),
+            path: path.to_owned(),
+            before: None,
+            out: Some(Self::append(path)?),
         })
     }
 
+    fn append(path: &Path) -> std::io::Result<csv::Writer<std::fs::File>> {
+        let file = std::fs::OpenOptions::new().append(true).open(path)?;
+        Ok(csv::WriterBuilder::new()
+            .has_headers(false)
+            .from_writer(file))
+    }
+
     /// Replaces the series with `rows` (those up to a checkpoint's step, when a run resumes)
-    /// and continues it.
+    /// and continues it: at its first row.
     pub fn rewrite(path: &Path, rows: &[SeriesRow]) -> std::io::Result<Self> {
-        super::write_atomically(path, |out| {
-            let mut w = csv::Writer::from_writer(out);
-            if rows.is_empty() {
-                w.write_record(header().split(','))?;
-            }
-            rows.iter().try_for_each(|r| w.serialize(r))?;
-            w.flush()
-        })?;
-        Self::append(path)
+        Ok(Self {
+            path: path.to_owned(),
+            before: Some(rows.to_vec()),
+            out: None,
+        })
+    }
+
+    /// The writer, the rows before it written first.
+    fn out(&mut self) -> std::io::Result<&mut csv::Writer<std::fs::File>> {
+        if let Some(rows) = self.before.take() {
+            super::write_atomically(&self.path, |out| {
+                let mut w = csv::Writer::from_writer(out);
+                if rows.is_empty() {
+                    w.write_record(header().split(','))?;
+                }
+                rows.iter().try_for_each(|r| w.serialize(r))?;
+                w.flush()
+            })?;
+        }
+        if self.out.is_none() {
+            self.out = Some(Self::append(&self.path)?);
+        }
+        Ok(self.out.as_mut().expect("opened above"))
     }
 
     pub fn row(&mut self, row: &SeriesRow) -> std::io::Result<()> {
-        self.out.serialize(row)?;
-        self.out.flush()
+        let out = self.out()?;
+        out.serialize(row)?;
+        out.flush()
     }
 
     /// Puts the rows written so far on the disk: a checkpoint that counts them follows.
     pub fn sync(&mut self) -> std::io::Result<()> {
-        self.out.flush()?;
-        self.out.get_ref().sync_data()
+        let out = self.out()?;
+        out.flush()?;
+        out.get_ref().sync_data()
+    }
+}
+
+#[cfg(test)]
+mod test {
+    use super::*;
+
+    #[test]
+    fn a_resume_replaces_the_series_at_its_first_row_not_before() {
+        let d = tempfile::tempdir().unwrap();
+        let path = d.path().join("series.csv");
+        let row = |step: u64| SeriesRow {
+            step,
+            time_s: step as f64,
+            dt_s: 1.0,
+            front_x_m: 0.0,
+            kinetic_energy_j: 0.0,
+            max_density_error: 0.0,
+            mean_density_error: 0.0,
+            max_speed_m_s: 0.0,
+            momentum_x_kg_m_s: 0.0,
+            momentum_y_kg_m_s: 0.0,
+            outside_particles: 0,
+            wall_contacts: 0,
+            density_iterations: 0,
+            divergence_iterations: 0,
+        };
+        let mut w = SeriesWriter::create(&path).unwrap();
+        for step in 0..=4 {
+            w.row(&row(step)).unwrap();
+        }
+        drop(w);
+        let whole = std::fs::read(&path).unwrap();
+        let before: Vec<SeriesRow> = read(&path).unwrap()[..3].to_vec();
+        let mut w = SeriesWriter::rewrite(&path, &before).unwrap();
+        assert_eq!(
+            std::fs::read(&path).unwrap(),
+            whole,
+            "untouched until a row"
+        );
+        w.row(&row(3)).unwrap();
+        let steps: Vec<u64> = read(&path).unwrap().iter().map(|r| r.step).collect();
+        assert_eq!(steps, [0, 1, 2, 3]);
     }
 }

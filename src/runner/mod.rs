@@ -355,7 +355,7 @@ pub enum RunError {
     )]
     RunMoved { checkpoint: PathBuf, out: PathBuf },
     #[error(
-        "{path} is not a checkpoint of the run being resumed ({why}); move it out of that folder and resume again"
+        "{path} lies among the resumed run's checkpoints, but {why}; move it out of that folder and resume again"
     )]
     StrayCheckpoint { path: PathBuf, why: String },
     #[error(

@@ -252,7 +252,7 @@ impl Existing {
         let stray = self.checkpoints.iter().find_map(|p| {
             match checkpoint::read_header::<CheckpointHeader>(p) {
                 Ok(h) if h.run_id == run_id => None,
-                Ok(h) => Some((p.clone(), format!("it is run {}'s", h.run_id))),
+                Ok(h) => Some((p.clone(), format!("it is another run's ({})", h.run_id))),
                 Err(e) => Some((
                     p.clone(),
                     format!("it cannot be read: {}", crate::report::chain(&e)),
@@ -281,6 +281,20 @@ impl Existing {
         }
         Ok(())
     }
+}
+
+/// The newest checkpoint of run `run_id` before step `steps`, beside the series `series`, whose
+/// rows the series still holds whole (as many up to its step as it counted).
+fn resumes_whole(series: &Path, steps: u64, run_id: &str) -> Option<PathBuf> {
+    let rows = crate::io::series::read(series).ok()?;
+    let dir = series.parent()?.join(CHECKPOINTS);
+    let older = checkpoint::list(&dir).ok()?;
+    older.into_iter().rev().find_map(|(step, path)| {
+        let header = checkpoint::read_header::<CheckpointHeader>(&path).ok()?;
+        let counted = header.schedule.series_rows?;
+        let held = rows.iter().filter(|r| r.step <= step).count() as u64;
+        (step < steps && header.run_id == run_id && held == counted).then_some(path)
+    })
 }
 
 /// Whether the checkpoint at `path` was written by run `run_id`.
@@ -549,12 +563,15 @@ impl Outputs {
                     && rows.len() as u64 != expected
                 {
                     return Err(RunError::BadSeries {
-                        path: source.unwrap_or_else(|| path.clone()),
                         source: crate::io::series::SeriesError::Missing {
                             held: rows.len() as u64,
                             expected,
                             step: steps,
+                            whole: source
+                                .as_deref()
+                                .and_then(|s| resumes_whole(s, steps, &opening.run_id)),
                         },
+                        path: source.unwrap_or_else(|| path.clone()),
                     });
                 }
                 Some(rows)

@@ -34,10 +34,13 @@ fn bad_resolutions_are_refused() {
         physics,
     )
     .unwrap_err();
+    // Its spacing, 0.07 nm, is refused first: finer than 32-bit kernel sums hold.
     assert!(
         matches!(
             err,
-            SetupError::TooLarge { .. } | SetupError::TooManyCells { .. }
+            SetupError::TooLarge { .. }
+                | SetupError::TooManyCells { .. }
+                | SetupError::Resolution(_)
         ),
         "{err}"
     );
