@@ -4,6 +4,7 @@
 //! checkpoint bit for bit.
 
 mod error;
+mod existing;
 mod outputs;
 mod spec;
 
