@@ -456,6 +456,39 @@ fn a_checkpoint_with_a_particle_no_run_writes_is_refused() {
 }
 
 #[test]
+fn a_checkpoint_whose_schedule_no_run_writes_is_refused() {
+    // CRC-valid header edits were taken: a negative next row, a negative output time.
+    use sph2d::io::checkpoint;
+    let d = tempfile::tempdir().unwrap();
+    let saved = a_checkpoint(d.path());
+    let bad = d.path().join("bad.ckpt");
+    type Edit = fn(&mut sph2d::runner::Schedule);
+    let cases: [(Edit, &str); 4] = [
+        (|s| s.next_row = -0.5, "next_row = -0.5"),
+        (|s| s.next_row = 7.0, "next_row = 7"),
+        (|s| s.next_checkpoint_s = -1.0, "next_checkpoint_s = -1"),
+        (|s| s.max_density_error = -1.0, "max_density_error = -1"),
+    ];
+    for (edit, needle) in cases {
+        let mut c = saved.clone();
+        edit(&mut c.header.schedule);
+        checkpoint::write(&bad, &c).unwrap();
+        let out = d.path().join("r");
+        refused(
+            &[
+                "resume",
+                bad.to_str().unwrap(),
+                "-q",
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            &format!("its output schedule holds what no run writes: {needle}"),
+        );
+        assert!(!out.exists());
+    }
+}
+
+#[test]
 fn a_vanishing_gravity_is_refused_rather_than_stepping_past_any_target() {
     let d = tempfile::tempdir().unwrap();
     let config = d.path().join("g.toml");

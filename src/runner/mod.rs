@@ -67,6 +67,36 @@ pub struct IterationTally {
 }
 
 impl Schedule {
+    /// Refuses what no run writes: a next row outside the run, a next output or checkpoint
+    /// time, or a largest error, negative or not a number (a CRC protects a file from damage,
+    /// not from an edit); more sensor peaks than sensors.
+    fn check(&self, sensors: usize) -> Result<(), SpecError> {
+        let bad = |what: &str, value: f64| SpecError::Schedule(format!("{what} = {value}"));
+        let interval = 1.0 / SERIES_ROWS as f64;
+        if !(self.next_row > 0.0 && self.next_row <= 1.0 + interval) {
+            return Err(bad("next_row", self.next_row));
+        }
+        for (what, next_s) in [
+            ("next_output_s", self.next_output_s),
+            ("next_checkpoint_s", self.next_checkpoint_s),
+        ] {
+            if next_s.is_nan() || next_s < 0.0 {
+                return Err(bad(what, next_s));
+            }
+        }
+        let error = self.max_density_error as f64;
+        if !(error.is_finite() && error >= 0.0) {
+            return Err(bad("max_density_error", error));
+        }
+        if self.sensor_peaks.len() > sensors {
+            return Err(SpecError::Schedule(format!(
+                "{} sensor peaks for {sensors} sensors",
+                self.sensor_peaks.len()
+            )));
+        }
+        Ok(())
+    }
+
     /// The series' next row after one at `fraction` of the run: the start of the next of
     /// [`SERIES_ROWS`] equal parts.
     fn row_after(fraction: f64) -> f64 {
@@ -302,6 +332,8 @@ impl Runner {
             source,
         };
         header.spec.validate().map_err(invalid)?;
+        let sensors = header.spec.geometry.sensors.len();
+        header.schedule.check(sensors).map_err(invalid)?;
         let mut spec = header.spec;
         let mut setup = spec.build_for(backend.memory_cost())?;
         let w = &setup.world;

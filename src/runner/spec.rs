@@ -95,6 +95,8 @@ pub enum SpecError {
         max = limits::MAX_STEPS
     )]
     TooManySteps { dt_s: f32, until_s: f64, steps: f64 },
+    #[error("its output schedule holds what no run writes: {0}")]
+    Schedule(String),
 }
 
 impl RunSpec {
