@@ -20,7 +20,9 @@ macro_rules! sayln {
 mod args;
 mod bench;
 mod inert;
+mod render;
 mod run;
+mod signals;
 
 pub use args::{
     BackendArgs, BenchArgs, Cli, Command, ConfigArgs, PlotFrontArgs, PlotPressureArgs, RenderArgs,
@@ -139,9 +141,9 @@ fn command_line() -> ExitCode {
     let result = match cli.command.unwrap_or_default() {
         Command::Run(args) => run::run(&args),
         Command::Resume(args) => run::resume(&args),
-        Command::Render(args) => run::render(&args),
+        Command::Render(args) => render::render(&args),
         Command::Scenarios => {
-            run::scenarios();
+            render::scenarios();
             Ok(())
         }
         Command::Config(args) => {

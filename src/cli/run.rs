@@ -1,13 +1,13 @@
-//! `sph2d run`, `resume`, `render` and `scenarios`: turn options (and a config file) into a
+//! `sph2d run` and `resume`: turn options (and a config file) into a
 //! [`RunSpec`], drive a [`Runner`] with a progress bar, and report.
 
 use super::inert::{self, Use};
-use super::{BackendArgs, CliError, RenderArgs, ResumeArgs, RunArgs};
+use super::signals::{signal_name, stop_signal, watch_signals};
+use super::{BackendArgs, CliError, ResumeArgs, RunArgs};
 use crate::backend::{BackendConfig, BackendKind, SnapshotMode};
 use crate::config::limits::{self, Limit};
 use crate::config::{FromConfig, Located, Settings};
-use crate::io::ownership;
-use crate::io::paths::{self, Claim};
+use crate::io::paths;
 use crate::io::run_info::RunSummary;
 use crate::render::ColorBy;
 use crate::runner::{Ending, OutputSpec, ResumeChanges, RunError, RunSpec, Runner, Target};
@@ -15,8 +15,7 @@ use crate::scenario::{Resolution, ScenarioKind, SetupError};
 use crate::solver::Phase;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 /// The main job's resolution.
@@ -25,7 +24,7 @@ pub const DEFAULT_PARTICLES: u64 = 10_000;
 pub const DEFAULT_EVERY_S: f64 = 0.01;
 
 /// An option's value against the config key's range, as the type the solver uses.
-fn option_f32(option: &'static str, value: f64, limit: Limit) -> Result<f32, CliError> {
+pub(super) fn option_f32(option: &'static str, value: f64, limit: Limit) -> Result<f32, CliError> {
     Ok(limit.for_option(option).check_f32(value)?)
 }
 
@@ -348,75 +347,6 @@ fn located(
     }
 }
 
-/// The signal that asked the run to stop (0: none), set by the handlers [`watch_signals`]
-/// installs.
-fn stop_signal() -> &'static Arc<AtomicUsize> {
-    static SIGNAL: std::sync::OnceLock<Arc<AtomicUsize>> = std::sync::OnceLock::new();
-    SIGNAL.get_or_init(Default::default)
-}
-
-/// What a second signal says as it ends the process: what is so at that moment, whether
-/// run.json has its ending yet (`recorded`) and which unfinished outputs were `removed`.
-fn second_signal(recorded: bool, removed: &[std::path::PathBuf]) -> String {
-    let mut words = "sph2d: a second signal: stopped at once".to_string();
-    if !recorded {
-        words += ", without finishing the step (run.json, if any, still says running)";
-    }
-    for path in removed {
-        words += &format!("; the unfinished {} was removed", path.display());
-    }
-    words
-}
-
-/// What the first signal says at once, while the step it stops after runs on (a step can take
-/// seconds; the leading newline keeps it off a progress bar's line).
-const FIRST_SIGNAL: &str = "\nsph2d: stopping after this step (a second signal stops at once)";
-
-/// SIGINT, SIGTERM and SIGHUP all stop the run after its current step, keep what it wrote and
-/// exit with 128 + the signal's number. A second one ends the process at once, saying so, with
-/// the same status, removing the temporary files of the outputs being written.
-fn watch_signals() {
-    static INSTALLED: std::sync::Once = std::sync::Once::new();
-    INSTALLED.call_once(|| {
-        use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
-        for signal in [SIGINT, SIGTERM, SIGHUP] {
-            let _ =
-                signal_hook::flag::register_usize(signal, stop_signal().clone(), signal as usize);
-        }
-        // The words and the second signal's exit run on a thread of their own, outside the
-        // handler, so they may lock, allocate and remove files.
-        let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
-            return;
-        };
-        let _ = std::thread::Builder::new()
-            .name("signals".into())
-            .spawn(move || {
-                let mut seen = false;
-                for signal in signals.forever() {
-                    if seen {
-                        let removed = crate::io::remove_live_temporaries();
-                        let recorded = crate::io::run_recorded().load(Ordering::SeqCst);
-                        eprintln!("{}", second_signal(recorded, &removed));
-                        // SAFETY: _exit(2) ends the process without running destructors,
-                        // which is what a second signal asks for.
-                        unsafe { libc::_exit(128 + signal) };
-                    }
-                    seen = true;
-                    eprintln!("{FIRST_SIGNAL}");
-                }
-            });
-    });
-}
-
-fn signal_name(signal: i32) -> String {
-    match signal {
-        signal_hook::consts::SIGINT => "SIGINT".into(),
-        signal_hook::consts::SIGTERM => "SIGTERM".into(),
-        signal_hook::consts::SIGHUP => "SIGHUP".into(),
-        n => format!("signal {n}"),
-    }
-}
-
 /// The backend's options name the backends they apply to; these, the solver and the outputs.
 const DOMAIN_BACKENDS: &str = "the domain backends (channels-domains, actix-domains, mpi)";
 
@@ -724,90 +654,4 @@ fn print_summary(runner: &Runner, s: &RunSummary) {
         per_step(forces.busy_max),
         per_step(forces.overhead()),
     );
-}
-
-pub fn render(args: &RenderArgs) -> Result<(), CliError> {
-    ownership::check_files(&[
-        Claim::input("the state", &args.state),
-        Claim::file("-o", &args.output),
-    ])?;
-    let checkpoint = crate::io::checkpoint::read::<crate::runner::CheckpointHeader>(&args.state);
-    let (setup, particles, time_s) = match checkpoint {
-        Ok(c) => (c.header.spec.build()?, c.particles, c.time_s),
-        Err(crate::io::checkpoint::CheckpointError::NotACheckpoint(_)) => {
-            let state = crate::io::state::read(&args.state)?;
-            let kind = args.scenario.unwrap_or(ScenarioKind::DamBreak);
-            let resolution = match (args.particles, args.spacing) {
-                (_, Some(s)) => Resolution::Spacing(option_f32("--spacing", s, limits::SPACING)?),
-                (n, None) => Resolution::Particles(n.unwrap_or(DEFAULT_PARTICLES)),
-            };
-            let setup =
-                crate::scenario::build(kind, resolution, kind.physics()).map_err(RunError::from)?;
-            if setup.particles.len() != state.particles.len() {
-                return Err(CliError::Invalid(format!(
-                    "{} holds {} particles, but {} at this resolution has {}: pass the run's --scenario and --particles or --spacing",
-                    args.state.display(),
-                    state.particles.len(),
-                    kind.name(),
-                    setup.particles.len()
-                )));
-            }
-            (setup, state.particles, state.time_s)
-        }
-        Err(e) => return Err(e.into()),
-    };
-    let picture = crate::render::draw(&particles, &setup.world, time_s, args.color);
-    crate::render::write_png(&picture, &args.output).map_err(|source| {
-        RunError::Write {
-            path: args.output.clone(),
-            source,
-        }
-        .into()
-    })
-}
-
-pub fn scenarios() {
-    for kind in ScenarioKind::ALL {
-        let g = kind.geometry();
-        let what = match kind {
-            ScenarioKind::DamBreak => {
-                "a water column L = 0.146 m wide and 2L high collapses in a closed tank 4L × 3L (Martin & Moyce 1952; Koshizuka & Oka 1996)"
-            }
-            ScenarioKind::Hydrostatic => {
-                "water 0.1 m deep at rest in a tank 0.2 m wide: the pressure must be ρ0 g (H − y)"
-            }
-            ScenarioKind::Drop => "a 0.1 m block of water falls from 0.2 m into a pool 0.1 m deep",
-            ScenarioKind::Lobovsky => {
-                "a column H = 0.3 m deep and 2H long hits the far wall of a tank 1.61 m × 0.6 m, sensors S1-S4 on it (Lobovský et al. 2014; --water-height scales it)"
-            }
-        };
-        sayln!(
-            "{:<12} {what}\n{:<12} tank {} m × {} m, {} block(s), runs to t = {} s by default",
-            kind.name(),
-            "",
-            g.tank_m.x,
-            g.tank_m.y,
-            g.blocks.len(),
-            g.default_until_s
-        );
-    }
-}
-
-#[cfg(test)]
-mod test {
-    use super::second_signal;
-
-    #[test]
-    fn the_second_signal_says_what_is_so_when_it_comes() {
-        // It said run.json still said running and the GIF was lost, also once run.json said
-        // interrupted and the GIF was whole.
-        let during = second_signal(false, &["/r/.anim.gif.x1.sph2d-tmp".into()]);
-        assert!(during.contains("still says running"), "{during}");
-        assert!(
-            during.contains("unfinished /r/.anim.gif.x1.sph2d-tmp"),
-            "{during}"
-        );
-        let after = second_signal(true, &[]);
-        assert_eq!(after, "sph2d: a second signal: stopped at once");
-    }
 }
