@@ -186,9 +186,12 @@ pub fn read<H: serde::de::DeserializeOwned>(path: &Path) -> Result<Checkpoint<H>
     })
 }
 
+/// The digits a checkpoint's step is padded to.
+pub const STEP_DIGITS: usize = 10;
+
 /// `DIR/checkpoint_STEP.ckpt`.
 pub fn path_for(dir: &Path, steps: u64) -> PathBuf {
-    dir.join(format!("checkpoint_{steps:010}.ckpt"))
+    dir.join(format!("checkpoint_{steps:0STEP_DIGITS$}.ckpt"))
 }
 
 /// The checkpoints in `dir`, oldest first, with their steps.

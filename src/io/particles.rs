@@ -120,7 +120,10 @@ pub fn write_csv(path: &Path, particles: &[Particle]) -> std::io::Result<()> {
     })
 }
 
+/// The digits a numbered file's step is padded to.
+pub const STEP_DIGITS: usize = 8;
+
 /// `DIR/NAME_STEP.EXT`, numbered by step so files sort in time order.
 pub fn numbered(dir: &Path, name: &str, step: u64, ext: &str) -> PathBuf {
-    dir.join(format!("{name}_{step:08}.{ext}"))
+    dir.join(format!("{name}_{step:0STEP_DIGITS$}.{ext}"))
 }

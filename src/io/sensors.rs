@@ -150,15 +150,15 @@ impl SensorWriter {
         Ok(writer)
     }
 
-    /// The file, cut first if a resume is to be.
-    fn out(&mut self) -> std::io::Result<&mut std::io::BufWriter<std::fs::File>> {
+    /// Makes a resume's cut, once, before anything is written after it.
+    fn cut_if_due(&mut self) -> std::io::Result<()> {
         if let Some(keep) = self.cut_to.take() {
             self.out.flush()?;
             let file = self.out.get_mut();
             file.set_len(keep)?;
             file.seek(std::io::SeekFrom::End(0))?;
         }
-        Ok(&mut self.out)
+        Ok(())
     }
 
     fn open(mut file: std::fs::File, scales: Scales) -> std::io::Result<Self> {
@@ -181,18 +181,16 @@ impl SensorWriter {
             let _ = write!(line, ",{p},{}", p / self.scales.pressure_pa);
         }
         line.push('\n');
-        let line = std::mem::take(&mut self.line);
-        let out = self.out()?;
-        let written = out.write_all(line.as_bytes()).and_then(|()| out.flush());
-        self.line = line;
-        written
+        self.cut_if_due()?;
+        self.out.write_all(self.line.as_bytes())?;
+        self.out.flush()
     }
 
     /// Puts the rows written so far on the disk: a checkpoint that counts them follows.
     pub fn sync(&mut self) -> std::io::Result<()> {
-        let out = self.out()?;
-        out.flush()?;
-        out.get_ref().sync_data()
+        self.cut_if_due()?;
+        self.out.flush()?;
+        self.out.get_ref().sync_data()
     }
 }
 

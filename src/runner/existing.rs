@@ -116,9 +116,14 @@ impl Existing {
 }
 
 /// The newest checkpoint of run `run_id` before step `steps`, beside the series `series`, whose
-/// rows the series still holds whole (as many up to its step as it counted).
-pub(super) fn resumes_whole(series: &Path, steps: u64, run_id: &str) -> Option<PathBuf> {
-    let rows = crate::io::series::read(series).ok()?;
+/// rows the series still holds whole (`rows`, read of it up to `steps`: as many up to the
+/// checkpoint's step as it counted).
+pub(super) fn resumes_whole(
+    series: &Path,
+    rows: &[crate::io::series::SeriesRow],
+    steps: u64,
+    run_id: &str,
+) -> Option<PathBuf> {
     let dir = series.parent()?.join(CHECKPOINTS);
     let older = checkpoint::list(&dir).ok()?;
     older.into_iter().rev().find_map(|(step, path)| {
@@ -137,10 +142,11 @@ pub(super) fn is_checkpoint_of(path: &Path, run_id: &str) -> bool {
 /// The files a folder output writes, as `(prefix, suffix, digits)` of their names: the step
 /// between them, zero-padded to `digits` (0: the name is `prefix` + `suffix` itself).
 pub(super) type Patterns = &'static [(&'static str, &'static str, usize)];
-pub(super) const CHECKPOINT_FILES: Patterns = &[("checkpoint_", ".ckpt", 10)];
-pub(super) const FRAMES: Patterns = &[("frame_", ".png", 8)];
-pub(super) const VTK: Patterns = &[("particles_", ".vtp", 8), ("particles.pvd", "", 0)];
-pub(super) const CSV_PARTICLES: Patterns = &[("particles_", ".csv", 8)];
+pub(super) const CHECKPOINT_FILES: Patterns = &[("checkpoint_", ".ckpt", checkpoint::STEP_DIGITS)];
+const NUMBERED: usize = crate::io::particles::STEP_DIGITS;
+pub(super) const FRAMES: Patterns = &[("frame_", ".png", NUMBERED)];
+pub(super) const VTK: Patterns = &[("particles_", ".vtp", NUMBERED), ("particles.pvd", "", 0)];
+pub(super) const CSV_PARTICLES: Patterns = &[("particles_", ".csv", NUMBERED)];
 
 /// Whether `name` is one a run writes by `patterns` (so `--overwrite` may delete it, and a new
 /// run's would mix with it): exactly, not a user's `frame_holiday.png` or `frame_0000000001.png`.

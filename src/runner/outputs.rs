@@ -393,7 +393,7 @@ impl Outputs {
                             step: steps,
                             whole: source
                                 .as_deref()
-                                .and_then(|s| resumes_whole(s, steps, &opening.run_id)),
+                                .and_then(|s| resumes_whole(s, &rows, steps, &opening.run_id)),
                         },
                         path: source.unwrap_or_else(|| path.clone()),
                     });
