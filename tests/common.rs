@@ -227,8 +227,9 @@ pub fn hydrostatic_profile(sim: &Simulation, h: f64, depth: f64) -> (f64, f64) {
     (p0 / (rho_g * depth), -slope / rho_g)
 }
 
-/// Sensors of the hydrostatic tank, 5 mm faces: on the right wall at 2 and 5 cm, and on the
-/// floor at 0.1 m; and the height of each (0 on the floor).
+/// Sensors of the hydrostatic tank, 5 mm faces with probes of 10 points: on the right wall at 2
+/// and 5 cm, and on the floor at 0.1 m; and the height of each (0 on the floor). Their readings
+/// are 6: each sensor's load, then its probe's.
 pub fn hydrostatic_sensors() -> (Vec<sph2d::sensor::SensorSpec>, [f32; 3]) {
     use sph2d::sensor::{SensorSpec, Wall};
     let heights = [0.02f32, 0.05, 0.0];
@@ -240,20 +241,32 @@ pub fn hydrostatic_sensors() -> (Vec<sph2d::sensor::SensorSpec>, [f32; 3]) {
             wall: if y > 0.0 { Wall::Right } else { Wall::Floor },
             at_m: if y > 0.0 { y } else { 0.1 },
             face_m: 0.005,
+            probe_points: 10,
         })
         .collect();
     (specs, heights)
 }
 
-/// Asserts that each sensor's mean reading, `sums[k] / samples`, is `ρ0 g (H − y)` at its
-/// height within 3%.
-pub fn assert_hydrostatic_readings(sums: &[f64], samples: u32, heights: &[f32], depth_m: f64) {
-    for (sum, &y) in sums.iter().zip(heights) {
+/// Asserts that each sensor's mean load reading, `sums[2k] / samples`, is `ρ0 g (H − y)` at its
+/// height within 3%, and its probe's, `sums[2k + 1] / samples`, within `probe_tolerance` (if
+/// given).
+pub fn assert_hydrostatic_readings(
+    sums: &[f64],
+    samples: u32,
+    heights: &[f32],
+    depth_m: f64,
+    probe_tolerance: Option<f64>,
+) {
+    assert_eq!(sums.len(), 2 * heights.len(), "a load and a probe a sensor");
+    for (pair, &y) in sums.chunks(2).zip(heights) {
         let expected = 1000.0 * 9.81 * (depth_m - y as f64);
-        let mean = sum / samples as f64;
-        assert!(
-            (mean / expected - 1.0).abs() < 0.03,
-            "the sensor at {y} m reads {mean} Pa on average, against ρ0 g (H − y) = {expected} Pa"
-        );
+        let probe = probe_tolerance.map(|t| ("probe", pair[1], t));
+        for (what, sum, tolerance) in std::iter::once(("load", pair[0], 0.03)).chain(probe) {
+            let mean = sum / samples as f64;
+            assert!(
+                (mean / expected - 1.0).abs() < tolerance,
+                "the sensor at {y} m: its {what} reads {mean} Pa on average, against ρ0 g (H − y) = {expected} Pa"
+            );
+        }
     }
 }

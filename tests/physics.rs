@@ -67,6 +67,11 @@ fn a_tank_at_rest_has_hydrostatic_pressure_with_antuonos_diffusion() {
     }
 }
 
+/// The probes' tolerance at rest: the floor's averages the half of its doubled kernel above the
+/// floor, whose weight lies about a spacing up, so it reads low by about a spacing's depth
+/// (0.94–1.02 of ρ0 g (H − y) measured over the kernels and diffusions at 45 particles deep).
+const PROBE_TOLERANCE: Option<f64> = Some(0.07);
+
 fn hydrostatic_pressure_with(overrides: sph2d::config::PhysicsOverrides) {
     // At 22 particles of depth the pressure-free surface layer (one kernel deep) still shifts
     // the profile by ~10%; at 45 it is within a few percent.
@@ -79,7 +84,7 @@ fn hydrostatic_pressure_with(overrides: sph2d::config::PhysicsOverrides) {
     let setup =
         sph2d::scenario::build_with(kind, geometry, Resolution::Particles(4000), physics).unwrap();
     let depth = setup.geometry.blocks[0].max_m.y as f64;
-    let mut sensor_sums = [0.0f64; 3];
+    let mut sensor_sums = [0.0f64; 6];
     let rho_g = 1000.0f64 * 9.81;
     let dx = setup.world.spacing_m;
     let h = setup.world.support_m as f64;
@@ -119,7 +124,13 @@ fn hydrostatic_pressure_with(overrides: sph2d::config::PhysicsOverrides) {
     });
     let n = samples as f64;
     let (profile, row, slope) = (profile_sum / n, row_sum / n, slope_sum / n);
-    common::assert_hydrostatic_readings(&sensor_sums, samples, &sensor_heights, depth);
+    common::assert_hydrostatic_readings(
+        &sensor_sums,
+        samples,
+        &sensor_heights,
+        depth,
+        PROBE_TOLERANCE,
+    );
     assert!(
         (profile - 1.0).abs() < 0.05,
         "floor pressure from the profile / ρ0 g H = {profile}"

@@ -184,6 +184,11 @@ pub struct RunArgs {
     #[arg(long, value_name = "SECONDS")]
     pub checkpoint_every: Option<f64>,
 
+    /// The rate of OUT/sensors_sampled.csv, the sensors' readings at fixed times, each
+    /// interpolated between the steps around it [default: 20000, Lobovský's acquisition rate].
+    #[arg(long, value_name = "HZ")]
+    pub sample_hz: Option<f64>,
+
     /// Let the run take an --out folder that holds another run's files: they are deleted
     /// first (run.json, series.csv, its checkpoints). Without it such a folder is refused.
     #[arg(long)]

@@ -235,6 +235,10 @@ fn spec(args: &RunArgs, file: &Settings) -> Result<(RunSpec, Vec<Located<PathBuf
         )?),
         None => file.checkpoint_every_s,
     };
+    let sample_hz = match args.sample_hz {
+        Some(hz) => Some(option_f64("--sample-hz", hz, limits::SAMPLE_HZ)?),
+        None => file.sample_hz,
+    };
     let o = &file.output;
     let mut from_file = Vec::new();
     let outputs = OutputSpec {
@@ -248,6 +252,7 @@ fn spec(args: &RunArgs, file: &Settings) -> Result<(RunSpec, Vec<Located<PathBuf
         csv_particles: output(&args.csv_particles, &o.csv_particles, &mut from_file),
         every_s,
         checkpoint_every_s,
+        sample_hz,
     };
     let solver = crate::config::SolverOverrides {
         kind: args.solver.solver,
@@ -394,6 +399,12 @@ fn refuse_inert_run_options(args: &RunArgs, spec: &RunSpec) -> Result<(), CliErr
                 args.color.is_some(),
                 pictures,
                 "the frames and the GIF (--frames, --gif)",
+            ),
+            Use::new(
+                "--sample-hz",
+                args.sample_hz.is_some(),
+                o.out.is_some() && !spec.geometry.sensors.is_empty(),
+                "OUT/sensors_sampled.csv, which a run with sensors and --out writes",
             ),
         ],
         "a run that writes none of them",

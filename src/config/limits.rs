@@ -128,6 +128,8 @@ pub const TANK_HEIGHT: Limit = Limit::new("geometry.tank_height_m", 0.0, 1e3, tr
 pub const EVERY: Limit = Limit::new("output.every_s", 0.0, 1e6, true);
 pub const STALL_AFTER: Limit = Limit::new("backend.stall_after_s", 0.0, 86_400.0, true);
 pub const CHECKPOINT_EVERY: Limit = Limit::new("output.checkpoint_every_s", 0.0, 1e6, true);
+/// The sampler's rate: up to 100 MHz, faster than any step a run takes.
+pub const SAMPLE_HZ: Limit = Limit::new("output.sample_hz", 0.0, 1e8, true);
 
 /// The most steps a fixed time step may take to reach `until_s`: more is a run that would not
 /// end in any useful time (and, past 2^53, one whose clock stops advancing).

@@ -47,6 +47,13 @@ pub struct SensorEntry {
     pub wall: crate::sensor::Wall,
     pub at_m: f64,
     pub face_m: f64,
+    /// The points its probe averages (0: no probe).
+    #[serde(default = "default_probe_points")]
+    pub probe_points: u32,
+}
+
+fn default_probe_points() -> u32 {
+    crate::sensor::DEFAULT_PROBE_POINTS
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -130,6 +137,7 @@ pub struct OutputSection {
     pub vtk: Option<Spanned<PathBuf>>,
     pub csv_particles: Option<Spanned<PathBuf>>,
     pub checkpoint_every_s: Option<Spanned<f64>>,
+    pub sample_hz: Option<Spanned<f64>>,
 }
 
 /// The output paths a config file names, each with the line that names it.
@@ -214,6 +222,7 @@ pub struct Settings {
     pub output: OutputPaths,
     pub every_s: Option<f64>,
     pub checkpoint_every_s: Option<f64>,
+    pub sample_hz: Option<f64>,
     pub color: Option<crate::render::ColorBy>,
 }
 
@@ -599,6 +608,7 @@ pub fn parse(text: &str, file: &str) -> Result<Settings, ConfigError> {
                 wall: e.wall,
                 at_m: e.at_m as f32,
                 face_m: e.face_m as f32,
+                probe_points: e.probe_points,
             })
             .collect()
     });
@@ -643,6 +653,7 @@ pub fn parse(text: &str, file: &str) -> Result<Settings, ConfigError> {
         },
         every_s: float(limits::EVERY, &o.every_s)?,
         checkpoint_every_s: float(limits::CHECKPOINT_EVERY, &o.checkpoint_every_s)?,
+        sample_hz: float(limits::SAMPLE_HZ, &o.sample_hz)?,
         color: o.color,
     };
     // The blocks and sensors must fit the tank, the preset's too when only the tank is resized.

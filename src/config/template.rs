@@ -78,6 +78,7 @@ snapshot = "arc"           # arc | copy
 # vtk = "vtk"                    # ParaView files, with a .pvd collection
 # csv_particles = "particles"    # per-particle CSV files
 # checkpoint_every_s = 0.1       # checkpoints into OUT/checkpoints, > 0
+# sample_hz = 20000             # the rate of OUT/sensors_sampled.csv (sensors' readings at fixed times), > 0
 
 # Pressure sensors: each reads the mean load on its face (the fluid's pressure forces on the
 # wall particles behind it; a dry part as 0) every step into OUT/sensors.csv; at most 8
@@ -112,6 +113,7 @@ fn sensors_template(sensors: &[crate::sensor::SensorSpec]) -> String {
         wall: crate::sensor::Wall::Right,
         at_m: 0.01,
         face_m: 0.005,
+        probe_points: crate::sensor::DEFAULT_PROBE_POINTS,
     }];
     let (list, prefix) = match sensors {
         [] => (&example[..], "# "),
@@ -127,7 +129,7 @@ fn sensors_template(sensors: &[crate::sensor::SensorSpec]) -> String {
             }
         };
         text += &format!(
-            "{prefix}[[sensors]]\n{prefix}name = \"{}\"{}\n{prefix}wall = \"{}\"{}\n{prefix}at_m = {}{}\n{prefix}face_m = {}{}\n",
+            "{prefix}[[sensors]]\n{prefix}name = \"{}\"{}\n{prefix}wall = \"{}\"{}\n{prefix}at_m = {}{}\n{prefix}face_m = {}{}\n{prefix}probe_points = {}{}\n",
             s.name,
             comment("letters, digits, _ or -"),
             s.wall.name(),
@@ -138,6 +140,11 @@ fn sensors_template(sensors: &[crate::sensor::SensorSpec]) -> String {
             ),
             s.face_m,
             comment("the face's size along the wall, in m, > 0"),
+            s.probe_points,
+            comment(&format!(
+                "the points of its probe across the face (0: none, at most {})",
+                crate::sensor::MAX_PROBE_POINTS
+            )),
         );
     }
     text

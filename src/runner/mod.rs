@@ -9,7 +9,9 @@ mod outputs;
 mod spec;
 
 pub use error::RunError;
-pub use outputs::{CHECKPOINTS, Earlier, Opening, RUN_JSON, SENSORS_CSV, SERIES_CSV};
+pub use outputs::{
+    CHECKPOINTS, Earlier, Opening, RUN_JSON, SENSORS_CSV, SENSORS_SAMPLED_CSV, SERIES_CSV,
+};
 pub use spec::{OutputSpec, RunSpec, SpecError, Target};
 
 use crate::backend::BackendConfig;
@@ -69,8 +71,8 @@ pub struct IterationTally {
 impl Schedule {
     /// Refuses what no run writes: a next row outside the run, a next output or checkpoint
     /// time, or a largest error, negative or not a number (a CRC protects a file from damage,
-    /// not from an edit); more sensor peaks than sensors.
-    fn check(&self, sensors: usize) -> Result<(), SpecError> {
+    /// not from an edit); more sensor peaks than readings (a sensor's load and its probe's).
+    fn check(&self, readings: usize) -> Result<(), SpecError> {
         let bad = |what: &str, value: f64| SpecError::Schedule(format!("{what} = {value}"));
         let interval = 1.0 / SERIES_ROWS as f64;
         if !(self.next_row > 0.0 && self.next_row <= 1.0 + interval) {
@@ -88,9 +90,9 @@ impl Schedule {
         if !(error.is_finite() && error >= 0.0) {
             return Err(bad("max_density_error", error));
         }
-        if self.sensor_peaks.len() > sensors {
+        if self.sensor_peaks.len() > readings {
             return Err(SpecError::Schedule(format!(
-                "{} sensor peaks for {sensors} sensors",
+                "{} sensor peaks for {readings} readings",
                 self.sensor_peaks.len()
             )));
         }
@@ -332,8 +334,15 @@ impl Runner {
             source,
         };
         header.spec.validate().map_err(invalid)?;
-        let sensors = header.spec.geometry.sensors.len();
-        header.schedule.check(sensors).map_err(invalid)?;
+        // A peak for each reading: each sensor's load, and its probe's where it has one.
+        let readings = header
+            .spec
+            .geometry
+            .sensors
+            .iter()
+            .map(|s| 1 + usize::from(s.probe_points > 0))
+            .sum();
+        header.schedule.check(readings).map_err(invalid)?;
         let mut spec = header.spec;
         let mut setup = spec.build_for(backend.memory_cost())?;
         let w = &setup.world;
@@ -618,13 +627,10 @@ impl Runner {
         let readings = self.sim.sensor_readings_pa();
         let peaks = &mut self.schedule.sensor_peaks;
         if peaks.len() != readings.len() {
-            *peaks = self
-                .sim
-                .world()
-                .sensors
-                .iter()
-                .map(|s| crate::io::run_info::SensorPeak {
-                    name: s.name.clone(),
+            *peaks = crate::sensor::Sensor::reading_names(&self.sim.world().sensors)
+                .into_iter()
+                .map(|name| crate::io::run_info::SensorPeak {
+                    name,
                     ..Default::default()
                 })
                 .collect();

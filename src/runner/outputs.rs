@@ -31,6 +31,7 @@ pub use crate::io::ownership::RUN_JSON;
 pub const SERIES_CSV: &str = "series.csv";
 pub const CHECKPOINTS: &str = "checkpoints";
 pub const SENSORS_CSV: &str = "sensors.csv";
+pub const SENSORS_SAMPLED_CSV: &str = "sensors_sampled.csv";
 
 /// How outputs are opened: for a new run or a resumed one, and what may be replaced.
 pub struct Opening<'a> {
@@ -138,6 +139,10 @@ fn claims(o: &OutputSpec, inputs: &[(&'static str, PathBuf)]) -> Vec<Claim> {
         claims.push(Claim::file("--out's run.json", &dir.join(RUN_JSON)));
         claims.push(Claim::file("--out's series.csv", &dir.join(SERIES_CSV)));
         claims.push(Claim::file("--out's sensors.csv", &dir.join(SENSORS_CSV)));
+        claims.push(Claim::file(
+            "--out's sensors_sampled.csv",
+            &dir.join(SENSORS_SAMPLED_CSV),
+        ));
         claims.push(Claim::folder("--out's checkpoints", &dir.join(CHECKPOINTS)));
         claims.push(Claim::pattern(
             "--out's checkpoints",
@@ -342,6 +347,7 @@ impl Outputs {
             files.push(dir.join(SERIES_CSV));
             if !setup.world.sensors.is_empty() {
                 files.push(dir.join(SENSORS_CSV));
+                files.push(dir.join(SENSORS_SAMPLED_CSV));
             }
         }
         for dir in [&checkpoints, &o.frames, &o.vtk, &o.csv_particles]
@@ -403,8 +409,7 @@ impl Outputs {
             _ => None,
         };
         // So is a resumed sensors file, which is then cut where the checkpoint stands.
-        let sensor_names: Vec<String> =
-            setup.world.sensors.iter().map(|s| s.name.clone()).collect();
+        let sensor_names: Vec<String> = crate::sensor::Sensor::reading_names(&setup.world.sensors);
         let sensors_path = o
             .out
             .as_ref()
@@ -476,7 +481,11 @@ impl Outputs {
         let sensors = match &sensors_path {
             Some(path) => Some(
                 SensorWriter::resume(
-                    path,
+                    &sensors::SensorFiles {
+                        path: path.clone(),
+                        sampled: path.with_file_name(SENSORS_SAMPLED_CSV),
+                        sample_hz: o.sample_hz(),
+                    },
                     &sensor_names,
                     sensors::Scales::of(&setup.physics, &setup.geometry),
                     sensors_kept,

@@ -58,6 +58,18 @@ pub struct OutputSpec {
     pub every_s: f64,
     /// Simulated time between checkpoints.
     pub checkpoint_every_s: Option<f64>,
+    /// The rate of sensors_sampled.csv, in Hz (`None`: Lobovský's 20 kHz; a file from before
+    /// the sampler has none).
+    #[serde(default)]
+    pub sample_hz: Option<f64>,
+}
+
+impl OutputSpec {
+    /// The rate of sensors_sampled.csv.
+    pub fn sample_hz(&self) -> f64 {
+        self.sample_hz
+            .unwrap_or(crate::io::sensors::DEFAULT_SAMPLE_HZ)
+    }
 }
 
 /// Everything that defines a run: what a checkpoint carries to continue it.
@@ -161,6 +173,9 @@ impl RunSpec {
             }
         }
         limits::EVERY.check(self.outputs.every_s)?;
+        if let Some(hz) = self.outputs.sample_hz {
+            limits::SAMPLE_HZ.check(hz)?;
+        }
         if let Some(c) = self.outputs.checkpoint_every_s {
             limits::CHECKPOINT_EVERY.check(c)?;
         }

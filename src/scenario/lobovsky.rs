@@ -38,6 +38,7 @@ pub fn geometry(h_m: f32) -> Geometry {
                 wall: Wall::Right,
                 at_m: height * scale,
                 face_m: SENSOR_FACE_M * scale,
+                probe_points: crate::sensor::DEFAULT_PROBE_POINTS,
             })
             .collect(),
         default_until_s: DEFAULT_T_STAR * (h_m as f64 / 9.81).sqrt(),

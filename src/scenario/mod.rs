@@ -517,6 +517,11 @@ pub fn build_checked(
         }
     }
 
+    let sensors = geometry
+        .sensors
+        .iter()
+        .map(|s| Sensor::place(s, geometry.tank_m, support_m, spacing_m))
+        .collect();
     let world = World {
         spacing_m,
         support_m,
@@ -554,11 +559,7 @@ pub fn build_checked(
             viscous_factor: 0.125,
         },
         solver: physics.solver,
-        sensors: geometry
-            .sensors
-            .iter()
-            .map(|s| Sensor::place(s, geometry.tank_m, support_m, spacing_m))
-            .collect(),
+        sensors,
         fault: None,
     };
     Ok(Setup {

@@ -13,8 +13,20 @@
 //! carries twice the pressure to hold the load. The load reads a tank at rest as `ρ0 g h` under
 //! either solver (REPORT §5.8).
 //!
-//! Each wall particle's term is summed exactly ([`ExactSum`]): a domain sums its own fluid
-//! particles' forces, the coordinator merges the parts, and every backend reads the same bits.
+//! A sensor may also carry a **probe**, what the engineering codes read (TrixiParticles.jl's
+//! `interpolate_line`, DualSPHysics' MeasureTool): the fluid's pressure at points evenly across
+//! the face on the wall's line, each a Shepard-normalised kernel sum over the fluid particles,
+//! `p(x) = Σ_f V_f max(p_f, 0) W(x − x_f, 2h) / Σ_f V_f W(x − x_f, 2h)`, with the smoothing length
+//! doubled and negative pressure clipped, as TrixiParticles' dam-break validation reads its
+//! probes; a point no fluid reaches reads 0. The probe's reading is the mean over its points.
+//! TrixiParticles also counts a point dry where the walls' kernel-weighted mass exceeds the
+//! fluid's (`cut_off_bnd`); on the wall line that holds at a corner even under water (S1 of the
+//! `lobovsky` preset, half a spacing above the floor, read 0 at every step), and the clipping
+//! already keeps a passing film's reading near 0, so no such test is made (REPORT §5.8).
+//!
+//! Each wall particle's term and each probe point's sums are summed exactly ([`ExactSum`]): a
+//! domain sums its own fluid particles' terms, the coordinator merges the parts, and every
+//! backend reads the same bits.
 
 #[cfg(test)]
 mod test;
@@ -25,6 +37,10 @@ use serde::{Deserialize, Serialize};
 
 /// At most this many sensors: their sums travel in every step's reduction.
 pub const MAX_SENSORS: usize = 8;
+/// At most this many points a probe: their sums travel in the reduction too.
+pub const MAX_PROBE_POINTS: usize = 16;
+/// A probe's points unless told otherwise: TrixiParticles.jl's dam-break validation's 10.
+pub const DEFAULT_PROBE_POINTS: u32 = 10;
 
 /// A wall of the tank.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -76,6 +92,10 @@ pub struct SensorSpec {
     pub at_m: f32,
     /// The face's size along the wall, in m.
     pub face_m: f32,
+    /// The points its probe averages across the face; 0 for no probe (a file from before
+    /// probes, whose sensors.csv has no probe columns).
+    #[serde(default)]
+    pub probe_points: u32,
 }
 
 /// A face spans at least this many spacings of 32-bit positions where it sits, so that its
@@ -145,6 +165,12 @@ impl SensorSpec {
                     s.wall.name()
                 ));
             }
+            if s.probe_points as usize > MAX_PROBE_POINTS {
+                return Err(format!(
+                    "sensor {:?}: its probe has {} points, at most {MAX_PROBE_POINTS} are allowed",
+                    s.name, s.probe_points
+                ));
+            }
             let least_m = FACE_MIN_SPACINGS * position_spacing_m(s.at_m.abs() + half);
             if s.face_m < least_m {
                 return Err(format!(
@@ -173,9 +199,20 @@ pub struct Sensor {
     /// length: the wall particles beyond the corners belong to the other wall.
     line_m: f32,
     length_m: f32,
-    /// The box of the fluid particles whose kernels reach a wall particle under the face.
+    /// The box of the fluid particles whose kernels reach a wall particle under the face or a
+    /// point of its probe.
     low_m: Vec2,
     high_m: Vec2,
+    /// Its probe's points, on the wall's line across the face: none without a probe.
+    #[serde(default)]
+    probe_m: Vec<Vec2>,
+}
+
+/// `W(r, 2h)`, a probe's kernel: the run's kernel with its smoothing length doubled, which a 2D
+/// kernel `W(r, h) = f(r/h)/h²` gives as `W(r/2, h)/4`.
+#[inline]
+pub fn probe_weight_per_m2<K: crate::kernel::Kernel>(kernel: &K, r2_m2: f32) -> f32 {
+    0.25 * kernel.value_r2(0.25 * r2_m2)
 }
 
 impl Sensor {
@@ -186,14 +223,28 @@ impl Sensor {
         let (_, segment_m) = crate::boundary::along_wall(length_m, spacing_m);
         let (face_start_m, face_end_m) =
             (spec.at_m - 0.5 * spec.face_m, spec.at_m + 0.5 * spec.face_m);
-        let reach = support_m + segment_m;
+        // Evenly from one end of the face to the other (its centre, for one point).
+        let probe_m: Vec<Vec2> = (0..spec.probe_points)
+            .map(|k| match spec.probe_points {
+                1 => spec.at_m,
+                n => face_start_m + spec.face_m * k as f32 / (n - 1) as f32,
+            })
+            .map(|along_m| spec.wall.point(tank_m, along_m))
+            .collect();
+        // A probe's kernel reaches twice as far as the step's.
+        let across_m = if probe_m.is_empty() {
+            support_m
+        } else {
+            2.0 * support_m
+        };
+        let reach = across_m + segment_m;
         let (a, b) = (
             spec.wall.point(tank_m, face_start_m - reach),
             spec.wall.point(tank_m, face_end_m + reach),
         );
         let (line_m, across) = match spec.wall {
-            Wall::Left | Wall::Right => (a.x, Vec2::new(support_m, 0.0)),
-            Wall::Floor | Wall::Roof => (a.y, Vec2::new(0.0, support_m)),
+            Wall::Left | Wall::Right => (a.x, Vec2::new(across_m, 0.0)),
+            Wall::Floor | Wall::Roof => (a.y, Vec2::new(0.0, across_m)),
         };
         Self {
             name: spec.name.clone(),
@@ -205,7 +256,25 @@ impl Sensor {
             length_m,
             low_m: a.min(b) - across,
             high_m: a.max(b) + across,
+            probe_m,
         }
+    }
+
+    pub fn has_probe(&self) -> bool {
+        !self.probe_m.is_empty()
+    }
+
+    /// The names of the readings of `sensors`, in the order of their columns: each sensor's
+    /// load (its name), then its probe's (`NAME_probe`) where it has one.
+    pub fn reading_names(sensors: &[Sensor]) -> Vec<String> {
+        let mut names = Vec::new();
+        for s in sensors {
+            names.push(s.name.clone());
+            if !s.probe_m.is_empty() {
+                names.push(format!("{}_probe", s.name));
+            }
+        }
+        names
     }
 
     /// The normal load on the face of a force `force` on the wall particle at `b`, in N/m: its
@@ -295,16 +364,45 @@ impl SensorSum {
     }
 }
 
+/// One probe point's exact sums over the fluid particles, `Σ V W` and `Σ V max(p, 0) W`, `W`
+/// the probe's kernel.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+struct ProbeSum {
+    volume_weight: ExactSum,
+    pressure_volume_weight_pa: ExactSum,
+}
+
+impl ProbeSum {
+    /// The pressure at the point: 0 where no fluid reaches it.
+    fn pressure_pa(&self) -> f64 {
+        let shepard = self.volume_weight.value();
+        if shepard > 0.0 {
+            self.pressure_volume_weight_pa.value() / shepard
+        } else {
+            0.0
+        }
+    }
+
+    fn merge(&mut self, other: &ProbeSum) {
+        self.volume_weight.merge(other.volume_weight);
+        self.pressure_volume_weight_pa
+            .merge(other.pressure_volume_weight_pa);
+    }
+}
+
 /// The sums of every sensor of a world, in its order; merged in any order to the same bits.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct SensorSums([SensorSum; MAX_SENSORS]);
+pub struct SensorSums {
+    loads: [SensorSum; MAX_SENSORS],
+    probes: [[ProbeSum; MAX_PROBE_POINTS]; MAX_SENSORS],
+}
 
 impl SensorSums {
     /// Adds the load of a force `force`, in N/m, on the wall particle at `b` to each of
     /// `sensors` whose face it is behind.
     #[inline]
     pub fn add_load(&mut self, sensors: &[Sensor], b: Vec2, force: Vec2) {
-        for (sum, sensor) in self.0.iter_mut().zip(sensors) {
+        for (sum, sensor) in self.loads.iter_mut().zip(sensors) {
             let load = sensor.load_n_per_m(b, force);
             if load != 0.0 {
                 sum.load_n_per_m.add(load);
@@ -312,18 +410,55 @@ impl SensorSums {
         }
     }
 
-    pub fn merge(&mut self, other: &SensorSums) {
-        for (a, b) in self.0.iter_mut().zip(&other.0) {
-            a.merge(b);
+    /// Adds a fluid particle at `x` of volume `volume_m2` and pressure `pressure_pa` to the
+    /// points of each probe of `sensors` its probe kernel reaches.
+    #[inline]
+    pub fn add_to_probes<K: crate::kernel::Kernel>(
+        &mut self,
+        kernel: &K,
+        sensors: &[Sensor],
+        x: Vec2,
+        volume_m2: f32,
+        pressure_pa: f32,
+    ) {
+        let reach2 = 4.0 * kernel.support_m() * kernel.support_m();
+        for (sums, sensor) in self.probes.iter_mut().zip(sensors) {
+            for (sum, point) in sums.iter_mut().zip(&sensor.probe_m) {
+                let r2 = (x - *point).length_squared();
+                if r2 >= reach2 {
+                    continue;
+                }
+                let w = probe_weight_per_m2(kernel, r2);
+                sum.volume_weight.add((volume_m2 * w) as f64);
+                sum.pressure_volume_weight_pa
+                    .add((pressure_pa.max(0.0) * volume_m2 * w) as f64);
+            }
         }
     }
 
-    /// The readings of `sensors`, whose sums these are, in Pa.
+    pub fn merge(&mut self, other: &SensorSums) {
+        for (a, b) in self.loads.iter_mut().zip(&other.loads) {
+            a.merge(b);
+        }
+        for (a, b) in self.probes.iter_mut().zip(&other.probes) {
+            for (a, b) in a.iter_mut().zip(b) {
+                a.merge(b);
+            }
+        }
+    }
+
+    /// The readings of `sensors`, whose sums these are, in Pa, in the order of
+    /// [`Sensor::reading_names`]: each load, then its probe's mean where it has one.
     pub fn readings_pa(&self, sensors: &[Sensor]) -> Vec<f64> {
-        self.0
-            .iter()
-            .zip(sensors)
-            .map(|(s, sensor)| s.reading_pa(sensor))
-            .collect()
+        let mut readings = Vec::new();
+        for ((load, probe), sensor) in self.loads.iter().zip(&self.probes).zip(sensors) {
+            readings.push(load.reading_pa(sensor));
+            let points = sensor.probe_m.len();
+            if points > 0 {
+                let total: f64 = probe[..points].iter().map(ProbeSum::pressure_pa).sum();
+                readings.push(total / points as f64);
+            }
+        }
+        readings
     }
 }

@@ -13,6 +13,7 @@ fn spec(wall: Wall, at_m: f32) -> SensorSpec {
         wall,
         at_m,
         face_m: 0.01,
+        probe_points: 0,
     }
 }
 
@@ -238,6 +239,7 @@ fn faces_narrower_than_the_spacing_are_warned_of_and_two_on_one_particle_read_th
         wall: Wall::Right,
         at_m,
         face_m: 0.001,
+        probe_points: 0,
     };
     let specs = [
         narrow("A", 0.052),

@@ -34,10 +34,11 @@ fn wall_pressure_forces<K: Kernel>(
     let scale = f32x8::splat(mass * mass * world.pressure_gradient_normalisation);
     // WCSPH's wall mirrors the particle's pressure with Adami's hydrostatic term, or holds the
     // wall pass's pressure; DFSPH's pushes with the particle's own pressure alone.
-    let (own_pa, wall) = match (world.solver.kind, world.wall_pressure) {
-        (SolverKind::Wcsph, WallPressure::PerPair) => (p.pressure_pa, Wall::PerPair),
-        (SolverKind::Wcsph, WallPressure::Adami) => (p.pressure_pa, Wall::Pass),
-        (SolverKind::Dfsph, _) => (p.pressure_pa + p.divergence_pressure_pa, Wall::None),
+    let own_pa = applied_pressure_pa(world, p);
+    let wall = match (world.solver.kind, world.wall_pressure) {
+        (SolverKind::Wcsph, WallPressure::PerPair) => Wall::PerPair,
+        (SolverKind::Wcsph, WallPressure::Adami) => Wall::Pass,
+        (SolverKind::Dfsph, _) => Wall::None,
     };
     if matches!(wall, Wall::Pass) && walls.pressure_over_density_sq.is_empty() {
         // Before the first wall pass (a run's start) the walls hold no pressure yet.
@@ -59,6 +60,16 @@ fn wall_pressure_forces<K: Kernel>(
     });
 }
 
+/// The pressure the step applied to `p`: WCSPH's, or the sum of DFSPH's two solves, each of
+/// which pushed it.
+#[inline]
+fn applied_pressure_pa(world: &World, p: &Particle) -> f32 {
+    match world.solver.kind {
+        SolverKind::Wcsph => p.pressure_pa,
+        SolverKind::Dfsph => p.pressure_pa + p.divergence_pressure_pa,
+    }
+}
+
 /// Which wall pressure a pair term holds.
 #[derive(Clone, Copy)]
 enum Wall {
@@ -67,8 +78,9 @@ enum Wall {
     None,
 }
 
-/// Adds the loads `particles` put on the faces of `world`'s sensors to `sums`, with the
-/// pressures and positions they hold (and `walls`, the wall pass's values, if it ran).
+/// Adds the loads `particles` put on the faces of `world`'s sensors, and their terms of its
+/// probes' sums, to `sums`, with the pressures and positions they hold (and `walls`, the wall
+/// pass's values, if it ran).
 pub fn add_sensor_loads(
     sums: &mut SensorSums,
     particles: &[Particle],
@@ -81,12 +93,22 @@ pub fn add_sensor_loads(
     let Some((low, high)) = Sensor::reach_of(sensors) else {
         return;
     };
+    let probes = sensors.iter().any(Sensor::has_probe);
     for p in particles {
         let x = p.position_m;
         if x.cmplt(low).any() || x.cmpgt(high).any() {
             continue;
         }
         crate::with_kernel!(&world.kernel, |kernel| {
+            if probes {
+                sums.add_to_probes(
+                    kernel,
+                    sensors,
+                    x,
+                    world.particle_mass_kg / p.density_kg_m3,
+                    p.pressure_pa,
+                );
+            }
             wall_pressure_forces(kernel, world, walls, p, |bx, by, fx, fy| {
                 let (bx, by, fx, fy) = (bx.to_array(), by.to_array(), fx.to_array(), fy.to_array());
                 for k in 0..bx.len() {
