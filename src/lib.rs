@@ -22,6 +22,7 @@ pub mod domains;
 pub mod engine;
 pub mod exact_sum;
 pub mod grid;
+pub mod impact;
 pub mod io;
 pub mod kernel;
 pub mod lanes;

@@ -334,6 +334,16 @@ pub struct PlotPressureArgs {
     /// The SVG file to write.
     #[arg(long, short, value_name = "FILE.svg")]
     pub output: PathBuf,
+
+    /// A reference run's traces to draw and compare against: a CSV of `t_star` and a column
+    /// `P1`, `P2`, ... of `p/(ρ0 g H)` for the sensors S1, S2, ... (TrixiParticles.jl's in
+    /// shared/peers/trixi-lobovsky/); its figures are read at its own rate as well.
+    #[arg(long, value_name = "FILE.csv")]
+    pub reference: Option<PathBuf>,
+
+    /// The rate the figures sample the readings at, interpolating between steps.
+    #[arg(long, value_name = "HZ", default_value_t = crate::io::sensors::DEFAULT_SAMPLE_HZ)]
+    pub sample_hz: f64,
 }
 
 /// `sph2d bench`: every combination of the lists, on the dam break, repeated in interleaved order.

@@ -184,15 +184,69 @@ fn plot_front(args: &PlotFrontArgs) -> Result<(), CliError> {
     Ok(crate::plot::plot_front(&args.run_dirs, &args.output)?)
 }
 
-/// `sph2d plot-pressure`: the run's sensors.csv is an input, which the SVG may not replace.
+/// `sph2d plot-pressure`: the run's sensors.csv and the reference are inputs, which the SVG
+/// may not replace. Prints each reading's figures ([`crate::impact`]).
 fn plot_pressure(args: &PlotPressureArgs) -> Result<(), CliError> {
     let run = &args.run_dir;
-    ownership::check_files(&[
+    let mut claims = vec![
         Claim::input(
             "the run's sensors.csv",
             &run.join(crate::runner::SENSORS_CSV),
         ),
         Claim::file("-o", &args.output),
-    ])?;
-    Ok(crate::plot::plot_pressure(run, &args.output)?)
+    ];
+    if let Some(r) = &args.reference {
+        claims.push(Claim::input("--reference", r));
+    }
+    ownership::check_files(&claims)?;
+    let sample_hz = run::option_f64(
+        "--sample-hz",
+        args.sample_hz,
+        crate::config::limits::SAMPLE_HZ,
+    )?;
+    let reference = args
+        .reference
+        .as_deref()
+        .map(crate::plot::read_reference)
+        .transpose()?;
+    let f = crate::plot::plot_pressure(run, &args.output, reference.as_ref(), sample_hz)?;
+    for line in pressure_table(&f, sample_hz) {
+        sayln!("{line}");
+    }
+    Ok(())
+}
+
+/// The lines `plot-pressure` prints: each reading's first impact (T 2–4), and the reference's.
+fn pressure_table(f: &crate::plot::PressureFigures, sample_hz: f64) -> Vec<String> {
+    let mut lines = vec![format!(
+        "first impact (T = 2–4), p/(ρ0 g H), sampled at {sample_hz} Hz: peak at T, rise in T, impulse ∫p dT; noise after it (T = 4–7, RMS)"
+    )];
+    let figures = |g: &crate::impact::Figures| {
+        format!(
+            "peak {:.2} at {:.3}, rise {:.3}, impulse {:.3}, noise {:.3}",
+            g.peak, g.peak_t_star, g.rise_t_star, g.impulse, g.noise
+        )
+    };
+    for r in &f.readings {
+        let mut line = format!("{:<10} ", r.name);
+        line += &r
+            .sampled
+            .as_ref()
+            .map_or("no samples in T = 2–4".into(), figures);
+        if let (Some((g, rms)), Some(dt)) = (&r.at_reference_rate, f.reference_interval_t_star) {
+            line += &format!("; every {dt:.3} in T: peak {:.2}", g.peak);
+            if let Some(rms) = rms {
+                line += &format!(", RMS from the reference (T = 2–7) {rms:.3}");
+            }
+        }
+        let sensor = r.name.strip_suffix("_probe").unwrap_or(&r.name);
+        if let Some((median, low, high)) = crate::plot::lobovsky_band(sensor) {
+            line += &format!("; Lobovský {median} ({low}–{high})");
+        }
+        lines.push(line);
+    }
+    for (name, g) in &f.reference {
+        lines.push(format!("{:<10} {} (the reference)", name, figures(g)));
+    }
+    lines
 }

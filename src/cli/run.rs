@@ -28,7 +28,7 @@ pub(super) fn option_f32(option: &'static str, value: f64, limit: Limit) -> Resu
     Ok(limit.for_option(option).check_f32(value)?)
 }
 
-fn option_f64(option: &'static str, value: f64, limit: Limit) -> Result<f64, CliError> {
+pub(super) fn option_f64(option: &'static str, value: f64, limit: Limit) -> Result<f64, CliError> {
     Ok(limit.for_option(option).check(value)?)
 }
 

@@ -386,6 +386,7 @@ pub fn read_star(path: &Path, limit_bytes: u64) -> Result<Sensors, SensorsError>
         });
     }
     let mut rows = Vec::new();
+    let mut per_s = None;
     for (i, line) in lines.enumerate() {
         if super::holds_non_finite(line.split(',')) {
             return Err(SensorsError::NotFinite { line: i + 2 });
@@ -393,12 +394,19 @@ pub fn read_star(path: &Path, limit_bytes: u64) -> Result<Sensors, SensorsError>
         let values: Option<Vec<f64>> = line.split(',').map(|v| v.parse().ok()).collect();
         match values {
             Some(v) if v.len() == head.len() => {
+                if v[1] > 0.0 {
+                    per_s = Some(v[2] / v[1]);
+                }
                 rows.push((v[2], v[4..].iter().step_by(2).copied().collect()));
             }
             _ => return Err(SensorsError::Row { line: i + 2 }),
         }
     }
-    Ok(Sensors { names, rows })
+    Ok(Sensors {
+        names,
+        rows,
+        per_s: per_s.unwrap_or(1.0),
+    })
 }
 
 /// A sensors.csv as [`read_star`] reads it.
@@ -407,6 +415,8 @@ pub struct Sensors {
     pub names: Vec<String>,
     /// `(t_star, [p_star per sensor])`.
     pub rows: Vec<(f64, Vec<f64>)>,
+    /// `√(g/H)`, `T` per second (1 for a file of no row past t = 0).
+    pub per_s: f64,
 }
 
 #[cfg(test)]
@@ -467,7 +477,10 @@ mod test {
         assert_eq!(samples.len(), expected.len(), "{samples:?}");
         for ((t, v), (te, pe)) in samples.iter().zip(expected) {
             assert_eq!(*t, te);
-            assert!((v[0] - pe).abs() < 1e-12 && (v[1] + pe).abs() < 1e-12, "{t}: {v:?}");
+            assert!(
+                (v[0] - pe).abs() < 1e-12 && (v[1] + pe).abs() < 1e-12,
+                "{t}: {v:?}"
+            );
         }
         // A reading on a sample time is that sample.
         let mut sampler = Sampler::new(4.0);

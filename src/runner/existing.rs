@@ -1,7 +1,7 @@
 //! What an output folder already holds: an earlier run's files, told from a user's by their
 //! exact names, and from another run's by the run id their headers carry.
 
-use super::outputs::{CHECKPOINTS, RUN_JSON, SENSORS_CSV, SERIES_CSV};
+use super::outputs::{CHECKPOINTS, RUN_JSON, SENSORS_CSV, SENSORS_SAMPLED_CSV, SERIES_CSV};
 use super::{CheckpointHeader, RunError};
 use crate::io::checkpoint;
 use crate::io::run_info::RunInfo;
@@ -44,7 +44,7 @@ impl Existing {
         Ok(Self {
             info,
             series: dir.join(SERIES_CSV).exists(),
-            sensors: dir.join(SENSORS_CSV).exists(),
+            sensors: dir.join(SENSORS_CSV).exists() || dir.join(SENSORS_SAMPLED_CSV).exists(),
             checkpoints,
         })
     }
@@ -61,7 +61,7 @@ impl Existing {
             found.push("series.csv".to_string());
         }
         if self.sensors {
-            found.push("sensors.csv".to_string());
+            found.push("sensors.csv or sensors_sampled.csv".to_string());
         }
         if !self.checkpoints.is_empty() {
             let n = self.checkpoints.len() as u64;
@@ -103,7 +103,13 @@ impl Existing {
             files.push(dir.join(SERIES_CSV));
         }
         if self.sensors {
-            files.push(dir.join(SENSORS_CSV));
+            // What exists of the two (a run killed before its first row leaves both).
+            files.extend(
+                [SENSORS_CSV, SENSORS_SAMPLED_CSV]
+                    .map(|name| dir.join(name))
+                    .into_iter()
+                    .filter(|p| p.exists()),
+            );
         }
         for file in files {
             std::fs::remove_file(&file).map_err(|source| RunError::Unwritable {
@@ -181,7 +187,13 @@ pub(super) fn files_like(dir: &Path, patterns: Patterns) -> Vec<PathBuf> {
 /// Refuses a `--out` whose run files are symbolic links: the run replaces and deletes them, and
 /// through a link it would do so in another folder (another run's checkpoints).
 pub(super) fn check_no_links(dir: &Path) -> Result<(), RunError> {
-    for name in [RUN_JSON, SERIES_CSV, SENSORS_CSV, CHECKPOINTS] {
+    for name in [
+        RUN_JSON,
+        SERIES_CSV,
+        SENSORS_CSV,
+        SENSORS_SAMPLED_CSV,
+        CHECKPOINTS,
+    ] {
         let path = dir.join(name);
         if path
             .symlink_metadata()
