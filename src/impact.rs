@@ -209,8 +209,8 @@ mod test {
             (f.peak - 3.0).abs() < 1e-9 && (f.peak_t_star - 2.5).abs() < 1e-9,
             "{f:?}"
         );
-        // Below 0.3 until T = 2.41: the rise is 0.09 at this rate.
-        assert!((f.rise_t_star - 0.09).abs() < 1e-9, "{f:?}");
+        // The last sample below 0.3 is T = 2.40's (2.41's is 0.3): the rise is 0.1 at this rate.
+        assert!((f.rise_t_star - 0.1).abs() < 1e-9, "{f:?}");
         // 0.15 + 0.4 + 1.3 (1 from 2.7 to 4) = 1.85.
         assert!((f.impulse - 1.85).abs() < 1e-3, "{f:?}");
         // A sine of amplitude 0.2 has an RMS of 0.141.

@@ -342,7 +342,21 @@ fn the_seeds_options_compute_its_bits_as_before_the_kernel_became_a_choice() {
         let got = fingerprint(&std::fs::read(&state).unwrap());
         assert_eq!(got, expected, "{extra:?}: {got:#x}");
     }
-    let sensors = fingerprint(&std::fs::read(out.join("sensors.csv")).unwrap());
+    // The seed's sensors read the load alone: its columns of the file, as they were written.
+    let text = std::fs::read_to_string(out.join("sensors.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let mut loads = String::new();
+    for line in text.lines() {
+        let kept: Vec<&str> = line
+            .split(',')
+            .zip(&header)
+            .filter(|(_, column)| !column.contains("_probe_"))
+            .map(|(value, _)| value)
+            .collect();
+        loads += &(kept.join(",") + "\n");
+    }
+    assert!(header.len() > 3 + 8, "the preset's probes are written too");
+    let sensors = fingerprint(loads.as_bytes());
     assert_eq!(
         sensors, 0x8404_3548_541a_5460,
         "lobovsky's sensors.csv: {sensors:#x}"

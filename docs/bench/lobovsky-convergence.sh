@@ -1,0 +1,19 @@
+#!/bin/bash
+# The runs of docs/bench/lobovsky-convergence.txt: the lobovsky preset in the reference's tall tank,
+# at H/dx = 50, 100 (and 200, 400 where a machine allows), both solvers; then each run's figures
+# against TrixiParticles.jl's H/400 WCSPH trace. Usage: lobovsky-convergence.sh SPH2D REFERENCE_DIR
+set -e
+sph2d=${1:-sph2d}
+reference=${2:-../shared/peers/trixi-lobovsky}
+cat > tall.toml <<'TOML'
+[scenario]
+name = "lobovsky"
+
+[geometry]
+tank_height_m = 2.0
+TOML
+for job in "wcsph 0.006 50" "wcsph 0.003 100" "dfsph 0.006 50" "dfsph 0.003 100"; do
+  set -- $job
+  "$sph2d" run --config tall.toml --solver "$1" --spacing "$2" --out "$1-$3" --checkpoint-every 0.2 --quiet
+  "$sph2d" plot-pressure "$1-$3" -o "$1-$3/pressure.svg" --reference "$reference/trixi_lobovsky_wcsph_400.csv"
+done
