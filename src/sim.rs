@@ -245,7 +245,9 @@ impl Simulation {
     /// The sensors' readings of the last step, in Pa, in the world's order: the pressure the
     /// step applied, merged exactly from every domain's or batch's part.
     pub fn sensor_readings_pa(&self) -> Vec<f64> {
-        self.reduction.sensors.readings_pa(&self.world.sensors)
+        let none = crate::sensor::SensorSums::default();
+        let sums = self.reduction.sensors.as_deref().unwrap_or(&none);
+        sums.readings_pa(&self.world.sensors)
     }
 
     /// How many fluid particles there are, without asking the domains for them.

@@ -12,7 +12,7 @@ name = "lobovsky"
 [geometry]
 tank_height_m = 2.0
 TOML
-for job in "wcsph 0.006 50" "wcsph 0.003 100" "dfsph 0.006 50" "dfsph 0.003 100"; do
+for job in "wcsph 0.006 50" "wcsph 0.003 100" "dfsph 0.006 50" "dfsph 0.003 100" "dfsph 0.0015 200" "wcsph 0.0015 200"; do
   set -- $job
   "$sph2d" run --config tall.toml --solver "$1" --spacing "$2" --out "$1-$3" --checkpoint-every 0.2 --quiet
   "$sph2d" plot-pressure "$1-$3" -o "$1-$3/pressure.svg" --reference "$reference/trixi_lobovsky_wcsph_400.csv"

@@ -192,7 +192,10 @@ impl Reduce {
         match self {
             Reduce::Nothing | Reduce::Residual => {}
             Reduce::Motion => {
-                crate::solver::add_sensor_loads(&mut into.sensors, read, walls, world);
+                if !world.sensors.is_empty() {
+                    let sums = into.sensors.get_or_insert_with(Default::default);
+                    crate::solver::add_sensor_loads(sums, read, walls, world);
+                }
                 for p in written {
                     into.speed2_max = into.speed2_max.max(p.velocity_m_s.length_squared());
                     into.acceleration2_max = into
@@ -214,14 +217,15 @@ impl Reduce {
 
 /// The combined tallies of a segment: maxima and exact sums, so any split of the particles
 /// merges, in any order, to the same bits.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Reduction {
     pub speed2_max: f32,
     pub acceleration2_max: f32,
     pub error_sum: ExactSum,
     pub count: u64,
-    /// The motion pass's sensor sums (the world's sensors, in order).
-    pub sensors: SensorSums,
+    /// The motion pass's sensor sums (the world's sensors, in order): none in a world without
+    /// sensors, so that its reductions stay a few words.
+    pub sensors: Option<Box<SensorSums>>,
 }
 
 impl Reduction {
@@ -236,7 +240,11 @@ impl Reduction {
         self.acceleration2_max = self.acceleration2_max.max(other.acceleration2_max);
         self.error_sum.merge(other.error_sum);
         self.count += other.count;
-        self.sensors.merge(&other.sensors);
+        if let Some(other) = &other.sensors {
+            self.sensors
+                .get_or_insert_with(Default::default)
+                .merge(other);
+        }
     }
 
     /// The mean of the summed error (0 over no particles).
