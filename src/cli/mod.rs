@@ -19,6 +19,7 @@ macro_rules! sayln {
 
 mod args;
 mod bench;
+mod drive;
 mod inert;
 mod render;
 mod run;
