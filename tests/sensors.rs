@@ -561,17 +561,20 @@ fn plot_pressure_reads_each_reading_against_a_reference_and_refuses_a_bad_one() 
     }
     std::fs::write(&reference, text).unwrap();
     let svg = d.path().join("p.svg");
-    let o = common::sph2d_in(
-        d.path(),
-        &[
-            "plot-pressure",
-            &s(&run),
-            "-o",
-            &s(&svg),
-            "--reference",
-            &s(&reference),
-        ],
-    );
+    let plot = || {
+        common::sph2d_in(
+            d.path(),
+            &[
+                "plot-pressure",
+                &s(&run),
+                "-o",
+                &s(&svg),
+                "--reference",
+                &s(&reference),
+            ],
+        )
+    };
+    let o = plot();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let out = String::from_utf8_lossy(&o.stdout);
     let line = |start: &str| {
@@ -602,17 +605,7 @@ fn plot_pressure_reads_each_reading_against_a_reference_and_refuses_a_bad_one() 
     // A reference with a row of text is refused, naming its line, and draws nothing.
     std::fs::remove_file(&svg).unwrap();
     std::fs::write(&reference, "t_star,P1\n0,0\n0.01,x\n").unwrap();
-    let o = common::sph2d_in(
-        d.path(),
-        &[
-            "plot-pressure",
-            &s(&run),
-            "-o",
-            &s(&svg),
-            "--reference",
-            &s(&reference),
-        ],
-    );
+    let o = plot();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
