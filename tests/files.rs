@@ -824,6 +824,7 @@ fn no_command_writes_into_another_runs_folder() {
         vec!["plot-front", s(&run), "-o", s(&last)],
         vec!["plot-front", s(&run), "-o", &in_live],
         vec!["plot-pressure", s(&run), "-o", &series],
+        vec!["plot-peaks", s(&run), "-o", &in_live],
         [&bench[..], &["--csv", &json]].concat(),
         [&bench[..], &["--plot", &nested]].concat(),
         [&bench[..], &["--csv", &in_live]].concat(),

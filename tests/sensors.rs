@@ -602,6 +602,35 @@ fn plot_pressure_reads_each_reading_against_a_reference_and_refuses_a_bad_one() 
     );
     let drawn = std::fs::read_to_string(&svg).unwrap();
     assert!(drawn.contains("reference") && drawn.contains("probe"));
+    // plot-peaks: the run's peaks at its H/dx beside the reference's, named by its file.
+    let peaks_svg = d.path().join("peaks.svg");
+    let peaks = |every: &str| {
+        common::sph2d_in(
+            d.path(),
+            &[
+                "plot-peaks",
+                &s(&run),
+                "-o",
+                &s(&peaks_svg),
+                "--reference",
+                &s(&reference),
+                "--every",
+                every,
+            ],
+        )
+    };
+    let o = peaks("0.01");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("(wcsph, H/dx = ") && out.contains(": S1 "),
+        "{out}"
+    );
+    let drawn = std::fs::read_to_string(&peaks_svg).unwrap();
+    assert!(drawn.contains("reference: 3.00") && drawn.contains("sph2d wcsph, probe"));
+    let o = peaks("0");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--every is 0"));
     // A reference with a row of text is refused, naming its line, and draws nothing.
     std::fs::remove_file(&svg).unwrap();
     std::fs::write(&reference, "t_star,P1\n0,0\n0.01,x\n").unwrap();

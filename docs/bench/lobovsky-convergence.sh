@@ -17,3 +17,6 @@ for job in "wcsph 0.006 50" "wcsph 0.003 100" "dfsph 0.006 50" "dfsph 0.003 100"
   "$sph2d" run --config tall.toml --solver "$1" --spacing "$2" --out "$1-$3" --checkpoint-every 0.2 --quiet
   "$sph2d" plot-pressure "$1-$3" -o "$1-$3/pressure.svg" --reference "$reference/trixi_lobovsky_wcsph_400.csv"
 done
+# REPORT 5.8's figure: every run's peaks against H/dx beside the references'.
+"$sph2d" plot-peaks wcsph-50 wcsph-100 wcsph-200 dfsph-50 dfsph-100 dfsph-200 -o peaks.svg \
+  --reference "$reference/trixi_lobovsky_wcsph_400.csv" --reference "$reference/trixi_lobovsky_edac_400.csv"

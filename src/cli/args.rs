@@ -34,6 +34,9 @@ pub enum Command {
     PlotFront(PlotFrontArgs),
     /// Plot a run's wall pressure sensors (its sensors.csv) against Lobovský's, as SVG.
     PlotPressure(PlotPressureArgs),
+    /// Plot several runs' first-impact peaks against their resolution H/dx, as SVG.
+    #[command(allow_negative_numbers = true)]
+    PlotPeaks(PlotPeaksArgs),
     /// Measure steps/s of backends, particle counts, workers, batches and snapshot modes.
     #[command(allow_negative_numbers = true)]
     Bench(BenchArgs),
@@ -344,6 +347,27 @@ pub struct PlotPressureArgs {
     /// The rate the figures sample the readings at, interpolating between steps.
     #[arg(long, value_name = "HZ", default_value_t = crate::io::sensors::DEFAULT_SAMPLE_HZ)]
     pub sample_hz: f64,
+}
+
+#[derive(Debug, Args, Clone)]
+pub struct PlotPeaksArgs {
+    /// Folders written by `sph2d run --out DIR` of a scenario with sensors, at several
+    /// resolutions (and solvers): a point each, a line per solver and reading.
+    #[arg(required = true, num_args = 1..)]
+    pub run_dirs: Vec<PathBuf>,
+
+    /// The SVG file to write.
+    #[arg(long, short, value_name = "FILE.svg")]
+    pub output: PathBuf,
+
+    /// Reference runs (as `plot-pressure --reference`): each sensor's peak drawn as a line,
+    /// named by the file's name.
+    #[arg(long, value_name = "FILE.csv")]
+    pub reference: Vec<PathBuf>,
+
+    /// The interval the readings are sampled at, in T = t √(g/H) (the references' 0.01).
+    #[arg(long, value_name = "T", default_value_t = 0.01)]
+    pub every: f64,
 }
 
 /// `sph2d bench`: every combination of the lists, on the dam break, repeated in interleaved order.

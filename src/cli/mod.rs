@@ -26,8 +26,8 @@ mod run;
 mod signals;
 
 pub use args::{
-    BackendArgs, BenchArgs, Cli, Command, ConfigArgs, PlotFrontArgs, PlotPressureArgs, RenderArgs,
-    ResumeArgs, RunArgs,
+    BackendArgs, BenchArgs, Cli, Command, ConfigArgs, PlotFrontArgs, PlotPeaksArgs,
+    PlotPressureArgs, RenderArgs, ResumeArgs, RunArgs,
 };
 
 use crate::config::{ConfigError, FromConfig};
@@ -153,6 +153,7 @@ fn command_line() -> ExitCode {
         }
         Command::PlotFront(args) => plot_front(&args),
         Command::PlotPressure(args) => plot_pressure(&args),
+        Command::PlotPeaks(args) => plot_peaks(&args),
         Command::Bench(args) => bench::bench(&args),
     };
     match result {
@@ -213,6 +214,62 @@ fn plot_pressure(args: &PlotPressureArgs) -> Result<(), CliError> {
     let f = crate::plot::plot_pressure(run, &args.output, reference.as_ref(), sample_hz)?;
     for line in pressure_table(&f, sample_hz) {
         sayln!("{line}");
+    }
+    Ok(())
+}
+
+/// `sph2d plot-peaks`: the runs' files and the references are inputs, which the SVG may not
+/// replace. Prints each run's peaks.
+fn plot_peaks(args: &PlotPeaksArgs) -> Result<(), CliError> {
+    let mut claims: Vec<Claim> = args
+        .run_dirs
+        .iter()
+        .flat_map(|run| {
+            [
+                Claim::input("a run's run.json", &run.join(crate::runner::RUN_JSON)),
+                Claim::input("a run's sensors.csv", &run.join(crate::runner::SENSORS_CSV)),
+            ]
+        })
+        .collect();
+    claims.extend(
+        args.reference
+            .iter()
+            .map(|r| Claim::input("--reference", r)),
+    );
+    claims.push(Claim::file("-o", &args.output));
+    ownership::check_files(&claims)?;
+    if !(args.every.is_finite() && args.every > 0.0 && args.every <= 1.0) {
+        return Err(CliError::Invalid(format!(
+            "--every is {}, where it is an interval in T = t √(g/H), in (0, 1]",
+            args.every
+        )));
+    }
+    let references = args
+        .reference
+        .iter()
+        .map(|path| {
+            let name = path.file_stem().unwrap_or(path.as_os_str());
+            Ok((
+                name.to_string_lossy().into_owned(),
+                crate::plot::read_reference(path)?,
+            ))
+        })
+        .collect::<Result<Vec<_>, CliError>>()?;
+    let runs = crate::plot::run_peaks(&args.run_dirs, 1.0 / args.every)?;
+    crate::plot::plot_peaks(&runs, &references, &args.output)?;
+    sayln!(
+        "first impact's peaks (T = 2–4), p/(ρ0 g H), sampled every {} in T:",
+        args.every
+    );
+    for r in &runs {
+        let peaks: Vec<String> = r.peaks.iter().map(|(n, p)| format!("{n} {p:.2}")).collect();
+        sayln!(
+            "{} ({}, H/dx = {:.0}): {}",
+            r.run.display(),
+            r.solver,
+            r.h_over_dx,
+            peaks.join(", ")
+        );
     }
     Ok(())
 }

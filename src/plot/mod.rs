@@ -2,12 +2,16 @@
 //! units, a run's wall pressure sensors against Lobovský's, and a bench sweep's throughput and
 //! speed-up.
 
+mod peaks;
+
+pub use peaks::{RunPeaks, plot_peaks, run_peaks};
+
 use crate::bench::Row;
 use crate::io::run_info::RunInfo;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
-const EXPERIMENTS: &str = include_str!("../data/dam_break_front.csv");
+const EXPERIMENTS: &str = include_str!("../../data/dam_break_front.csv");
 
 /// One point of `data/dam_break_front.csv`.
 #[derive(serde::Deserialize)]
@@ -336,7 +340,7 @@ where
     Ok(())
 }
 
-const LOBOVSKY_PEAKS: &str = include_str!("../data/lobovsky_peaks.csv");
+const LOBOVSKY_PEAKS: &str = include_str!("../../data/lobovsky_peaks.csv");
 /// The window around a peak's time the experiment's band is drawn over.
 const FIRST_PEAK_WINDOW: f64 = 0.10;
 
@@ -389,6 +393,21 @@ fn envelope(trace: &[(f64, f64)], buckets: usize) -> Vec<(f64, f64)> {
 /// The longest sensors.csv read: a row per step, about 200 bytes for four sensors with probes.
 const SENSORS_BYTES: u64 = 1 << 30;
 
+/// The sensors.csv of the run in `run_dir`, which must have a sensor.
+fn read_sensors(run_dir: &Path) -> Result<crate::io::sensors::Sensors, PlotError> {
+    let path = run_dir.join("sensors.csv");
+    let sensors = crate::io::sensors::read_star(&path, SENSORS_BYTES).map_err(|source| {
+        PlotError::Sensors {
+            path: path.clone(),
+            source,
+        }
+    })?;
+    if sensors.names.is_empty() {
+        return Err(PlotError::NoSensors { path });
+    }
+    Ok(sensors)
+}
+
 /// One reading of a sensor, as `plot-pressure` reads it.
 pub struct ReadingFigures {
     /// The reading's name (`S1`, `S1_probe`).
@@ -420,16 +439,7 @@ pub fn plot_pressure(
     sample_hz: f64,
 ) -> Result<PressureFigures, PlotError> {
     use crate::impact::{self, FIRST_IMPACT_T_STAR};
-    let path = run_dir.join("sensors.csv");
-    let sensors = crate::io::sensors::read_star(&path, SENSORS_BYTES).map_err(|source| {
-        PlotError::Sensors {
-            path: path.clone(),
-            source,
-        }
-    })?;
-    if sensors.names.is_empty() {
-        return Err(PlotError::NoSensors { path });
-    }
+    let sensors = read_sensors(run_dir)?;
     let traces: Vec<impact::Trace> = (0..sensors.names.len())
         .map(|k| sensors.rows.iter().map(|r| (r.0, r.1[k])).collect())
         .collect();
