@@ -127,7 +127,8 @@ fn sensors(c: &mut Criterion) {
     group.bench_function("tally-4-sensors-10k", |b| {
         b.iter(|| {
             let mut sums = sph2d::sensor::SensorSums::default();
-            // The preset's walls are per pair: no wall pass's values to read.
+            // No wall pass's values: under the preset's Adami walls the loads are not tallied,
+            // so this measures the probes and the box test (`probes` below measures both).
             let walls = Default::default();
             sph2d::solver::add_sensor_loads(
                 &mut sums,
@@ -142,5 +143,59 @@ fn sensors(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, phases, steps, sensors);
+/// The probes' share of a step at 100,352 particles: four sensors on the wall behind the
+/// lobovsky column (wet from the start, so every face has water), tallied with probes of 10
+/// points and without, beside a whole step; the wall pass's values from the same particles.
+fn probes(c: &mut Criterion) {
+    let mut group = c.benchmark_group("probes");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(6))
+        .warm_up_time(Duration::from_secs(1));
+    let kind = ScenarioKind::Lobovsky;
+    let with = |probe_points: u32| {
+        let mut geometry = kind.geometry();
+        geometry.sensors = [0.003f32, 0.015, 0.03, 0.08]
+            .iter()
+            .enumerate()
+            .map(|(i, &at_m)| sph2d::sensor::SensorSpec {
+                name: format!("L{i}"),
+                wall: sph2d::sensor::Wall::Left,
+                at_m,
+                face_m: 0.0045,
+                probe_points,
+            })
+            .collect();
+        scenario::build_with(kind, geometry, Resolution::Particles(100_352), kind.physics())
+            .unwrap()
+    };
+    let (probes, loads) = (with(10), with(0));
+    let seq = config(BackendKind::Seq, 1, SnapshotMode::Arc);
+    let mut sim = Simulation::new(&probes, &seq, None).unwrap();
+    for _ in 0..20 {
+        sim.step().unwrap();
+    }
+    let particles = sim.particles().unwrap().to_vec();
+    let mut snapshot = Snapshot::new(particles.clone(), probes.world.boundary.grid.clone());
+    snapshot.sort(&mut Vec::new(), |_| {});
+    snapshot.refresh_pressure(sph2d::solver::Solve::Density);
+    let walls = 0..probes.world.boundary.positions_m.len();
+    sph2d::solver::wall_pass::wall_pass(walls, &mut snapshot, &probes.world);
+    for (name, world) in [("tally-probes", &probes.world), ("tally-loads", &loads.world)] {
+        group.bench_function(BenchmarkId::new(name, 100_352), |b| {
+            b.iter(|| {
+                let mut sums = sph2d::sensor::SensorSums::default();
+                let read = std::hint::black_box(&particles);
+                sph2d::solver::add_sensor_loads(&mut sums, read, &snapshot.walls, world);
+                sums
+            })
+        });
+    }
+    group.bench_function(BenchmarkId::new("step", 100_352), |b| {
+        b.iter(|| sim.step().unwrap())
+    });
+    group.finish();
+}
+
+criterion_group!(benches, phases, steps, sensors, probes);
 criterion_main!(benches);
