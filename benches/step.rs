@@ -166,8 +166,13 @@ fn probes(c: &mut Criterion) {
                 probe_points,
             })
             .collect();
-        scenario::build_with(kind, geometry, Resolution::Particles(100_352), kind.physics())
-            .unwrap()
+        scenario::build_with(
+            kind,
+            geometry,
+            Resolution::Particles(100_352),
+            kind.physics(),
+        )
+        .unwrap()
     };
     let (probes, loads) = (with(10), with(0));
     let seq = config(BackendKind::Seq, 1, SnapshotMode::Arc);
@@ -181,7 +186,10 @@ fn probes(c: &mut Criterion) {
     snapshot.refresh_pressure(sph2d::solver::Solve::Density);
     let walls = 0..probes.world.boundary.positions_m.len();
     sph2d::solver::wall_pass::wall_pass(walls, &mut snapshot, &probes.world);
-    for (name, world) in [("tally-probes", &probes.world), ("tally-loads", &loads.world)] {
+    for (name, world) in [
+        ("tally-probes", &probes.world),
+        ("tally-loads", &loads.world),
+    ] {
         group.bench_function(BenchmarkId::new(name, 100_352), |b| {
             b.iter(|| {
                 let mut sums = sph2d::sensor::SensorSums::default();
