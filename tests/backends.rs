@@ -146,6 +146,22 @@ fn a_non_finite_value_stops_the_run_with_its_particle() {
     }
 }
 
+#[test]
+fn a_density_below_zero_stops_the_run_with_its_particle() {
+    // Finite, so no finiteness test catches it; the run must not go on to divide by it.
+    for kind in [
+        BackendKind::Seq,
+        BackendKind::Rayon,
+        BackendKind::Actix,
+        BackendKind::ActixSync,
+        BackendKind::Channels,
+        BackendKind::ChannelsDomains,
+        BackendKind::ActixDomains,
+    ] {
+        fault_stops_the_run(kind, FaultKind::Negated, Phase::DensityPressure);
+    }
+}
+
 /// The saved final state of `steps` steps of 1000 particles of `kind` with `kernel` (its own
 /// support) and `solver`.
 fn kernel_state(

@@ -1,7 +1,8 @@
 //! The first impact's peaks of several runs against their resolution `H/Δx`, one panel per
 //! sensor, beside the reference runs' peaks and Lobovský's band: whether a peak converges.
 
-use super::{PlotError, legend, lobovsky_band, read_sensors};
+use super::pressure::read_sensors;
+use super::{PlotError, legend, lobovsky_band};
 use crate::impact::{self, Reference};
 use crate::io::run_info::RunInfo;
 use plotters::prelude::*;

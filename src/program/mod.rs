@@ -12,255 +12,17 @@
 //! iteration, or of the step), and return the combined reduction; [`Program::next`] takes the
 //! decision. So every engine runs the same passes in the same order and decides on the same bits.
 
+mod fields;
+mod reduction;
 #[cfg(test)]
 mod test;
 
-use crate::exact_sum::ExactSum;
-use crate::particle::{Particle, StepScratch};
-use crate::sensor::SensorSums;
-use crate::solver::wall_pass::{WallColumns, WallPressure};
+pub use fields::Fields;
+pub use reduction::{Reduce, Reduction};
+
+use crate::solver::wall_pass::WallPressure;
 use crate::solver::{Phase, Solve, Solver, SolverKind, World};
-use glam::Vec2;
 use serde::{Deserialize, Serialize};
-
-/// A scalar field: its flag, how to read it, how to write it.
-type Scalar = (Fields, fn(&Particle) -> f32, fn(&mut Particle, f32));
-
-/// A set of particle fields a pass writes that the next pass reads from neighbours.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Fields(u8);
-
-impl Fields {
-    pub const NONE: Fields = Fields(0);
-    pub const DENSITY: Fields = Fields(1);
-    pub const PRESSURE: Fields = Fields(2);
-    /// Position, velocity and acceleration: the particles move. Only the last pass of a step may
-    /// publish it; engines then re-sort (the shared snapshot) or migrate (the domains).
-    pub const MOTION: Fields = Fields(4);
-    /// DFSPH's divergence pressure.
-    pub const DIVERGENCE_PRESSURE: Fields = Fields(8);
-    /// The velocity alone, the particles where they are (DFSPH's corrections).
-    pub const VELOCITY: Fields = Fields(16);
-    /// The acceleration alone (DFSPH's pressure acceleration).
-    pub const ACCELERATION: Fields = Fields(32);
-    /// Antuono's renormalised density gradient (in the particle's step scratch, which DFSPH's
-    /// program, the scratch's other user, never publishes).
-    pub const DENSITY_GRADIENT: Fields = Fields(64);
-    /// The wall particles' values of a wall pass ([`crate::solver::wall_pass`]): not a particle
-    /// field, so not among the scalars; the domains send it as wall values.
-    pub const WALL: Fields = Fields(128);
-    /// What neighbours hold at a step's start, before any pass: the positions, velocities and
-    /// start-of-step densities the sort (or migration) put in the columns.
-    pub const AT_START: Fields = Fields(Fields::MOTION.0 | Fields::VELOCITY.0);
-
-    /// The scalar fields, in the order [`Fields::values`] lists them.
-    const SCALARS: [Scalar; 9] = [
-        (
-            Fields::DENSITY,
-            |p| p.density_kg_m3,
-            |p, v| p.density_kg_m3 = v,
-        ),
-        (
-            Fields::PRESSURE,
-            |p| p.pressure_pa,
-            |p, v| p.pressure_pa = v,
-        ),
-        (
-            Fields::DIVERGENCE_PRESSURE,
-            |p| p.divergence_pressure_pa,
-            |p, v| p.divergence_pressure_pa = v,
-        ),
-        (
-            Fields::VELOCITY,
-            |p| p.velocity_m_s.x,
-            |p, v| p.velocity_m_s.x = v,
-        ),
-        (
-            Fields::VELOCITY,
-            |p| p.velocity_m_s.y,
-            |p, v| p.velocity_m_s.y = v,
-        ),
-        (
-            Fields::ACCELERATION,
-            |p| p.acceleration_m_s2.x,
-            |p, v| p.acceleration_m_s2.x = v,
-        ),
-        (
-            Fields::ACCELERATION,
-            |p| p.acceleration_m_s2.y,
-            |p, v| p.acceleration_m_s2.y = v,
-        ),
-        (
-            Fields::DENSITY_GRADIENT,
-            |p| p.scratch.density_gradient_kg_m4().x,
-            |p, v| {
-                let g = p.scratch.density_gradient_kg_m4();
-                p.scratch = StepScratch::density_gradient(Vec2::new(v, g.y));
-            },
-        ),
-        (
-            Fields::DENSITY_GRADIENT,
-            |p| p.scratch.density_gradient_kg_m4().y,
-            |p, v| {
-                let g = p.scratch.density_gradient_kg_m4();
-                p.scratch = StepScratch::density_gradient(Vec2::new(g.x, v));
-            },
-        ),
-    ];
-
-    /// What neighbours hold once `published` is: the pressure column holds one solve's
-    /// pressure at a time ([`Fields::refresh`]).
-    const fn after(self, published: Fields) -> Fields {
-        let replaced = if published.contains(Fields::DIVERGENCE_PRESSURE) {
-            Fields::PRESSURE.0
-        } else if published.intersects(Fields(Fields::DENSITY.0 | Fields::PRESSURE.0)) {
-            Fields::DIVERGENCE_PRESSURE.0
-        } else {
-            0
-        };
-        Fields((self.0 & !replaced) | published.0)
-    }
-
-    pub const fn union(self, other: Fields) -> Fields {
-        Fields(self.0 | other.0)
-    }
-
-    pub const fn contains(self, other: Fields) -> bool {
-        self.0 & other.0 == other.0
-    }
-
-    pub const fn intersects(self, other: Fields) -> bool {
-        self.0 & other.0 != 0
-    }
-
-    /// How many scalar values one particle of these fields takes (motion is not sent as values).
-    pub fn scalars(self) -> usize {
-        Self::SCALARS
-            .iter()
-            .filter(|(f, _, _)| self.contains(*f))
-            .count()
-    }
-
-    /// Appends `p`'s values of these scalar fields to `out`.
-    pub fn values(self, p: &Particle, out: &mut Vec<f32>) {
-        for (f, get, _) in Self::SCALARS {
-            if self.contains(f) {
-                out.push(get(p));
-            }
-        }
-    }
-
-    /// Writes `values` (as [`Fields::values`] listed them) into `p`.
-    pub fn set(self, p: &mut Particle, values: &[f32]) {
-        let mut next = values.iter();
-        for (f, _, set) in Self::SCALARS {
-            if self.contains(f)
-                && let Some(&v) = next.next()
-            {
-                set(p, v);
-            }
-        }
-    }
-}
-
-/// What a pass tallies of the particles it wrote.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Reduce {
-    Nothing,
-    /// The largest speed² and acceleration²: the next time step's limits.
-    Motion,
-    /// The sum of the compression `max(ρ/ρ0 − 1, 0)`, and the count: its mean.
-    Compression,
-    /// A solve's residual, which no particle field holds: the phase tallies it as it computes
-    /// ([`crate::solver::run_phase`]), as exact sums.
-    Residual,
-}
-
-impl Reduce {
-    /// Adds the particles a pass `read` and `written` to `into`. The motion pass also tallies
-    /// the sensors, from what it read: the pressure the step applied, where it was applied
-    /// (the walls' from `walls`, the wall pass's values, if it ran).
-    #[inline]
-    pub fn add(
-        self,
-        read: &[Particle],
-        written: &[Particle],
-        walls: &WallColumns,
-        world: &World,
-        into: &mut Reduction,
-    ) {
-        match self {
-            Reduce::Nothing | Reduce::Residual => {}
-            Reduce::Motion => {
-                if !world.sensors.is_empty() {
-                    let sums = into.sensors.get_or_insert_with(Default::default);
-                    crate::solver::add_sensor_loads(sums, read, walls, world);
-                }
-                for p in written {
-                    into.speed2_max = into.speed2_max.max(p.velocity_m_s.length_squared());
-                    into.acceleration2_max = into
-                        .acceleration2_max
-                        .max(p.acceleration_m_s2.length_squared());
-                }
-            }
-            Reduce::Compression => {
-                let rho0 = world.rest_density_kg_m3();
-                for p in written {
-                    into.error_sum
-                        .add((p.density_kg_m3 / rho0 - 1.0).max(0.0) as f64);
-                }
-                into.count += written.len() as u64;
-            }
-        }
-    }
-}
-
-/// The combined tallies of a segment: maxima and exact sums, so any split of the particles
-/// merges, in any order, to the same bits.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Reduction {
-    pub speed2_max: f32,
-    pub acceleration2_max: f32,
-    pub error_sum: ExactSum,
-    pub count: u64,
-    /// The motion pass's sensor sums (the world's sensors, in order): none in a world without
-    /// sensors, so that its reductions stay a few words.
-    pub sensors: Option<Box<SensorSums>>,
-}
-
-impl Reduction {
-    /// Adds one particle's residual to the exact sum.
-    pub fn add_residual(&mut self, error: f32) {
-        self.error_sum.add(error as f64);
-        self.count += 1;
-    }
-
-    pub fn merge(&mut self, other: &Reduction) {
-        self.speed2_max = self.speed2_max.max(other.speed2_max);
-        self.acceleration2_max = self.acceleration2_max.max(other.acceleration2_max);
-        self.error_sum.merge(other.error_sum);
-        self.count += other.count;
-        if let Some(other) = &other.sensors {
-            self.sensors
-                .get_or_insert_with(Default::default)
-                .merge(other);
-        }
-    }
-
-    /// The mean of the summed error (0 over no particles).
-    pub fn mean_error(&self) -> f64 {
-        if self.count == 0 {
-            0.0
-        } else {
-            self.error_sum.value() / self.count as f64
-        }
-    }
-
-    /// The largest speed and acceleration, for the time step.
-    pub fn maxima(&self) -> (f32, f32) {
-        (self.speed2_max.sqrt(), self.acceleration2_max.sqrt())
-    }
-}
 
 /// One neighbour pass: what it reads of its neighbours, what it publishes to them, what it
 /// tallies.
@@ -409,7 +171,7 @@ impl Program {
             )
         }) {
             for pass in passes {
-                let missing = Fields(pass.reads.0 & !held.0);
+                let missing = pass.reads.without(held);
                 if missing != Fields::NONE {
                     return Err(InvalidProgram::Unpublished {
                         stage,
@@ -635,27 +397,6 @@ impl Program {
         match self.stages.last() {
             Some(Stage::Pass(p)) => p.reduce,
             _ => Reduce::Nothing,
-        }
-    }
-}
-
-impl Fields {
-    /// Refreshes the snapshot's columns that derive from these fields, once a pass's results,
-    /// holding them, are the snapshot's particles.
-    pub fn refresh(self, snapshot: &mut crate::solver::Snapshot) {
-        if self.contains(Fields::DIVERGENCE_PRESSURE) {
-            snapshot.refresh_pressure(Solve::Divergence);
-        } else if self.intersects(Fields::DENSITY.union(Fields::PRESSURE)) {
-            snapshot.refresh_pressure(Solve::Density);
-        }
-        if self.contains(Fields::VELOCITY) {
-            snapshot.refresh_motion();
-        }
-        if self.contains(Fields::ACCELERATION) {
-            snapshot.refresh_acceleration();
-        }
-        if self.contains(Fields::DENSITY_GRADIENT) {
-            snapshot.refresh_density_gradient();
         }
     }
 }

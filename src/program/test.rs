@@ -1,3 +1,4 @@
+use crate::particle::Particle;
 use super::*;
 use crate::scenario::{self, Resolution, ScenarioKind};
 

@@ -1,4 +1,6 @@
+use super::build::lattice_density_sum;
 use super::*;
+use crate::boundary::Boundary;
 
 #[test]
 fn the_resolution_sets_the_particle_count() {

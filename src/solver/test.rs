@@ -7,7 +7,7 @@ fn assert_columns_match(snapshot: &Snapshot) {
     let c = &snapshot.columns;
     let n = snapshot.particles.len();
     for (i, p) in snapshot.particles.iter().enumerate() {
-        let first = |column: &super::Column| column.load(i).to_array()[0];
+        let first = |column: &crate::lanes::Column| column.load(i).to_array()[0];
         assert_eq!(first(&c.x_m), p.position_m.x, "x of particle {i}");
         assert_eq!(first(&c.y_m), p.position_m.y, "y of particle {i}");
         assert_eq!(first(&c.vx_m_s), p.velocity_m_s.x, "vx of particle {i}");
