@@ -489,6 +489,65 @@ fn a_checkpoint_whose_schedule_no_run_writes_is_refused() {
 }
 
 #[test]
+fn a_checkpoint_header_edited_away_from_its_runs_record_is_refused() {
+    // A CRC-valid header with the solver switched, or sensors added to a dam break, resumed.
+    use sph2d::io::checkpoint;
+    use sph2d::runner::CheckpointHeader;
+    let d = tempfile::tempdir().unwrap();
+    let saved = a_checkpoint(d.path());
+    let out = d.path().join("o");
+    let first = checkpoint::list(&out.join("checkpoints")).unwrap()[0]
+        .1
+        .clone();
+    let before: Vec<Vec<u8>> = ["run.json", "series.csv"]
+        .iter()
+        .map(|f| std::fs::read(out.join(f)).unwrap())
+        .collect();
+    type Edit = fn(&mut CheckpointHeader);
+    let cases: [(Edit, &str); 2] = [
+        (
+            |h| {
+                h.spec.physics.solver.kind = sph2d::solver::SolverKind::Dfsph;
+                h.spec.physics.wall_pressure = sph2d::solver::wall_pass::WallPressure::PerPair;
+            },
+            "\"kind\":\"dfsph\"} in the checkpoint",
+        ),
+        (
+            |h| {
+                h.spec.geometry.sensors.push(sph2d::sensor::SensorSpec {
+                    name: "X".into(),
+                    wall: sph2d::sensor::Wall::Right,
+                    at_m: 0.01,
+                    face_m: 0.01,
+                    probe_points: 0,
+                })
+            },
+            "sensors is [\"X\"] in the checkpoint, [] in",
+        ),
+    ];
+    for (edit, needle) in cases {
+        let mut c = saved.clone();
+        edit(&mut c.header);
+        checkpoint::write(&first, &c).unwrap();
+        let o = sph2d(&["resume", first.to_str().unwrap(), "-q", "--steps", "40"]);
+        let message = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{message}");
+        assert!(
+            message.contains("header does not describe the run its run.json records")
+                && message.contains(needle),
+            "{message}"
+        );
+    }
+    for (f, bytes) in ["run.json", "series.csv"].iter().zip(&before) {
+        assert_eq!(&std::fs::read(out.join(f)).unwrap(), bytes, "{f} touched");
+    }
+    // Unedited, the same checkpoint resumes.
+    checkpoint::write(&first, &saved).unwrap();
+    let o = sph2d(&["resume", first.to_str().unwrap(), "-q", "--steps", "40"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
 fn a_vanishing_gravity_is_refused_rather_than_stepping_past_any_target() {
     let d = tempfile::tempdir().unwrap();
     let config = d.path().join("g.toml");

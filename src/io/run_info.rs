@@ -52,6 +52,9 @@ pub struct RunInfo {
     pub solver: crate::solver::Solver,
     pub fluid_particles: usize,
     pub boundary_particles: usize,
+    /// The sensors' readings, as sensors.csv names their columns.
+    #[serde(default)]
+    pub sensors: Vec<String>,
     pub backend: String,
     /// Threads that computed (on the domain backends no more than the domains).
     pub workers: usize,
@@ -128,6 +131,15 @@ pub enum RunInfoError {
     Value { key: &'static str, value: f32 },
 }
 
+/// A physics key in which a run.json and a checkpoint's run differ.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhysicsMismatch {
+    pub key: String,
+    /// The value in run.json, and the checkpoint's, as JSON.
+    pub written: String,
+    pub expected: String,
+}
+
 impl RunInfo {
     pub fn new(
         run_id: String,
@@ -161,6 +173,7 @@ impl RunInfo {
             solver: setup.physics.solver,
             fluid_particles: setup.fluid_particles(),
             boundary_particles: w.boundary.positions_m.len(),
+            sensors: crate::sensor::Sensor::reading_names(&w.sensors),
             backend: backend.kind.name().into(),
             workers: layout.threads,
             batches: layout.batches,
@@ -191,6 +204,43 @@ impl RunInfo {
             }
         }
         Ok(info)
+    }
+
+    /// The first key of the run.json at `path` that describes the physics (everything but the
+    /// backend, the status and the figures) in which it and `expected` differ, with both
+    /// values. Keys the file lacks (an older version's run.json) are not compared.
+    pub fn physics_mismatch(
+        path: &Path,
+        expected: &RunInfo,
+    ) -> Result<Option<PhysicsMismatch>, RunInfoError> {
+        const NOT_PHYSICS: [&str; 10] = [
+            "run_id",
+            "backend",
+            "workers",
+            "batches",
+            "domains",
+            "snapshot",
+            "memory_estimate_bytes",
+            "status",
+            "error",
+            "summary",
+        ];
+        let written: serde_json::Map<String, serde_json::Value> =
+            serde_json::from_slice(&super::read_bounded(path, RUN_INFO_BYTES)?)?;
+        // Through text, as run.json is: an f32 compares as the digits it is written with.
+        let serde_json::Value::Object(expected) =
+            serde_json::from_str(&serde_json::to_string(expected)?)?
+        else {
+            unreachable!("a RunInfo serialises to an object");
+        };
+        Ok(expected.into_iter().find_map(|(key, value)| {
+            let found = written.get(&key)?;
+            (!NOT_PHYSICS.contains(&key.as_str()) && *found != value).then(|| PhysicsMismatch {
+                key,
+                written: found.to_string(),
+                expected: value.to_string(),
+            })
+        }))
     }
 
     pub fn write(&self, path: &Path) -> std::io::Result<()> {

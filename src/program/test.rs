@@ -1,5 +1,5 @@
-use crate::particle::Particle;
 use super::*;
+use crate::particle::Particle;
 use crate::scenario::{self, Resolution, ScenarioKind};
 
 fn pass(phase: Phase, publishes: Fields, reduce: Reduce) -> Pass {

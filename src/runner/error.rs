@@ -87,6 +87,16 @@ pub enum RunError {
     )]
     StrayCheckpoint { path: PathBuf, why: String },
     #[error(
+        "{checkpoint}'s header does not describe the run its run.json records: {key} is {expected} in the checkpoint, {written} in {info}; one of the two was edited, so the checkpoint is not resumed"
+    )]
+    HeaderMismatch {
+        checkpoint: PathBuf,
+        info: PathBuf,
+        key: String,
+        written: String,
+        expected: String,
+    },
+    #[error(
         "{dir} holds {} of an earlier run's {role} (the first {first}); a new run's would mix with them: choose a new folder, or pass --overwrite to delete them first",
         crate::report::count(*count as u64, "file", "files")
     )]
@@ -161,9 +171,9 @@ impl RunError {
             | RunError::EarlierPart { path, .. }
             | RunError::StrayCheckpoint { path, .. }
             | RunError::BadParticle { path, .. } => Some(path),
-            RunError::TargetReached { checkpoint, .. } | RunError::RunMoved { checkpoint, .. } => {
-                Some(checkpoint)
-            }
+            RunError::TargetReached { checkpoint, .. }
+            | RunError::RunMoved { checkpoint, .. }
+            | RunError::HeaderMismatch { checkpoint, .. } => Some(checkpoint),
             RunError::ForeignRun { dir, .. }
             | RunError::EarlierOutputs { dir, .. }
             | RunError::WouldShorten { dir, .. } => Some(dir),

@@ -293,6 +293,10 @@ impl Outputs {
                     (ours, stray) => ours && stray.is_none(),
                 },
             };
+            if let (true, Some((checkpoint, ..)), Some(_)) = (ours, opening.resumed, &existing.info)
+            {
+                check_header(dir, checkpoint, &opening.run_id, setup, backend, spec)?;
+            }
             if !ours {
                 if !opening.overwrite {
                     return Err(RunError::ForeignRun {
@@ -522,5 +526,30 @@ pub fn solve_iterations(sim: &Simulation) -> (u32, u32) {
     match sim.last_iterations() {
         [divergence, density] => (*density, *divergence),
         _ => (0, 0),
+    }
+}
+
+/// Refuses a resume whose checkpoint's header and its run's run.json in `dir` describe different
+/// physics: a header edited (its CRC made good again) to switch the solver or add sensors.
+fn check_header(
+    dir: &Path,
+    checkpoint: &Path,
+    run_id: &str,
+    setup: &Setup,
+    backend: &BackendConfig,
+    spec: &RunSpec,
+) -> Result<(), RunError> {
+    let info = dir.join(RUN_JSON);
+    let expected = RunInfo::new(run_id.to_owned(), setup, backend, spec.fixed_dt_s);
+    match RunInfo::physics_mismatch(&info, &expected) {
+        Ok(None) => Ok(()),
+        Ok(Some(m)) => Err(RunError::HeaderMismatch {
+            checkpoint: checkpoint.to_owned(),
+            info,
+            key: m.key,
+            written: m.written,
+            expected: m.expected,
+        }),
+        Err(source) => Err(RunError::UnknownRunInfo { path: info, source }),
     }
 }
