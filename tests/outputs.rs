@@ -462,3 +462,58 @@ fn a_gif_that_cannot_be_written_fails_the_run_by_name() {
         "only the run's folder is left"
     );
 }
+
+/// A small file system of its own, unmounted when dropped; `None` where this process may not
+/// mount one (not root), where the test below says so and checks nothing.
+struct SmallDisk(tempfile::TempDir);
+
+impl SmallDisk {
+    fn mount(bytes: u64) -> Option<Self> {
+        let dir = tempfile::tempdir().unwrap();
+        let mounted = std::process::Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={bytes}"), "tmpfs"])
+            .arg(dir.path())
+            .stderr(std::process::Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success());
+        mounted.then_some(Self(dir))
+    }
+}
+
+impl Drop for SmallDisk {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("umount")
+            .arg(self.0.path())
+            .status();
+    }
+}
+
+#[test]
+fn a_run_that_fills_its_disk_says_so_in_its_run_json() {
+    // run.json stayed "running": its last record needed blocks the full disk no longer had.
+    let Some(disk) = SmallDisk::mount(256 << 10) else {
+        eprintln!("not checked: this process may not mount a small file system");
+        return;
+    };
+    let out = disk.0.path().join("v");
+    let o = sph2d(&[
+        "run",
+        "--scenario",
+        "lobovsky",
+        "--particles",
+        "2000",
+        "--until",
+        "0.6",
+        "-q",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("No space left on device"), "{err}");
+    let info: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(info["status"], "failed", "{info}");
+    let why = info["error"].as_str().unwrap();
+    assert!(why.contains("No space left on device"), "{why}");
+}

@@ -13,6 +13,10 @@ pub const DENSITY_ERROR_BOUND: f32 = 0.1;
 /// The longest run.json read: what sph2d writes is a few kilobytes.
 const RUN_INFO_BYTES: u64 = 1 << 20;
 
+/// What a run.json takes on disk at least (a finished lobovsky run's record is about 2.6 kB):
+/// room for the run's last record where the disk has none left.
+pub const RUN_INFO_RESERVE: usize = 16 << 10;
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunInfo {
     /// Names this run; its checkpoints carry it, so a folder's files are known to be one run's.
@@ -243,11 +247,30 @@ impl RunInfo {
         }))
     }
 
+    /// Writes the record, padded with spaces (JSON's whitespace) to at least
+    /// [`RUN_INFO_RESERVE`] bytes, beside `path` and renamed over it. Where that fails (a full
+    /// disk), it is written over the file in place: the padding made its blocks enough for a
+    /// later record, so a run that filled its disk can still say that it failed, and why.
     pub fn write(&self, path: &Path) -> std::io::Result<()> {
-        super::write_atomically(path, |out| {
-            serde_json::to_writer_pretty(&mut *out, self)?;
-            std::io::Write::write_all(out, b"\n")
-        })
+        let mut text = serde_json::to_vec_pretty(self)?;
+        text.push(b'\n');
+        let padded = text.len().max(RUN_INFO_RESERVE);
+        text.resize(padded, b' ');
+        let atomic = super::write_atomically(path, |out| std::io::Write::write_all(out, &text));
+        match atomic {
+            Ok(()) => Ok(()),
+            Err(e)
+                if std::fs::metadata(path)
+                    .is_ok_and(|m| m.is_file() && m.len() >= padded as u64) =>
+            {
+                let mut file = std::fs::OpenOptions::new().write(true).open(path)?;
+                std::io::Write::write_all(&mut file, &text)
+                    .and_then(|()| file.set_len(padded as u64))
+                    .and_then(|()| file.sync_data())
+                    .map_err(|_| e)
+            }
+            Err(e) => Err(e),
+        }
     }
 }
 
