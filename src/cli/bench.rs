@@ -26,6 +26,96 @@ fn check(name: &str, ok: bool, what: &str) -> Result<(), CliError> {
 }
 
 pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
+    let budget = check_sweep(args)?;
+    let kind = ScenarioKind::DamBreak;
+    let build = |n: u64, model: Model| {
+        scenario::build(kind, Resolution::Particles(n), physics_of(args, model))
+            .map_err(crate::runner::RunError::from)
+    };
+    let solvers = models(args);
+    // Each measurement builds its setup afresh and hands the particles to its simulation: the
+    // process then holds no other copy, and its peak memory is the configuration's own.
+    let sizes: Vec<usize> = args
+        .particles
+        .iter()
+        .map(|&n| {
+            let model = (
+                SolverKind::Wcsph,
+                DensityDiffusion::None,
+                KernelKind::Muller,
+            );
+            Ok(build(n, model)?.fluid_particles())
+        })
+        .collect::<Result<_, RunError>>()?;
+    let or_none = |v: &[usize]| -> Vec<Option<usize>> {
+        match v.is_empty() {
+            true => vec![None],
+            false => v.iter().map(|&x| Some(x)).collect(),
+        }
+    };
+    let configs = bench::configurations(
+        &args.backends,
+        &args.workers,
+        &or_none(&args.batches),
+        &args.snapshot,
+        &or_none(&args.domains),
+    );
+    let total = (args.repeat * solvers.len() * sizes.len() * configs.len()) as u64;
+    let bar = progress_bar(total, args.quiet);
+    let cells = sizes.len() * configs.len();
+    let mut results: Vec<Vec<Measurement>> = vec![Vec::new(); solvers.len() * cells];
+    // Interleaved: A B C … A B C …, so a noisy machine's drift hits every configuration alike.
+    for _ in 0..args.repeat {
+        for (k, &solver) in solvers.iter().enumerate() {
+            for (s, &asked) in args.particles.iter().enumerate() {
+                for (c, config) in configs.iter().enumerate() {
+                    bar.set_message(format!(
+                        "{} {} ×{} {} particles",
+                        model_name(solver),
+                        config.kind.name(),
+                        config.workers(),
+                        sizes[s]
+                    ));
+                    let setup = build(asked, solver)?;
+                    setup
+                        .memory
+                        .check(config.memory_cost())
+                        .map_err(crate::runner::RunError::from)?;
+                    let m = bench::measure(setup, config, args.warmup, budget)?;
+                    results[k * cells + s * configs.len() + c].push(m);
+                    bar.inc(1);
+                }
+            }
+        }
+    }
+    bar.finish_and_clear();
+    let rows: Vec<Row> = results
+        .into_iter()
+        .enumerate()
+        .map(|(i, ms)| {
+            let (k, s, c) = (i / cells, i % cells / configs.len(), i % configs.len());
+            row(args, solvers[k], configs[c], sizes[s], ms)
+        })
+        .collect();
+    if !args.quiet {
+        say!("{}", table(&rows));
+        say!("{}", breakdown(&rows));
+    }
+    if let Some(path) = &args.csv {
+        bench::write_csv(path, &rows).map_err(|source| RunError::Write {
+            path: path.clone(),
+            source,
+        })?;
+    }
+    if let Some(path) = &args.plot {
+        crate::plot::plot_bench(&rows, path)?;
+    }
+    Ok(())
+}
+
+/// Refuses a sweep that could not run or whose options would change nothing, and a `--csv` or
+/// `--plot` that is another run's file, before anything is measured; the sweep's budget.
+fn check_sweep(args: &BenchArgs) -> Result<bench::StepBudget, CliError> {
     check(
         "--workers",
         args.workers.iter().all(|w| (1..=1024).contains(w)),
@@ -108,28 +198,6 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         .filter_map(|(role, path)| Some(Claim::file(role, path.as_ref()?)))
         .collect();
     ownership::check_files(&outputs)?;
-    let kind = ScenarioKind::DamBreak;
-    let (viscosity, wall_pressure) = (args.viscosity, args.wall_pressure);
-    // A model's physics as `run`'s command line gives it: a kernel brings its own support, a
-    // viscosity its α, and what is not named is the solver's default; the wall pass is WCSPH's.
-    let physics_of = |(solver, diffusion, kernel): Model| {
-        crate::config::PhysicsOverrides {
-            kernel: Some(kernel),
-            viscosity,
-            wall_pressure: wall_pressure.filter(|_| solver == SolverKind::Wcsph),
-            density_diffusion: Some(diffusion),
-            solver: crate::config::SolverOverrides {
-                kind: Some(solver),
-                ..Default::default()
-            },
-            ..Default::default()
-        }
-        .for_scenario(kind)
-    };
-    let build = |n: u64, model: Model| {
-        scenario::build(kind, Resolution::Particles(n), physics_of(model))
-            .map_err(crate::runner::RunError::from)
-    };
     check("--solvers", !args.solvers.is_empty(), "must name a solver")?;
     check(
         "--density-diffusions",
@@ -137,8 +205,29 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         "must name a diffusion",
     )?;
     check("--kernels", !args.kernels.is_empty(), "must name a kernel")?;
-    // Every kernel with every solver and diffusion, DFSPH once a kernel (its density is summed).
-    let mut solvers: Vec<Model> = Vec::new();
+    Ok(budget)
+}
+
+/// A model's physics as `run`'s command line gives it: a kernel brings its own support, a
+/// viscosity its α, and what is not named is the solver's default; the wall pass is WCSPH's.
+fn physics_of(args: &BenchArgs, (solver, diffusion, kernel): Model) -> scenario::Physics {
+    crate::config::PhysicsOverrides {
+        kernel: Some(kernel),
+        viscosity: args.viscosity,
+        wall_pressure: args.wall_pressure.filter(|_| solver == SolverKind::Wcsph),
+        density_diffusion: Some(diffusion),
+        solver: crate::config::SolverOverrides {
+            kind: Some(solver),
+            ..Default::default()
+        },
+        ..Default::default()
+    }
+    .for_scenario(ScenarioKind::DamBreak)
+}
+
+/// Every kernel with every solver and diffusion, DFSPH once a kernel (its density is summed).
+fn models(args: &BenchArgs) -> Vec<Model> {
+    let mut models: Vec<Model> = Vec::new();
     for &kernel in &args.kernels {
         for &solver in &args.solvers {
             for &diffusion in &args.density_diffusions {
@@ -146,127 +235,61 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
                     SolverKind::Dfsph => (solver, DensityDiffusion::None, kernel),
                     SolverKind::Wcsph => (solver, diffusion, kernel),
                 };
-                if !solvers.contains(&model) {
-                    solvers.push(model);
+                if !models.contains(&model) {
+                    models.push(model);
                 }
             }
         }
     }
-    // Each measurement builds its setup afresh and hands the particles to its simulation: the
-    // process then holds no other copy, and its peak memory is the configuration's own.
-    let sizes: Vec<usize> = args
-        .particles
-        .iter()
-        .map(|&n| {
-            let model = (
-                SolverKind::Wcsph,
-                DensityDiffusion::None,
-                KernelKind::Muller,
-            );
-            Ok(build(n, model)?.fluid_particles())
-        })
-        .collect::<Result<_, RunError>>()?;
-    let batches: Vec<Option<usize>> = if args.batches.is_empty() {
-        vec![None]
-    } else {
-        args.batches.iter().map(|&b| Some(b)).collect()
-    };
-    let domains: Vec<Option<usize>> = if args.domains.is_empty() {
-        vec![None]
-    } else {
-        args.domains.iter().map(|&d| Some(d)).collect()
-    };
-    let configs = bench::configurations(
-        &args.backends,
-        &args.workers,
-        &batches,
-        &args.snapshot,
-        &domains,
-    );
-    let total = (args.repeat * solvers.len() * sizes.len() * configs.len()) as u64;
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(total)
+    models
+}
+
+fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
+    let bar = match quiet {
+        true => ProgressBar::hidden(),
+        false => ProgressBar::new(total),
     };
     if let Ok(style) =
         ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {pos}/{len} {msg}")
     {
         bar.set_style(style.progress_chars("=> "));
     }
-    let cells = sizes.len() * configs.len();
-    let mut results: Vec<Vec<Measurement>> = vec![Vec::new(); solvers.len() * cells];
-    // Interleaved: A B C … A B C …, so a noisy machine's drift hits every configuration alike.
-    for _ in 0..args.repeat {
-        for (k, &solver) in solvers.iter().enumerate() {
-            for (s, &asked) in args.particles.iter().enumerate() {
-                for (c, config) in configs.iter().enumerate() {
-                    bar.set_message(format!(
-                        "{} {} ×{} {} particles",
-                        model_name(solver),
-                        config.kind.name(),
-                        config.workers(),
-                        sizes[s]
-                    ));
-                    let setup = build(asked, solver)?;
-                    setup
-                        .memory
-                        .check(config.memory_cost())
-                        .map_err(crate::runner::RunError::from)?;
-                    let m = bench::measure(setup, config, args.warmup, budget)?;
-                    results[k * cells + s * configs.len() + c].push(m);
-                    bar.inc(1);
-                }
-            }
-        }
-    }
-    bar.finish_and_clear();
-    let rows: Vec<Row> = results
-        .into_iter()
-        .enumerate()
-        .map(|(i, ms)| {
-            let (k, s, c) = (i / cells, i % cells / configs.len(), i % configs.len());
-            let steps_per_s: Vec<f64> = ms.iter().map(|m| m.steps_per_s).collect();
-            let (median, _, _) = bench::median_min_max(&steps_per_s);
-            let closest = ms
-                .iter()
-                .min_by(|a, b| {
-                    (a.steps_per_s - median)
-                        .abs()
-                        .total_cmp(&(b.steps_per_s - median).abs())
-                })
-                .cloned()
-                .expect("at least one repeat");
-            let closest_steps = closest.steps;
-            Row {
-                solver: solvers[k].0,
-                diffusion: solvers[k].1,
-                kernel: solvers[k].2,
-                viscosity: physics_of(solvers[k]).viscosity,
-                wall_pressure: physics_of(solvers[k]).wall_pressure,
-                config: configs[c],
-                particles: sizes[s],
-                steps: closest_steps,
-                peak_rss_bytes: ms.iter().filter_map(|m| m.peak_rss_bytes).max(),
-                steps_per_s,
-                median: closest,
-            }
+    bar
+}
+
+/// One configuration's row: its repeats' rates, and the repeat nearest their median.
+fn row(
+    args: &BenchArgs,
+    model: Model,
+    config: crate::backend::BackendConfig,
+    particles: usize,
+    ms: Vec<Measurement>,
+) -> Row {
+    let steps_per_s: Vec<f64> = ms.iter().map(|m| m.steps_per_s).collect();
+    let (median, _, _) = bench::median_min_max(&steps_per_s);
+    let closest = ms
+        .iter()
+        .min_by(|a, b| {
+            (a.steps_per_s - median)
+                .abs()
+                .total_cmp(&(b.steps_per_s - median).abs())
         })
-        .collect();
-    if !args.quiet {
-        say!("{}", table(&rows));
-        say!("{}", breakdown(&rows));
+        .cloned()
+        .expect("at least one repeat");
+    let physics = physics_of(args, model);
+    Row {
+        solver: model.0,
+        diffusion: model.1,
+        kernel: model.2,
+        viscosity: physics.viscosity,
+        wall_pressure: physics.wall_pressure,
+        config,
+        particles,
+        steps: closest.steps,
+        peak_rss_bytes: ms.iter().filter_map(|m| m.peak_rss_bytes).max(),
+        steps_per_s,
+        median: closest,
     }
-    if let Some(path) = &args.csv {
-        bench::write_csv(path, &rows).map_err(|source| RunError::Write {
-            path: path.clone(),
-            source,
-        })?;
-    }
-    if let Some(path) = &args.plot {
-        crate::plot::plot_bench(&rows, path)?;
-    }
-    Ok(())
 }
 
 /// A solver, for WCSPH its density diffusion, and the kernel.
