@@ -159,7 +159,7 @@ fn bad_input_is_refused_with_one_line_and_status_2() {
         vec!["run", "--no-such-option"],
         vec!["resume"],
     ];
-    // A build without MPI refuses its backend (tests/inputs.rs checks the message).
+    // A build without MPI refuses its backend (tests/inputs/ checks the message).
     #[cfg(not(feature = "mpi"))]
     let cases = [cases, vec![vec!["run", "--backend", "mpi"]]].concat();
     for args in cases {

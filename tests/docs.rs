@@ -2,7 +2,7 @@
 //! every local file README or the guide links exists, and REPORT names only files, images and
 //! tests that exist.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The numbers written in `text` (decimal point, optional thousands commas), as they read.
 fn numbers(text: &str) -> Vec<String> {
@@ -223,4 +223,45 @@ fn the_guides_memory_figures_are_the_estimates_own() {
         let claim = format!("{figure} {what}");
         assert!(flat.contains(&claim), "the guide does not say {claim:?}");
     }
+}
+
+/// The repository paths a document cites in backticks (`src/…`, `tests/…`, `docs/…`, …).
+fn cited_paths(text: &str) -> Vec<String> {
+    text.split('`')
+        .skip(1)
+        .step_by(2)
+        .filter(|s| {
+            ["src/", "tests/", "actors/", "benches/", "docs/", "data/"]
+                .iter()
+                .any(|root| s.starts_with(root))
+                && !s.contains(char::is_whitespace)
+                && !s.contains('*')
+        })
+        .map(str::to_string)
+        .collect()
+}
+
+#[test]
+fn every_path_the_documents_cite_exists() {
+    // A file split or moved leaves its old name in the prose: the claim is then about nothing.
+    let mut documents = vec![PathBuf::from("README.md"), PathBuf::from("REPORT.md")];
+    for entry in std::fs::read_dir("docs").unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "md") {
+            documents.push(path);
+        }
+    }
+    let mut checked = 0;
+    for document in &documents {
+        let text = std::fs::read_to_string(document).unwrap();
+        for cited in cited_paths(&text) {
+            assert!(
+                Path::new(&cited).exists(),
+                "{} cites `{cited}`, which does not exist",
+                document.display()
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 20, "{checked} paths cited");
 }
