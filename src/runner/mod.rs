@@ -172,94 +172,28 @@ impl Runner {
         backend: BackendConfig,
         changes: ResumeChanges,
     ) -> Result<Self, RunError> {
-        let saved: Checkpoint<CheckpointHeader> = checkpoint::read(path)?;
-        let header = saved.header;
-        let invalid = |source| RunError::InvalidCheckpoint {
-            path: path.to_owned(),
-            source,
-        };
-        header.spec.validate().map_err(invalid)?;
-        // A peak for each reading: each sensor's load, and its probe's where it has one.
-        let readings = header
-            .spec
-            .geometry
-            .sensors
-            .iter()
-            .map(|s| 1 + usize::from(s.probe_points > 0))
-            .sum();
-        header.schedule.check(readings).map_err(invalid)?;
+        let (saved, mut setup) = checked_checkpoint(path, &backend)?;
+        let Checkpoint {
+            header,
+            steps,
+            time_s,
+            last_dt_s,
+            particles,
+        } = saved;
         let mut spec = header.spec;
-        let mut setup = spec.build_for(backend.memory_cost())?;
-        let w = &setup.world;
-        let mut ids: Vec<u32> = saved.particles.iter().map(|p| p.id).collect();
-        ids.sort_unstable();
-        if setup.particles.len() != header.fluid_particles
-            || saved.particles.len() != header.fluid_particles
-            || ids.iter().enumerate().any(|(i, &id)| id as usize != i)
-            || w.spacing_m.to_bits() != header.spacing_m.to_bits()
-            || w.particle_mass_kg.to_bits() != header.particle_mass_kg.to_bits()
-        {
-            return Err(RunError::Mismatch {
-                path: path.to_owned(),
-                particles: header.fluid_particles,
-                spacing_m: header.spacing_m,
-            });
-        }
-        check_particles(&saved.particles, &setup).map_err(|(id, why)| RunError::BadParticle {
-            path: path.to_owned(),
-            id,
-            why,
-        })?;
-        if let Some(target) = changes.target {
-            spec.target = target;
-        }
-        let out_given = changes.out.is_some();
         let earlier_out = spec.outputs.out.clone();
         let earlier_files: Vec<PathBuf> = [&spec.outputs.gif, &spec.outputs.trace]
             .into_iter()
             .flatten()
             .cloned()
             .collect();
-        if out_given {
-            spec.outputs.out = changes.out;
-        }
-        if changes.save_state.is_some() {
-            spec.outputs.save_state = changes.save_state;
-        }
-        // Said once the resume is sure to run, so that a refusal stays one line.
-        let mut notes = Vec::new();
-        for (option, earlier, given) in [
-            ("--gif", &spec.outputs.gif, &changes.gif),
-            ("--trace", &spec.outputs.trace, &changes.trace),
-        ] {
-            match (earlier, given) {
-                // The first part's file would be replaced by the resumed part's alone.
-                (Some(earlier), Some(given))
-                    if !changes.overwrite
-                        && given.exists()
-                        && crate::io::paths::canonical(earlier)
-                            == crate::io::paths::canonical(given) =>
-                {
-                    return Err(RunError::EarlierPart {
-                        option,
-                        path: given.clone(),
-                    });
-                }
-                (Some(earlier), None) => notes.push(format!(
-                    "sph2d: note: the run's {option} {} covered the process that wrote it and is not continued; pass {option} FILE to resume to record this part",
-                    earlier.display()
-                )),
-                _ => {}
-            }
-        }
-        spec.outputs.gif = changes.gif;
-        spec.outputs.trace = changes.trace;
-        spec.validate()?;
-        if spec.target.reached_at(saved.steps, saved.time_s) {
+        let (out_given, overwrite) = (changes.out.is_some(), changes.overwrite);
+        let notes = apply_changes(&mut spec, changes)?;
+        if spec.target.reached_at(steps, time_s) {
             return Err(RunError::TargetReached {
                 checkpoint: path.to_owned(),
-                steps: saved.steps,
-                time_s: saved.time_s,
+                steps,
+                time_s,
             });
         }
         // The checkpoint names its run's folder absolutely: a folder moved since is not
@@ -278,20 +212,20 @@ impl Runner {
             &setup,
             &backend,
             spec.fixed_dt_s,
-            saved.particles,
-            (saved.steps, saved.time_s, saved.last_dt_s),
+            particles,
+            (steps, time_s, last_dt_s),
         );
         let sim = started(restored, &backend)?;
         let inputs = [("the checkpoint", path.to_owned())];
         let opening = Opening {
             run_id: header.run_id,
-            resumed: Some((path, saved.steps, saved.time_s)),
+            resumed: Some((path, steps, time_s)),
             earlier: Some(Earlier {
                 out: earlier_out.as_deref(),
                 series_rows: header.schedule.series_rows,
                 files: &earlier_files,
             }),
-            overwrite: changes.overwrite,
+            overwrite,
             inputs: &inputs,
         };
         let outputs = Outputs::open(&spec, &setup, &backend, &opening)?;
@@ -375,68 +309,14 @@ impl Runner {
                         time_s: before_s,
                     });
                 }
-                self.outputs.sensors_row(&self.sim)?;
-                self.record_sensor_peaks();
-                let maxed = self.sim.last_step_maxed();
-                self.schedule
-                    .iterations
-                    .add(outputs::solve_iterations(&self.sim), maxed);
-                // The first few such steps are named; all are counted in run.json.
-                if maxed && self.schedule.iterations.maxed_steps <= MAXED_STEPS_SAID {
-                    use std::io::Write as _;
-                    let (density, divergence) = outputs::solve_iterations(&self.sim);
-                    let more = if self.schedule.iterations.maxed_steps == MAXED_STEPS_SAID {
-                        "; further such steps are counted in run.json, not named"
-                    } else {
-                        ""
-                    };
-                    let _ = writeln!(
-                        std::io::stderr(),
-                        "step {}: a pressure solve ran its maximum iterations (density {density}, divergence {divergence}) without reaching its tolerance{more}",
-                        self.sim.steps()
-                    );
-                }
                 let fraction = target.fraction(&self.sim);
-                if fraction >= self.schedule.next_row || target.reached(&self.sim) {
-                    self.schedule.next_row = Schedule::row_after(fraction);
-                    last = match self.sim.diagnostics() {
-                        Ok(d) => d,
-                        Err(e) => break Ending::Failed(e),
-                    };
-                    self.outputs.row(&self.sim, &last)?;
-                    self.schedule.max_density_error =
-                        self.schedule.max_density_error.max(last.max_density_error);
+                if let Some(ending) = self.after_step(fraction, &mut last)? {
+                    break ending;
                 }
-                self.on_schedule()?;
                 progress(&self.sim, fraction);
             }
         };
-        let wall = start.elapsed().as_secs_f64();
-        let steps_per_s = (self.sim.steps() - start_steps) as f64 / wall.max(1e-9);
-        let summary = RunSummary {
-            steps: self.sim.steps(),
-            simulated_time_s: self.sim.time_s(),
-            wall_time_s: wall,
-            steps_per_s,
-            particle_steps_per_s: steps_per_s * self.sim.fluid_particles() as f64,
-            max_density_error: self.schedule.max_density_error,
-            density_error_bound: DENSITY_ERROR_BOUND,
-            density_error_exceeded: self.schedule.max_density_error > DENSITY_ERROR_BOUND,
-            outside_particles: last.outside,
-            solver: self.spec.physics.solver.kind,
-            mean_density_iterations: IterationTally::mean(
-                self.schedule.iterations.density_sum,
-                self.schedule.iterations.steps,
-            ),
-            max_density_iterations: self.schedule.iterations.density_max,
-            mean_divergence_iterations: IterationTally::mean(
-                self.schedule.iterations.divergence_sum,
-                self.schedule.iterations.steps,
-            ),
-            max_divergence_iterations: self.schedule.iterations.divergence_max,
-            steps_at_max_iterations: self.schedule.iterations.maxed_steps,
-            sensor_peaks: self.schedule.sensor_peaks.clone(),
-        };
+        let summary = self.summary(start.elapsed().as_secs_f64(), start_steps, &last);
         if let (Ending::Finished, Some(path)) = (&ending, &self.spec.outputs.save_state) {
             crate::io::state::write(
                 path,
@@ -465,6 +345,77 @@ impl Runner {
             self.spec.outputs.gif.as_deref(),
         )?;
         Ok((ending, summary))
+    }
+
+    /// What follows a step: its sensors' row and peaks, its solves' iterations, the series' row
+    /// when one is due (at `fraction` of the target), checkpoints and outputs on schedule. A
+    /// failure to measure the particles ends the run.
+    fn after_step(
+        &mut self,
+        fraction: f64,
+        last: &mut Diagnostics,
+    ) -> Result<Option<Ending>, RunError> {
+        self.outputs.sensors_row(&self.sim)?;
+        self.record_sensor_peaks();
+        let maxed = self.sim.last_step_maxed();
+        self.schedule
+            .iterations
+            .add(outputs::solve_iterations(&self.sim), maxed);
+        // The first few such steps are named; all are counted in run.json.
+        if maxed && self.schedule.iterations.maxed_steps <= MAXED_STEPS_SAID {
+            use std::io::Write as _;
+            let (density, divergence) = outputs::solve_iterations(&self.sim);
+            let more = if self.schedule.iterations.maxed_steps == MAXED_STEPS_SAID {
+                "; further such steps are counted in run.json, not named"
+            } else {
+                ""
+            };
+            let _ = writeln!(
+                std::io::stderr(),
+                "step {}: a pressure solve ran its maximum iterations (density {density}, divergence {divergence}) without reaching its tolerance{more}",
+                self.sim.steps()
+            );
+        }
+        if fraction >= self.schedule.next_row || self.spec.target.reached(&self.sim) {
+            self.schedule.next_row = Schedule::row_after(fraction);
+            *last = match self.sim.diagnostics() {
+                Ok(d) => d,
+                Err(e) => return Ok(Some(Ending::Failed(e))),
+            };
+            self.outputs.row(&self.sim, last)?;
+            self.schedule.max_density_error =
+                self.schedule.max_density_error.max(last.max_density_error);
+        }
+        self.on_schedule()?;
+        Ok(None)
+    }
+
+    /// The run's figures after `wall_s` seconds from step `start_steps`, `last` its last
+    /// measurement.
+    fn summary(&self, wall_s: f64, start_steps: u64, last: &Diagnostics) -> RunSummary {
+        let steps_per_s = (self.sim.steps() - start_steps) as f64 / wall_s.max(1e-9);
+        let iterations = &self.schedule.iterations;
+        RunSummary {
+            steps: self.sim.steps(),
+            simulated_time_s: self.sim.time_s(),
+            wall_time_s: wall_s,
+            steps_per_s,
+            particle_steps_per_s: steps_per_s * self.sim.fluid_particles() as f64,
+            max_density_error: self.schedule.max_density_error,
+            density_error_bound: DENSITY_ERROR_BOUND,
+            density_error_exceeded: self.schedule.max_density_error > DENSITY_ERROR_BOUND,
+            outside_particles: last.outside,
+            solver: self.spec.physics.solver.kind,
+            mean_density_iterations: IterationTally::mean(iterations.density_sum, iterations.steps),
+            max_density_iterations: iterations.density_max,
+            mean_divergence_iterations: IterationTally::mean(
+                iterations.divergence_sum,
+                iterations.steps,
+            ),
+            max_divergence_iterations: iterations.divergence_max,
+            steps_at_max_iterations: iterations.maxed_steps,
+            sensor_peaks: self.schedule.sensor_peaks.clone(),
+        }
     }
 
     /// Keeps each sensor's largest reading, with its time (the first, if two are equal).
@@ -523,6 +474,96 @@ impl Runner {
         }
         Ok(())
     }
+}
+
+/// The checkpoint at `path`, refused unless its run description, schedule and particles are
+/// what a run writes and its setup (built again from it) has the same particles and lattice;
+/// that setup.
+fn checked_checkpoint(
+    path: &Path,
+    backend: &BackendConfig,
+) -> Result<(Checkpoint<CheckpointHeader>, Setup), RunError> {
+    let saved: Checkpoint<CheckpointHeader> = checkpoint::read(path)?;
+    let header = &saved.header;
+    let invalid = |source| RunError::InvalidCheckpoint {
+        path: path.to_owned(),
+        source,
+    };
+    header.spec.validate().map_err(invalid)?;
+    // A peak for each reading: each sensor's load, and its probe's where it has one.
+    let readings = header
+        .spec
+        .geometry
+        .sensors
+        .iter()
+        .map(|s| 1 + usize::from(s.probe_points > 0))
+        .sum();
+    header.schedule.check(readings).map_err(invalid)?;
+    let setup = header.spec.build_for(backend.memory_cost())?;
+    let w = &setup.world;
+    let mut ids: Vec<u32> = saved.particles.iter().map(|p| p.id).collect();
+    ids.sort_unstable();
+    if setup.particles.len() != header.fluid_particles
+        || saved.particles.len() != header.fluid_particles
+        || ids.iter().enumerate().any(|(i, &id)| id as usize != i)
+        || w.spacing_m.to_bits() != header.spacing_m.to_bits()
+        || w.particle_mass_kg.to_bits() != header.particle_mass_kg.to_bits()
+    {
+        return Err(RunError::Mismatch {
+            path: path.to_owned(),
+            particles: header.fluid_particles,
+            spacing_m: header.spacing_m,
+        });
+    }
+    check_particles(&saved.particles, &setup).map_err(|(id, why)| RunError::BadParticle {
+        path: path.to_owned(),
+        id,
+        why,
+    })?;
+    Ok((saved, setup))
+}
+
+/// Applies what the resume's command line changes to the run's `spec`: its target and outputs.
+/// Refuses a `--gif` or `--trace` that would replace the first part's; the notes to print for
+/// those the resume does not continue, once it is sure to run.
+fn apply_changes(spec: &mut RunSpec, changes: ResumeChanges) -> Result<Vec<String>, RunError> {
+    if let Some(target) = changes.target {
+        spec.target = target;
+    }
+    if changes.out.is_some() {
+        spec.outputs.out = changes.out;
+    }
+    if changes.save_state.is_some() {
+        spec.outputs.save_state = changes.save_state;
+    }
+    let mut notes = Vec::new();
+    for (option, earlier, given) in [
+        ("--gif", &spec.outputs.gif, &changes.gif),
+        ("--trace", &spec.outputs.trace, &changes.trace),
+    ] {
+        match (earlier, given) {
+            // The first part's file would be replaced by the resumed part's alone.
+            (Some(earlier), Some(given))
+                if !changes.overwrite
+                    && given.exists()
+                    && crate::io::paths::canonical(earlier) == crate::io::paths::canonical(given) =>
+            {
+                return Err(RunError::EarlierPart {
+                    option,
+                    path: given.clone(),
+                });
+            }
+            (Some(earlier), None) => notes.push(format!(
+                "sph2d: note: the run's {option} {} covered the process that wrote it and is not continued; pass {option} FILE to resume to record this part",
+                earlier.display()
+            )),
+            _ => {}
+        }
+    }
+    spec.outputs.gif = changes.gif;
+    spec.outputs.trace = changes.trace;
+    spec.validate()?;
+    Ok(notes)
 }
 
 #[cfg(test)]
