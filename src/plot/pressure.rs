@@ -100,7 +100,7 @@ pub fn plot_pressure(
     reference: Option<&crate::impact::Reference>,
     sample_hz: f64,
 ) -> Result<PressureFigures, PlotError> {
-    use crate::impact::{self, FIRST_IMPACT_T_STAR};
+    use crate::impact;
     let sensors = read_sensors(run_dir)?;
     let traces: Vec<impact::Trace> = (0..sensors.names.len())
         .map(|k| sensors.rows.iter().map(|r| (r.0, r.1[k])).collect())
@@ -145,81 +145,17 @@ pub fn plot_pressure(
         let root = SVGBackend::new(output, (900, 240 * n as u32)).into_drawing_area();
         root.fill(&WHITE)?;
         for (name, area) in panels.iter().zip(root.split_evenly((n, 1))) {
-            let peak = peaks.iter().find(|p| &p.sensor == *name);
             let of = |reading: &str| {
                 let k = sensors.names.iter().position(|n| n == reading)?;
                 Some(envelope(&traces[k], PLOTTED_BUCKETS))
             };
-            let load = of(name).unwrap_or_default();
-            let probe = of(&format!("{name}_probe"));
-            let other = reference.and_then(|r| r.trace(name));
-            let top = load
-                .iter()
-                .chain(probe.iter().flatten())
-                .chain(other.into_iter().flatten())
-                .map(|p| p.1)
-                .chain(peak.map(|p| p.p97_5))
-                .fold(0.5, f64::max)
-                * 1.1;
-            let mut chart = ChartBuilder::on(&area)
-                .caption(format!("sensor {name}"), ("sans-serif", 18))
-                .margin(10)
-                .x_label_area_size(36)
-                .y_label_area_size(52)
-                .build_cartesian_2d(0.0..t_max, 0.0..top)?;
-            chart
-                .configure_mesh()
-                .x_desc("T = t √(g/H)")
-                .y_desc("p / (ρ0 g H)")
-                .draw()?;
-            chart
-                .draw_series(LineSeries::new(load, BLUE.mix(0.6).stroke_width(1)))?
-                .label("sph2d, load on the wall")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
-            if let Some(probe) = probe {
-                chart
-                    .draw_series(LineSeries::new(probe, GREEN.stroke_width(1)))?
-                    .label("sph2d, probe")
-                    .legend(|(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], GREEN.stroke_width(2))
-                    });
-            }
-            if let Some(other) = other {
-                chart
-                    .draw_series(LineSeries::new(
-                        other.iter().copied(),
-                        BLACK.stroke_width(1),
-                    ))?
-                    .label("reference")
-                    .legend(|(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2))
-                    });
-            }
-            if let Some(p) = peak {
-                let (t0, t1) = match p.peak_t_star {
-                    Some(t) => (t - FIRST_PEAK_WINDOW, t + FIRST_PEAK_WINDOW),
-                    None => FIRST_IMPACT_T_STAR,
-                };
-                chart
-                    .draw_series(std::iter::once(Rectangle::new(
-                        [(t0, p.p2_5), (t1, p.p97_5)],
-                        RED.mix(0.25).filled(),
-                    )))?
-                    .label("Lobovský et al. 2014, first peak: 2.5–97.5%")
-                    .legend(|(x, y)| {
-                        Rectangle::new([(x, y - 5), (x + 20, y + 5)], RED.mix(0.25).filled())
-                    });
-                chart
-                    .draw_series(LineSeries::new(
-                        [(t0, p.median), (t1, p.median)],
-                        RED.stroke_width(3),
-                    ))?
-                    .label("median")
-                    .legend(|(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(3))
-                    });
-            }
-            legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+            let panel = Panel {
+                load: of(name).unwrap_or_default(),
+                probe: of(&format!("{name}_probe")),
+                reference: reference.and_then(|r| r.trace(name)),
+                peak: peaks.iter().find(|p| &p.sensor == *name),
+            };
+            panel.draw(&area, name, t_max)?;
         }
         root.present()?;
         Ok(())
@@ -233,6 +169,97 @@ pub fn plot_pressure(
         reference: reference_figures,
         reference_interval_t_star: reference.map(|r| r.interval_t_star),
     })
+}
+
+/// One sensor's panel: its load and probe, the reference's trace, Lobovský's first peak.
+struct Panel<'a> {
+    load: Vec<(f64, f64)>,
+    probe: Option<Vec<(f64, f64)>>,
+    reference: Option<&'a crate::impact::Trace>,
+    peak: Option<&'a Peak>,
+}
+
+impl Panel<'_> {
+    fn draw(
+        self,
+        area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+        name: &str,
+        t_max: f64,
+    ) -> Result<(), Box<dyn std::error::Error>> {
+        let Panel {
+            load,
+            probe,
+            reference,
+            peak,
+        } = self;
+        let top = load
+            .iter()
+            .chain(probe.iter().flatten())
+            .chain(reference.into_iter().flatten())
+            .map(|p| p.1)
+            .chain(peak.map(|p| p.p97_5))
+            .fold(0.5, f64::max)
+            * 1.1;
+        let mut chart = ChartBuilder::on(area)
+            .caption(format!("sensor {name}"), ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(36)
+            .y_label_area_size(52)
+            .build_cartesian_2d(0.0..t_max, 0.0..top)?;
+        chart
+            .configure_mesh()
+            .x_desc("T = t √(g/H)")
+            .y_desc("p / (ρ0 g H)")
+            .draw()?;
+        let line = |colour: RGBColor, width: u32| {
+            move |(x, y): (i32, i32)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(width))
+            }
+        };
+        chart
+            .draw_series(LineSeries::new(load, BLUE.mix(0.6).stroke_width(1)))?
+            .label("sph2d, load on the wall")
+            .legend(line(BLUE, 2));
+        if let Some(probe) = probe {
+            chart
+                .draw_series(LineSeries::new(probe, GREEN.stroke_width(1)))?
+                .label("sph2d, probe")
+                .legend(line(GREEN, 2));
+        }
+        if let Some(other) = reference {
+            chart
+                .draw_series(LineSeries::new(
+                    other.iter().copied(),
+                    BLACK.stroke_width(1),
+                ))?
+                .label("reference")
+                .legend(line(BLACK, 2));
+        }
+        if let Some(p) = peak {
+            let (t0, t1) = match p.peak_t_star {
+                Some(t) => (t - FIRST_PEAK_WINDOW, t + FIRST_PEAK_WINDOW),
+                None => crate::impact::FIRST_IMPACT_T_STAR,
+            };
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(t0, p.p2_5), (t1, p.p97_5)],
+                    RED.mix(0.25).filled(),
+                )))?
+                .label("Lobovský et al. 2014, first peak: 2.5–97.5%")
+                .legend(|(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], RED.mix(0.25).filled())
+                });
+            chart
+                .draw_series(LineSeries::new(
+                    [(t0, p.median), (t1, p.median)],
+                    RED.stroke_width(3),
+                ))?
+                .label("median")
+                .legend(line(RED, 3));
+        }
+        legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        Ok(())
+    }
 }
 
 /// The reference traces in `path` ([`crate::impact::Reference`]).
