@@ -144,6 +144,13 @@ fn print_summary(runner: &Runner, s: &RunSummary) {
             .collect();
         sayln!("sensor peaks: {}", peaks.join(", "));
     }
+    print_time_per_step(runner);
+}
+
+/// Where a step's time went: the coordinator's and the domains' on the domain backends, each
+/// pass's under DFSPH, the density and force phases' otherwise.
+fn print_time_per_step(runner: &Runner) {
+    let (b, sim) = (&runner.backend, &runner.sim);
     let c = sim.counters();
     let per_step = |d: std::time::Duration| d.as_secs_f64() * 1e6 / c.steps.max(1) as f64;
     if b.kind.is_domains() {
