@@ -94,7 +94,7 @@ impl Simulation {
         particles: Vec<Particle>,
         program: Program,
     ) -> Result<Self, StartError> {
-        let world = Arc::new(setup.world.clone());
+        let world = Arc::clone(&setup.world);
         let fluid_particles = particles.len();
         let loops: Vec<(usize, u32)> = program.loops().collect();
         // What the last step would have left: the particles as they are (no wall pass yet).

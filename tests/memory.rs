@@ -44,9 +44,9 @@ fn the_estimate_matches_the_measured_peak() {
     let d = tempfile::tempdir().unwrap();
     std::fs::write(
         d.path().join("big.toml"),
-        // 2.6M cells: under the 4M a grid may have whatever its particles (a larger tank of
+        // 3.2M cells: under the 4M a grid may have whatever its particles (a larger tank of
         // so little water is refused for its grid, `tests/inputs/checks.rs`).
-        "[geometry]\ntank_width_m = 50.0\ntank_height_m = 50.0\n[scenario]\nparticles = 300\n",
+        "[geometry]\ntank_width_m = 55.0\ntank_height_m = 55.0\n[scenario]\nparticles = 300\n",
     )
     .unwrap();
     // What the process takes whatever it runs: the binary, its libraries, its threads.

@@ -290,8 +290,9 @@ fn dam_break_front(overrides: sph2d::config::PhysicsOverrides, expected: Front) 
 #[test]
 fn without_gravity_or_walls_momentum_is_conserved() {
     let mut setup = common::setup(ScenarioKind::DamBreak, 400);
-    setup.world.gravity_m_s2 = Vec2::ZERO;
-    setup.world.boundary = Boundary::open(setup.world.boundary.grid.clone());
+    let world = std::sync::Arc::make_mut(&mut setup.world);
+    world.gravity_m_s2 = Vec2::ZERO;
+    world.boundary = Boundary::open(world.boundary.grid.clone());
     // A stirred, squeezed block: pressure and viscosity both act.
     for (i, p) in setup.particles.iter_mut().enumerate() {
         let phase = i as f32 * 0.7;

@@ -14,7 +14,7 @@ fn right_domain() -> Domain {
         ScenarioKind::DamBreak.physics(),
     )
     .unwrap();
-    let world = Arc::new(setup.world.clone());
+    let world = Arc::clone(&setup.world);
     let grid = &world.boundary.grid;
     let partition = Arc::new(Partition::balanced(&per_column(grid, &setup.particles), 2).unwrap());
     let local = setup

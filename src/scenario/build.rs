@@ -48,7 +48,7 @@ pub fn build_checked(
     let grid = Grid::new(-margin, geometry.tank_m + margin, support_m);
     let boundary = Boundary::tank(geometry.tank_m, spacing_m, layers, grid);
     let particles = lay_out(&geometry.blocks, spacing_m, &physics, fluid_count);
-    let world = world(&geometry, &physics, spacing_m, kernel, boundary);
+    let world = std::sync::Arc::new(world(&geometry, &physics, spacing_m, kernel, boundary));
     Ok(Setup {
         kind,
         geometry,

@@ -5,7 +5,7 @@
 //! The figures are what the code allocates, per item (checked against measured peaks by
 //! `tests/memory.rs`):
 //! - a grid cell: its start index in the fluid grid (or the domains' windows of it), and in the
-//!   wall grid of the setup's world and of the running simulation's: 12 bytes;
+//!   wall grid of the world the setup and the running simulation share: 8 bytes;
 //! - a fluid particle, on every backend: the snapshot with its columns and its cell index, the
 //!   scratch buffer, the id-ordered copy an output makes: three particles, the columns and 4
 //!   bytes (the setup's own copy is handed to the simulation, not kept), and what the backend
@@ -14,7 +14,7 @@
 
 use super::SetupError;
 
-pub const BYTES_PER_CELL: f64 = 12.0;
+pub const BYTES_PER_CELL: f64 = 8.0;
 pub const BYTES_PER_FLUID_PARTICLE: f64 = (3 * std::mem::size_of::<crate::particle::Particle>()
     + crate::solver::Columns::BYTES_PER_PARTICLE
     + std::mem::size_of::<u32>()) as f64;

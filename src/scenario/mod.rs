@@ -289,7 +289,9 @@ pub struct Setup {
     pub kind: ScenarioKind,
     pub geometry: Geometry,
     pub physics: Physics,
-    pub world: World,
+    /// Shared with the simulation that runs it, rather than copied: its walls and their grid
+    /// are held once.
+    pub world: std::sync::Arc<World>,
     pub particles: Vec<Particle>,
     /// What a run of it will allocate (see [`memory::Estimate::bytes`]).
     pub memory: memory::Estimate,

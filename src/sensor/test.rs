@@ -32,7 +32,7 @@ fn tank_of(
     let mut setup =
         scenario::build_with(kind, geometry, Resolution::Spacing(0.005), physics).unwrap();
     // The sound speed stays the tank's (it scales with √g: none at g = 0).
-    setup.world.gravity_m_s2 = Vec2::new(0.0, -g);
+    std::sync::Arc::make_mut(&mut setup.world).gravity_m_s2 = Vec2::new(0.0, -g);
     let eos = setup.world.eos;
     let water = setup
         .particles
@@ -43,7 +43,7 @@ fn tank_of(
             ..*p
         })
         .collect();
-    (setup.world, water)
+    (std::sync::Arc::unwrap_or_clone(setup.world), water)
 }
 
 /// The wall particles' values a step's wall pass gives them from `water` (none without one).
