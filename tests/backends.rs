@@ -112,17 +112,20 @@ fn fault_stops_the_run(kind: BackendKind, fault: FaultKind, phase: Phase) {
     drop(sim); // and every worker thread is joined (tests/threads.rs counts them)
 }
 
+/// Every backend that runs in this process (MPI's has its own tests, under mpirun).
+const IN_PROCESS: [BackendKind; 7] = [
+    BackendKind::Seq,
+    BackendKind::Rayon,
+    BackendKind::Actix,
+    BackendKind::ActixSync,
+    BackendKind::Channels,
+    BackendKind::ChannelsDomains,
+    BackendKind::ActixDomains,
+];
+
 #[test]
 fn a_panicking_worker_stops_the_run_with_its_name() {
-    for kind in [
-        BackendKind::Seq,
-        BackendKind::Rayon,
-        BackendKind::Actix,
-        BackendKind::ActixSync,
-        BackendKind::Channels,
-        BackendKind::ChannelsDomains,
-        BackendKind::ActixDomains,
-    ] {
+    for kind in IN_PROCESS {
         if kind == BackendKind::Seq {
             continue; // the sequential backend has no worker to catch a panic for
         }
@@ -132,15 +135,7 @@ fn a_panicking_worker_stops_the_run_with_its_name() {
 
 #[test]
 fn a_non_finite_value_stops_the_run_with_its_particle() {
-    for kind in [
-        BackendKind::Seq,
-        BackendKind::Rayon,
-        BackendKind::Actix,
-        BackendKind::ActixSync,
-        BackendKind::Channels,
-        BackendKind::ChannelsDomains,
-        BackendKind::ActixDomains,
-    ] {
+    for kind in IN_PROCESS {
         fault_stops_the_run(kind, FaultKind::NotANumber, Phase::DensityPressure);
         fault_stops_the_run(kind, FaultKind::NotANumber, Phase::ForcesIntegration);
     }
@@ -149,15 +144,7 @@ fn a_non_finite_value_stops_the_run_with_its_particle() {
 #[test]
 fn a_density_below_zero_stops_the_run_with_its_particle() {
     // Finite, so no finiteness test catches it; the run must not go on to divide by it.
-    for kind in [
-        BackendKind::Seq,
-        BackendKind::Rayon,
-        BackendKind::Actix,
-        BackendKind::ActixSync,
-        BackendKind::Channels,
-        BackendKind::ChannelsDomains,
-        BackendKind::ActixDomains,
-    ] {
+    for kind in IN_PROCESS {
         fault_stops_the_run(kind, FaultKind::Negated, Phase::DensityPressure);
     }
 }

@@ -1,4 +1,5 @@
-//! A domain that fails, falls silent or cannot send its particles: the run fails, naming it, within the deadline.
+//! A domain that fails, falls silent or cannot send its particles: the run fails, naming it, within
+//! the deadline.
 
 use super::*;
 

@@ -1,4 +1,5 @@
-//! Resumes and the folders a run writes, as a user meets them: no output lands in another run's folder, a resume continues its own.
+//! Resumes and the folders a run writes, as a user meets them: no output lands in another run's
+//! folder, a resume continues its own.
 
 use super::*;
 

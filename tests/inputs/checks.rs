@@ -1,4 +1,5 @@
-//! Inputs refused with the file, line or option that gave them: configs, checkpoints' physics, row files and numbers past what any run writes.
+//! Inputs refused with the file, line or option that gave them: configs, checkpoints' physics, row
+//! files and numbers past what any run writes.
 
 use super::*;
 

@@ -1,4 +1,5 @@
-//! A resume of a run with sensors: its sensors file cut at the checkpoint, refused where rows are missing or another run's.
+//! A resume of a run with sensors: its sensors file cut at the checkpoint, refused where rows are
+//! missing or another run's.
 
 use super::*;
 
