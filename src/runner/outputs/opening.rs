@@ -88,38 +88,14 @@ pub(super) fn open(
         .and_then(|rows| rows.last())
         .map(|r| r.step);
     let series_rows = resumed_rows.as_ref().map_or(0, |rows| rows.len() as u64);
-    let series = match &series_path {
-        None => None,
-        Some(path) => Some(
-            match resumed_rows {
-                Some(rows) => SeriesWriter::rewrite(path, &rows),
-                None => SeriesWriter::create(path),
-            }
-            .map_err(|source| RunError::Write {
-                path: path.clone(),
-                source,
-            })?,
-        ),
-    };
-    let sensors = match &sensors_path {
-        Some(path) => Some(
-            SensorWriter::resume(
-                &sensors::SensorFiles {
-                    path: path.clone(),
-                    sampled: path.with_file_name(SENSORS_SAMPLED_CSV),
-                    sample_hz: o.sample_hz(),
-                },
-                &sensor_names,
-                sensors::Scales::of(&setup.physics, &setup.geometry),
-                sensors_kept,
-            )
-            .map_err(|source| RunError::Write {
-                path: path.clone(),
-                source,
-            })?,
-        ),
-        None => None,
-    };
+    let series = series_path
+        .as_ref()
+        .map(|path| series_writer(path, resumed_rows))
+        .transpose()?;
+    let sensors = sensors_path
+        .as_ref()
+        .map(|path| sensor_writer(path, o, setup, &sensor_names, sensors_kept))
+        .transpose()?;
     let outputs = Outputs {
         dir: o.out.clone(),
         series,
@@ -134,6 +110,42 @@ pub(super) fn open(
     };
     outputs.write_info()?;
     Ok(outputs)
+}
+
+/// series.csv, continued from `resumed` (the rows kept) or new.
+fn series_writer(path: &Path, resumed: Option<Vec<SeriesRow>>) -> Result<SeriesWriter, RunError> {
+    match resumed {
+        Some(rows) => SeriesWriter::rewrite(path, &rows),
+        None => SeriesWriter::create(path),
+    }
+    .map_err(|source| RunError::Write {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// sensors.csv (and the sampled file beside it), continued from the bytes `kept` or new.
+fn sensor_writer(
+    path: &Path,
+    o: &OutputSpec,
+    setup: &Setup,
+    names: &[String],
+    kept: Option<(PathBuf, u64)>,
+) -> Result<SensorWriter, RunError> {
+    SensorWriter::resume(
+        &sensors::SensorFiles {
+            path: path.to_owned(),
+            sampled: path.with_file_name(SENSORS_SAMPLED_CSV),
+            sample_hz: o.sample_hz(),
+        },
+        names,
+        sensors::Scales::of(&setup.physics, &setup.geometry),
+        kept,
+    )
+    .map_err(|source| RunError::Write {
+        path: path.to_owned(),
+        source,
+    })
 }
 
 /// Checks that no output replaces an input or another run's file and that every folder is one;
