@@ -51,13 +51,9 @@ pub fn run_peaks(run_dirs: &[PathBuf], rate_per_t_star: f64) -> Result<Vec<RunPe
 
 const COLOURS: [RGBColor; 6] = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
 
-/// Draws `runs`' peaks against `H/Δx` into `output`, a panel per sensor: a line for each solver
-/// and reading (load, probe), the `references`' peaks (named) as dashed lines, Lobovský's band.
-pub fn plot_peaks(
-    runs: &[RunPeaks],
-    references: &[(String, Reference)],
-    output: &Path,
-) -> Result<(), PlotError> {
+/// The sensors the runs read (a panel each) and the lines drawn in every panel: each solver's
+/// load and probe, in the order the runs first give them.
+fn sensors_and_lines(runs: &[RunPeaks]) -> (Vec<String>, Vec<(String, String)>) {
     let mut sensors: Vec<String> = Vec::new();
     for r in runs {
         for (name, _) in &r.peaks {
@@ -80,7 +76,12 @@ pub fn plot_peaks(
             }
         }
     }
-    let reference_peaks: Vec<(String, Vec<(String, f64)>)> = references
+    (sensors, lines)
+}
+
+/// Each reference's first-impact peak per sensor.
+fn reference_peaks(references: &[(String, Reference)]) -> Vec<(String, Vec<(String, f64)>)> {
+    references
         .iter()
         .map(|(label, r)| {
             let peaks = r
@@ -91,7 +92,18 @@ pub fn plot_peaks(
                 .collect();
             (label.clone(), peaks)
         })
-        .collect();
+        .collect()
+}
+
+/// Draws `runs`' peaks against `H/Δx` into `output`, a panel per sensor: a line for each solver
+/// and reading (load, probe), the `references`' peaks (named) as dashed lines, Lobovský's band.
+pub fn plot_peaks(
+    runs: &[RunPeaks],
+    references: &[(String, Reference)],
+    output: &Path,
+) -> Result<(), PlotError> {
+    let (sensors, lines) = sensors_and_lines(runs);
+    let reference_peaks = reference_peaks(references);
     let resolutions = runs.iter().map(|r| r.h_over_dx);
     let low = resolutions.clone().fold(f64::INFINITY, f64::min).max(1.0) / 1.5;
     let high = resolutions.fold(0.0, f64::max).max(low * 2.0) * 1.5;
