@@ -531,14 +531,21 @@ fn a_checkpoint_header_edited_away_from_its_runs_record_is_refused() {
         let mut c = saved.clone();
         edit(&mut c.header);
         checkpoint::write(&first, &c).unwrap();
-        let o = sph2d(&["resume", first.to_str().unwrap(), "-q", "--steps", "40"]);
-        let message = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{message}");
-        assert!(
-            message.contains("header does not describe the run its run.json records")
-                && message.contains(needle),
-            "{message}"
-        );
+        // Into the run's own folder, and into a new one: the run's record is the same.
+        let elsewhere = d.path().join("elsewhere");
+        for extra in [&[][..], &["--out", elsewhere.to_str().unwrap()][..]] {
+            let mut args = vec!["resume", first.to_str().unwrap(), "-q", "--steps", "40"];
+            args.extend_from_slice(extra);
+            let o = sph2d(&args);
+            let message = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{message}");
+            assert!(
+                message.contains("header does not describe the run its run.json records")
+                    && message.contains(needle),
+                "{message}"
+            );
+            assert!(!elsewhere.exists(), "a refused resume left {elsewhere:?}");
+        }
     }
     for (f, bytes) in ["run.json", "series.csv"].iter().zip(&before) {
         assert_eq!(&std::fs::read(out.join(f)).unwrap(), bytes, "{f} touched");

@@ -15,9 +15,12 @@ pub(super) fn open(
     let o = &spec.outputs;
     let (checkpoints, locks) = claim_folders(o, opening, created)?;
     let clear = match &o.out {
-        Some(dir) => claim_out(dir, spec, setup, backend, opening)?,
+        Some(dir) => claim_out(dir, spec, opening)?,
         None => None,
     };
+    if let Some((checkpoint, ..)) = opening.resumed {
+        check_header(o, opening, checkpoint, setup, backend, spec)?;
+    }
     // A new run's picture and particle folders hold no earlier run's files, which its own
     // would mix with (a collection listing some of them): refused, or cleared by
     // --overwrite. A resume continues its own.
@@ -193,13 +196,7 @@ fn claim_folders(
 /// What `--out` already holds, if `--overwrite` is to clear it: refused where it is another
 /// run's (without `--overwrite`), where a resume's checkpoint and the run's record disagree, or
 /// where a resume would cut a finished run short.
-fn claim_out(
-    dir: &Path,
-    spec: &RunSpec,
-    setup: &Setup,
-    backend: &BackendConfig,
-    opening: &Opening,
-) -> Result<Option<Existing>, RunError> {
+fn claim_out(dir: &Path, spec: &RunSpec, opening: &Opening) -> Result<Option<Existing>, RunError> {
     let existing = Existing::read(dir)?;
     let ours = match opening.resumed {
         None => existing.is_empty(),
@@ -212,9 +209,6 @@ fn claim_out(
             (ours, stray) => ours && stray.is_none(),
         },
     };
-    if let (true, Some((checkpoint, ..)), Some(_)) = (ours, opening.resumed, &existing.info) {
-        check_header(dir, checkpoint, &opening.run_id, setup, backend, spec)?;
-    }
     if !ours {
         if !opening.overwrite {
             return Err(RunError::ForeignRun {
@@ -367,18 +361,28 @@ fn resumed_sensors(
     }
 }
 
-/// Refuses a resume whose checkpoint's header and its run's run.json in `dir` describe different
-/// physics: a header edited (its CRC made good again) to switch the solver or add sensors.
+/// Refuses a resume whose checkpoint's header and its run's run.json describe different physics:
+/// a header edited (its CRC made good again) to switch the solver or add sensors. The record is
+/// the run's own folder's, or, resumed into another, the folder the run wrote; none (a run
+/// without `--out`, or a folder since cleared) is nothing to compare with.
 fn check_header(
-    dir: &Path,
+    o: &OutputSpec,
+    opening: &Opening,
     checkpoint: &Path,
-    run_id: &str,
     setup: &Setup,
     backend: &BackendConfig,
     spec: &RunSpec,
 ) -> Result<(), RunError> {
-    let info = dir.join(RUN_JSON);
-    let expected = RunInfo::new(run_id.to_owned(), setup, backend, spec.fixed_dt_s);
+    let earlier = opening.earlier.as_ref().and_then(|e| e.out);
+    let Some(info) = [o.out.as_deref(), earlier]
+        .into_iter()
+        .flatten()
+        .map(|dir| dir.join(RUN_JSON))
+        .find(|path| RunInfo::read(path).is_ok_and(|i| i.run_id == opening.run_id))
+    else {
+        return Ok(());
+    };
+    let expected = RunInfo::new(opening.run_id.clone(), setup, backend, spec.fixed_dt_s);
     match RunInfo::physics_mismatch(&info, &expected) {
         Ok(None) => Ok(()),
         Ok(Some(m)) => Err(RunError::HeaderMismatch {
