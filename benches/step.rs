@@ -96,7 +96,8 @@ fn phases(c: &mut Criterion) {
         ] {
             group.bench_function(BenchmarkId::new(name, particles), |b| {
                 b.iter(|| {
-                    sph2d::solver::run_phase(phase, &mut out, 0, &snapshot, world, ctx, &mut |_| {})
+                    let mut tally = sph2d::solver::PhaseTally::default();
+                    sph2d::solver::run_phase(phase, &mut out, 0, &snapshot, world, ctx, &mut tally)
                         .unwrap()
                 })
             });

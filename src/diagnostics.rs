@@ -22,7 +22,8 @@ pub struct Diagnostics {
     pub momentum_kg_m_s: DVec2,
     /// Fluid particles outside the tank: must stay 0.
     pub outside: usize,
-    /// Wall contact guard corrections so far, summed over particles.
+    /// The wall contact guard's corrections so far: a count of the run's, not of the particles'
+    /// state, so 0 here and the run's total from [`crate::sim::Simulation::diagnostics`].
     pub wall_contacts: u64,
 }
 
@@ -48,7 +49,6 @@ pub struct Tally {
     density_error_sum: ExactSum,
     max_speed_m_s: f32,
     outside: u64,
-    wall_contacts: u64,
 }
 
 impl Default for Tally {
@@ -62,7 +62,6 @@ impl Default for Tally {
             density_error_sum: ExactSum::default(),
             max_speed_m_s: 0.0,
             outside: 0,
-            wall_contacts: 0,
         }
     }
 }
@@ -80,7 +79,6 @@ impl Tally {
         let error = (p.density_kg_m3 / world.rest_density_kg_m3() - 1.0).max(0.0);
         self.max_density_error = self.max_density_error.max(error);
         self.density_error_sum.add(error as f64);
-        self.wall_contacts += p.wall_contacts as u64;
         if !world.boundary.contains(p.position_m) {
             self.outside += 1;
         }
@@ -96,7 +94,6 @@ impl Tally {
         self.max_speed_m_s = self.max_speed_m_s.max(other.max_speed_m_s);
         self.max_density_error = self.max_density_error.max(other.max_density_error);
         self.density_error_sum.merge(other.density_error_sum);
-        self.wall_contacts += other.wall_contacts;
         self.outside += other.outside;
     }
 
@@ -117,7 +114,7 @@ impl Tally {
                 self.momentum_kg_m_s[1].value(),
             ),
             outside: self.outside as usize,
-            wall_contacts: self.wall_contacts,
+            wall_contacts: 0,
         }
     }
 }

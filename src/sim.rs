@@ -35,6 +35,8 @@ pub struct Simulation {
     end_s: Option<f64>,
     /// The last step's final reduction (the particles now): what the next dt is chosen from.
     reduction: Reduction,
+    /// The wall contact guard's corrections from the run's start, summed over every segment.
+    wall_contacts: u64,
     time_s: f64,
     steps: u64,
     last_dt_s: f32,
@@ -116,6 +118,7 @@ impl Simulation {
             EngineConfig::Batches(batches) => Box::new(SharedSnapshot::new(
                 batches.start()?,
                 world.clone(),
+                &program,
                 particles,
             )),
         };
@@ -127,6 +130,7 @@ impl Simulation {
             fixed_dt_s,
             end_s: None,
             reduction,
+            wall_contacts: 0,
             time_s: 0.0,
             steps: 0,
             last_dt_s: 0.0,
@@ -142,9 +146,10 @@ impl Simulation {
         config: &BackendConfig,
         fixed_dt_s: Option<f32>,
         particles: Vec<Particle>,
-        (steps, time_s, last_dt_s): (u64, f64, f32),
+        (steps, time_s, last_dt_s, wall_contacts): (u64, f64, f32, u64),
     ) -> Result<Self, StartError> {
         let mut sim = Self::start(setup, config, fixed_dt_s, particles)?;
+        sim.wall_contacts = wall_contacts;
         sim.steps = steps;
         sim.time_s = time_s;
         sim.last_dt_s = last_dt_s;
@@ -178,6 +183,7 @@ impl Simulation {
                 .run_segment(&self.program, at, ctx, &mut self.counters)
                 .map_err(|f| self.failed(f))?;
             self.counters.segments += 1;
+            self.wall_contacts += reduction.wall_contacts;
             if let Some(stage) = self.program.loop_ending(at)
                 && let Some(k) = self.loops.iter().position(|(s, _)| *s == stage)
             {
@@ -258,7 +264,11 @@ impl Simulation {
     /// The series' measurements of the particles now: the domains tally their own (the same
     /// bits as measuring them gathered), the other backends measure their snapshot.
     pub fn diagnostics(&self) -> Result<Diagnostics, StepError> {
-        self.engine.measure().map_err(|f| self.failed(f))
+        let measured = self.engine.measure().map_err(|f| self.failed(f))?;
+        Ok(Diagnostics {
+            wall_contacts: self.wall_contacts,
+            ..measured
+        })
     }
 
     /// The fluid particles ordered by id: the same order whatever the grid did.
@@ -274,6 +284,11 @@ impl Simulation {
 
     pub fn time_s(&self) -> f64 {
         self.time_s
+    }
+
+    /// The wall contact guard's corrections from the run's start.
+    pub fn wall_contacts(&self) -> u64 {
+        self.wall_contacts
     }
 
     pub fn steps(&self) -> u64 {

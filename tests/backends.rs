@@ -289,7 +289,9 @@ fn fingerprint(bytes: &[u8]) -> u64 {
 #[test]
 fn the_seeds_options_compute_its_bits_as_before_the_kernel_became_a_choice() {
     // The fingerprints of state files written by the build before kernels were a choice
-    // (f80eb0c), when the seed's formulation was the default: its options reproduce it.
+    // (f80eb0c), when the seed's formulation was the default: its options reproduce it. The
+    // files as state format 3 writes them (its version, and the records less version 2's
+    // wall-contact count: the particles' bytes are those of f80eb0c, checked with its files).
     let d = tempfile::tempdir().unwrap();
     let state = d.path().join("s.state");
     let out = d.path().join("o");
@@ -309,11 +311,11 @@ fn the_seeds_options_compute_its_bits_as_before_the_kernel_became_a_choice() {
     for (extra, expected) in [
         (
             vec!["--steps", "400", "--wall-pressure", "per-pair"],
-            0xa88d_4b5c_44f2_b6ca_u64,
+            0x5af5_12bf_710d_8c0b_u64,
         ),
         (
             vec!["--steps", "300", "--solver", "dfsph"],
-            0x0821_5043_6105_1e98,
+            0x680f_37f6_c15d_f91f,
         ),
         (
             vec![
@@ -324,7 +326,7 @@ fn the_seeds_options_compute_its_bits_as_before_the_kernel_became_a_choice() {
                 "--wall-pressure",
                 "per-pair",
             ],
-            0x13d7_34a6_4666_e6b3,
+            0xbc46_47ad_d0a2_25e6,
         ),
         (
             vec![
@@ -337,7 +339,7 @@ fn the_seeds_options_compute_its_bits_as_before_the_kernel_became_a_choice() {
                 "--out",
                 &s(&out),
             ],
-            0x7195_7cc2_27e5_6837,
+            0x4a74_90c9_8b82_5c12,
         ),
     ] {
         let _ = std::fs::remove_dir_all(&out);

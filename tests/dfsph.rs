@@ -134,7 +134,12 @@ fn a_checkpoint_of_one_backend_resumes_on_another_to_the_same_bits() {
         // What a checkpoint keeps of the warm start: both solves' pressures, nonzero.
         assert!(saved.iter().any(|p| p.pressure_pa > 0.0));
         assert!(saved.iter().any(|p| p.divergence_pressure_pa > 0.0));
-        let clock = (sim.steps(), sim.time_s(), sim.last_dt_s());
+        let clock = (
+            sim.steps(),
+            sim.time_s(),
+            sim.last_dt_s(),
+            sim.wall_contacts(),
+        );
         drop(sim);
         let mut resumed = Simulation::restore(&setup, &second, None, saved, clock).unwrap();
         for _ in 0..40 {

@@ -51,7 +51,7 @@ fn the_estimate_matches_the_measured_peak() {
     .unwrap();
     // What the process takes whatever it runs: the binary, its libraries, its threads.
     let (baseline, _) = peak_rss(d.path(), &["--particles", "300", "--backend", "seq"]);
-    let cases: [&[&str]; 5] = [
+    let cases: [&[&str]; 6] = [
         // Dominated by the grid's cells, then by the particles, on each kind of backend (the
         // domains' peak is at the end, where --save-state gathers every particle).
         &["--config", "big.toml", "--backend", "seq"],
@@ -81,6 +81,15 @@ fn the_estimate_matches_the_measured_peak() {
             "channels-domains",
             "--workers",
             "2",
+        ],
+        // DFSPH's step scratch, beside the particles.
+        &[
+            "--particles",
+            "200000",
+            "--backend",
+            "seq",
+            "--solver",
+            "dfsph",
         ],
     ];
     for args in cases {
@@ -120,13 +129,13 @@ fn a_run_that_would_not_fit_is_refused_with_the_estimate_and_the_limit() {
             && err.contains("covers the whole tank"),
         "{err}"
     );
-    // Under an address-space limit of 1 GiB, 5 million particles (about 1.1 GB) are refused
+    // Under an address-space limit of 1 GiB, 7 million particles (about 1.1 GB) are refused
     // with the estimate and the limit, where the allocator used to abort with a backtrace.
     let o = Command::new("sh")
         .current_dir(d.path())
         .arg("-c")
         .arg(format!(
-            "ulimit -v 1048576 && exec {} run --particles 5000000 --steps 1 -q --backend seq",
+            "ulimit -v 1048576 && exec {} run --particles 7000000 --steps 1 -q --backend seq",
             env!("CARGO_BIN_EXE_sph2d")
         ))
         .output()
@@ -175,15 +184,15 @@ fn a_domain_run_holds_each_particle_about_twice() {
 
 #[test]
 fn a_run_too_large_for_its_backend_is_refused_before_its_particles_are_built() {
-    // 7,000,000 particles: their 216 bytes each fit under the limit, the domains' 120 more do
-    // not. The refusal must come before the particles (60 bytes each, 420 MB) are allocated.
+    // 10,000,000 particles: their 160 bytes each fit under the limit, the domains' 80 more do
+    // not. The refusal must come before the particles (40 bytes each, 400 MB) are allocated.
     let limit_kib = 2 * 1024 * 1024 + 70 * 1024 * 4;
     let mut command = Command::new("sh");
     command
         .args([
             "-c",
             &format!(
-                "ulimit -v {limit_kib} && exec {} run -q --particles 7000000 --backend channels-domains --workers 2",
+                "ulimit -v {limit_kib} && exec {} run -q --particles 10000000 --backend channels-domains --workers 2",
                 env!("CARGO_BIN_EXE_sph2d")
             ),
         ])

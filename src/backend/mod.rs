@@ -294,7 +294,7 @@ impl PhaseJob {
             Phase::WallPressure => tracing::info_span!("wall pressure", step, first),
         }
         .entered();
-        let mut reduction = Reduction::default();
+        let mut tally = crate::solver::PhaseTally::default();
         crate::solver::run_phase(
             self.phase,
             out,
@@ -302,8 +302,10 @@ impl PhaseJob {
             &self.snapshot,
             &self.world,
             self.ctx,
-            &mut |e| reduction.add_residual(e),
+            &mut tally,
         )?;
+        let mut reduction = Reduction::default();
+        reduction.add_tally(&tally);
         let read = &self.snapshot.particles[first..first + out.len()];
         self.reduce
             .add(read, out, &self.snapshot.walls, &self.world, &mut reduction);

@@ -97,18 +97,23 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
             row(args, solvers[k], configs[c], sizes[s], ms)
         })
         .collect();
+    report(args, &rows)
+}
+
+/// The sweep's table and breakdown, its CSV and its plot.
+fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
     if !args.quiet {
-        say!("{}", table(&rows));
-        say!("{}", breakdown(&rows));
+        say!("{}", table(rows));
+        say!("{}", breakdown(rows));
     }
     if let Some(path) = &args.csv {
-        bench::write_csv(path, &rows).map_err(|source| RunError::Write {
+        bench::write_csv(path, rows).map_err(|source| RunError::Write {
             path: path.clone(),
             source,
         })?;
     }
     if let Some(path) = &args.plot {
-        crate::plot::plot_bench(&rows, path)?;
+        crate::plot::plot_bench(rows, path)?;
     }
     Ok(())
 }
@@ -116,6 +121,36 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
 /// Refuses a sweep that could not run or whose options would change nothing, and a `--csv` or
 /// `--plot` that is another run's file, before anything is measured; the sweep's budget.
 fn check_sweep(args: &BenchArgs) -> Result<bench::StepBudget, CliError> {
+    check_counts(args)?;
+    let seconds = args.seconds.unwrap_or(DEFAULT_SECONDS);
+    check(
+        "--seconds",
+        seconds > 0.0 && seconds.is_finite(),
+        "must be a positive number of seconds",
+    )?;
+    refuse_inert(args)?;
+    let budget = match args.steps {
+        Some(n) => bench::StepBudget::Steps(n),
+        None => bench::StepBudget::Seconds(seconds),
+    };
+    check("--repeat", args.repeat > 0, "must be at least 1")?;
+    let outputs: Vec<Claim> = [("--csv", &args.csv), ("--plot", &args.plot)]
+        .into_iter()
+        .filter_map(|(role, path)| Some(Claim::file(role, path.as_ref()?)))
+        .collect();
+    ownership::check_files(&outputs)?;
+    check("--solvers", !args.solvers.is_empty(), "must name a solver")?;
+    check(
+        "--density-diffusions",
+        !args.density_diffusions.is_empty(),
+        "must name a diffusion",
+    )?;
+    check("--kernels", !args.kernels.is_empty(), "must name a kernel")?;
+    Ok(budget)
+}
+
+/// The counts of the sweep's axes, each in its range.
+fn check_counts(args: &BenchArgs) -> Result<(), CliError> {
     check(
         "--workers",
         args.workers.iter().all(|w| (1..=1024).contains(w)),
@@ -133,13 +168,11 @@ fn check_sweep(args: &BenchArgs) -> Result<bench::StepBudget, CliError> {
         "--domains",
         args.domains.iter().all(|&d| d > 0),
         "must all be at least 1",
-    )?;
-    let seconds = args.seconds.unwrap_or(DEFAULT_SECONDS);
-    check(
-        "--seconds",
-        seconds > 0.0 && seconds.is_finite(),
-        "must be a positive number of seconds",
-    )?;
+    )
+}
+
+/// Refuses an option that no configuration of the sweep would use.
+fn refuse_inert(args: &BenchArgs) -> Result<(), CliError> {
     let has = |f: fn(BackendKind) -> bool| args.backends.iter().any(|&k| f(k));
     let batched = |k: BackendKind| !k.is_domains() && k != BackendKind::Seq;
     let actors = |k: BackendKind| {
@@ -188,24 +221,7 @@ fn check_sweep(args: &BenchArgs) -> Result<bench::StepBudget, CliError> {
         ],
         "this sweep",
     )?;
-    let budget = match args.steps {
-        Some(n) => bench::StepBudget::Steps(n),
-        None => bench::StepBudget::Seconds(seconds),
-    };
-    check("--repeat", args.repeat > 0, "must be at least 1")?;
-    let outputs: Vec<Claim> = [("--csv", &args.csv), ("--plot", &args.plot)]
-        .into_iter()
-        .filter_map(|(role, path)| Some(Claim::file(role, path.as_ref()?)))
-        .collect();
-    ownership::check_files(&outputs)?;
-    check("--solvers", !args.solvers.is_empty(), "must name a solver")?;
-    check(
-        "--density-diffusions",
-        !args.density_diffusions.is_empty(),
-        "must name a diffusion",
-    )?;
-    check("--kernels", !args.kernels.is_empty(), "must name a kernel")?;
-    Ok(budget)
+    Ok(())
 }
 
 /// A model's physics as `run`'s command line gives it: a kernel brings its own support, a

@@ -77,6 +77,25 @@ fn backend(args: &BackendArgs, file: &Settings) -> Result<BackendConfig, CliErro
         .or(file.backend)
         .unwrap_or(BackendKind::DEFAULT);
     let snapshot = args.snapshot.or(file.snapshot).unwrap_or(SnapshotMode::Arc);
+    refuse_inert(args, file, kind)?;
+    let ranks = crate::backend::mpi_ranks();
+    if let Some(d) = domains.filter(|&d| kind == BackendKind::Mpi && d != ranks) {
+        return Err(CliError::Invalid(format!(
+            "--backend mpi runs one domain per MPI rank, and this job has {ranks}, not the {d} --domains asks for: start {d} ranks with `mpirun -np {d}` instead"
+        )));
+    }
+    Ok(BackendConfig {
+        kind,
+        workers,
+        batches,
+        snapshot,
+        domains,
+    })
+}
+
+/// Refuses an option that would change nothing for `kind`, and notes the same from a config
+/// file (a file may serve several backends).
+fn refuse_inert(args: &BackendArgs, file: &Settings, kind: BackendKind) -> Result<(), CliError> {
     // An option that would change nothing for the chosen backend is refused, not ignored.
     const BATCH_BACKENDS: &str = "the batch backends (seq, rayon, actix, actix-sync, channels)";
     const DOMAIN_CUT: &str = "the domains own their particles; use --domains to cut their work";
@@ -123,7 +142,7 @@ fn backend(args: &BackendArgs, file: &Settings) -> Result<BackendConfig, CliErro
         ],
         kind.name(),
     )?;
-    // The same from a config file is said, not refused: a file may serve several backends.
+    // The same from a config file is said, not refused.
     let inert_in_file = if kind.is_domains() {
         (args.batches.is_none() && file.batches.is_some())
             .then_some("backend.batches")
@@ -141,19 +160,7 @@ fn backend(args: &BackendArgs, file: &Settings) -> Result<BackendConfig, CliErro
             kind.name()
         );
     }
-    let ranks = crate::backend::mpi_ranks();
-    if let Some(d) = domains.filter(|&d| kind == BackendKind::Mpi && d != ranks) {
-        return Err(CliError::Invalid(format!(
-            "--backend mpi runs one domain per MPI rank, and this job has {ranks}, not the {d} --domains asks for: start {d} ranks with `mpirun -np {d}` instead"
-        )));
-    }
-    Ok(BackendConfig {
-        kind,
-        workers,
-        batches,
-        snapshot,
-        domains,
-    })
+    Ok(())
 }
 
 /// A path as the run stores it: absolute, so that a resume started from another folder writes
@@ -190,7 +197,33 @@ fn spec(args: &RunArgs, file: &Settings) -> Result<(RunSpec, Vec<Located<PathBuf
         .scenario
         .or(file.scenario)
         .unwrap_or(ScenarioKind::DamBreak);
-    let resolution = match (args.particles, args.spacing) {
+    let resolution = resolution(args, file)?;
+    let geometry = geometry(args, file, scenario)?;
+    let default_until = geometry.default_until_s;
+    let fixed_dt_s = match args.dt {
+        Some(dt) => Some(option_f32("--dt", dt, limits::DT)?),
+        None => file.dt_s.map(|dt| dt as f32),
+    };
+    let (outputs, from_file) = outputs(args, file)?;
+    let physics = physics(args, file, scenario)?;
+    let spec = RunSpec {
+        scenario,
+        physics,
+        geometry,
+        resolution,
+        target: target(args.steps, args.until)?
+            .or(file.steps.map(Target::Steps))
+            .or(file.until_s.map(Target::Until))
+            .unwrap_or(Target::Until(default_until)),
+        fixed_dt_s,
+        outputs,
+    };
+    Ok((spec, from_file))
+}
+
+/// The resolution: `--spacing` or `--particles`, else the file's, else the default count.
+fn resolution(args: &RunArgs, file: &Settings) -> Result<Resolution, CliError> {
+    Ok(match (args.particles, args.spacing) {
         (_, Some(s)) => Resolution::Spacing(option_f32("--spacing", s, limits::SPACING)?),
         (Some(n), None) => Resolution::Particles(n),
         (None, None) => match (file.particles, file.spacing_m) {
@@ -198,7 +231,16 @@ fn spec(args: &RunArgs, file: &Settings) -> Result<(RunSpec, Vec<Located<PathBuf
             (Some(n), None) => Resolution::Particles(n),
             (None, None) => Resolution::Particles(DEFAULT_PARTICLES),
         },
-    };
+    })
+}
+
+/// The scenario's tank and water (lobovsky's scaled by `--water-height`), with the file's
+/// `[geometry]` over it.
+fn geometry(
+    args: &RunArgs,
+    file: &Settings,
+    scenario: ScenarioKind,
+) -> Result<crate::scenario::Geometry, CliError> {
     let preset = match (args.water_height, scenario) {
         (None, _) => scenario.geometry(),
         (Some(h), ScenarioKind::Lobovsky) => crate::scenario::lobovsky::geometry(option_f32(
@@ -213,12 +255,14 @@ fn spec(args: &RunArgs, file: &Settings) -> Result<(RunSpec, Vec<Located<PathBuf
             )));
         }
     };
-    let geometry = file.geometry(preset)?;
-    let default_until = geometry.default_until_s;
-    let fixed_dt_s = match args.dt {
-        Some(dt) => Some(option_f32("--dt", dt, limits::DT)?),
-        None => file.dt_s.map(|dt| dt as f32),
-    };
+    Ok(file.geometry(preset)?)
+}
+
+/// The outputs, options over the file's, with the paths that came from the file.
+fn outputs(
+    args: &RunArgs,
+    file: &Settings,
+) -> Result<(OutputSpec, Vec<Located<PathBuf>>), CliError> {
     let every_s = match args.every {
         Some(e) => option_f64("--every", e, limits::EVERY)?,
         None => file.every_s.unwrap_or(DEFAULT_EVERY_S),
@@ -250,6 +294,15 @@ fn spec(args: &RunArgs, file: &Settings) -> Result<(RunSpec, Vec<Located<PathBuf
         checkpoint_every_s,
         sample_hz,
     };
+    Ok((outputs, from_file))
+}
+
+/// The physics: the options over the file's, over the scenario's preset.
+fn physics(
+    args: &RunArgs,
+    file: &Settings,
+    scenario: ScenarioKind,
+) -> Result<crate::scenario::Physics, CliError> {
     let solver = crate::config::SolverOverrides {
         kind: args.solver.solver,
         density_tolerance: args
@@ -278,19 +331,7 @@ fn spec(args: &RunArgs, file: &Settings) -> Result<(RunSpec, Vec<Located<PathBuf
     // A preset's diffusion and wall pass are WCSPH's: asked for by name with DFSPH, they are
     // refused (`RunSpec::validate`).
     let physics = physics.for_scenario(scenario);
-    let spec = RunSpec {
-        scenario,
-        physics,
-        geometry,
-        resolution,
-        target: target(args.steps, args.until)?
-            .or(file.steps.map(Target::Steps))
-            .or(file.until_s.map(Target::Until))
-            .unwrap_or(Target::Until(default_until)),
-        fixed_dt_s,
-        outputs,
-    };
-    Ok((spec, from_file))
+    Ok(physics)
 }
 
 /// A run's refusal about a value from the config file, located there.

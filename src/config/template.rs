@@ -4,6 +4,7 @@
 use crate::scenario::ScenarioKind;
 
 /// A complete, commented config for `kind`, to start from (`sph2d config --scenario NAME`).
+/// One text with the preset's values in it, so one function as long as the file it prints.
 pub fn template(kind: ScenarioKind) -> String {
     let g = kind.geometry();
     let p = kind.physics();

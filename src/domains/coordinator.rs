@@ -343,62 +343,30 @@ fn answer_of(report: &Report) -> Option<usize> {
     }
 }
 
-impl Engine for Domains {
-    fn run_segment(
+impl Domains {
+    /// At a step's start, every [`REBALANCE_CHECK_STEPS`] steps: redraws the slabs where the
+    /// domains' counts say another cut would balance them better.
+    fn rebalance_if_due(&mut self, step: u64) -> Result<(), BackendError> {
+        if self.rebalancing
+            && step > 0
+            && step.is_multiple_of(REBALANCE_CHECK_STEPS)
+            && let Some(slabs) = self.better_slabs()?
+        {
+            self.rebalance(slabs)?;
+        }
+        Ok(())
+    }
+
+    /// Waits for every domain's report of the segment (`what`, said if one is late): their
+    /// reductions merged, their counters into `workers`, and the time spent waiting.
+    fn collect_segment(
         &mut self,
-        program: &Program,
-        at: Cursor,
-        ctx: StepContext,
-        counters: &mut StageCounters,
-    ) -> Result<Reduction, Failure> {
-        let start = Instant::now();
-        let passes = program.segment(at);
-        let first_phase = passes.first().map_or(Phase::DensityPressure, |p| p.phase);
-        let mut waited = Duration::ZERO;
-        if at.is_start() {
-            self.view = OnceCell::new();
-            if self.rebalancing
-                && ctx.step > 0
-                && ctx.step.is_multiple_of(REBALANCE_CHECK_STEPS)
-                && let Some(slabs) = self
-                    .better_slabs()
-                    .map_err(|e| self.failure(first_phase, e))?
-            {
-                self.rebalance(slabs)
-                    .map_err(|e| self.failure(first_phase, e))?;
-            }
-        }
+        workers: &mut [WorkerCounters],
+        first_phase: Phase,
+        what: &dyn Fn() -> String,
+    ) -> Result<(Reduction, Duration), Failure> {
         let k = self.mesh.peers();
-        let trace = tracing::dispatcher::has_been_set();
-        for d in 0..k {
-            let far = if at.is_start() {
-                std::mem::take(&mut self.far[d])
-            } else {
-                Vec::new()
-            };
-            let run = ToDomain::Run {
-                step: ctx.step,
-                dt_s: ctx.dt_s,
-                at,
-                far,
-                trace,
-            };
-            self.mesh
-                .send(d, run)
-                .map_err(|s| self.failure(first_phase, lost(s)))?;
-        }
-        // Said only if a domain is late.
-        let what = || {
-            let phases: Vec<String> = passes.iter().map(|p| p.phase.to_string()).collect();
-            format!(
-                "step {} (passes {} from stage {} iteration {})",
-                ctx.step,
-                phases.join(", "),
-                at.stage,
-                at.iteration
-            )
-        };
-        let mut workers = vec![WorkerCounters::default(); k];
+        let mut waited = Duration::ZERO;
         let mut reduction = Reduction::default();
         let mut waiting = vec![true; k];
         let mut done = 0;
@@ -432,6 +400,58 @@ impl Engine for Domains {
                 _ => {}
             }
         }
+        Ok((reduction, waited))
+    }
+}
+
+impl Engine for Domains {
+    fn run_segment(
+        &mut self,
+        program: &Program,
+        at: Cursor,
+        ctx: StepContext,
+        counters: &mut StageCounters,
+    ) -> Result<Reduction, Failure> {
+        let start = Instant::now();
+        let passes = program.segment(at);
+        let first_phase = passes.first().map_or(Phase::DensityPressure, |p| p.phase);
+        if at.is_start() {
+            self.view = OnceCell::new();
+            self.rebalance_if_due(ctx.step)
+                .map_err(|e| self.failure(first_phase, e))?;
+        }
+        let k = self.mesh.peers();
+        let trace = tracing::dispatcher::has_been_set();
+        for d in 0..k {
+            let far = if at.is_start() {
+                std::mem::take(&mut self.far[d])
+            } else {
+                Vec::new()
+            };
+            let run = ToDomain::Run {
+                step: ctx.step,
+                dt_s: ctx.dt_s,
+                at,
+                far,
+                trace,
+            };
+            self.mesh
+                .send(d, run)
+                .map_err(|s| self.failure(first_phase, lost(s)))?;
+        }
+        // Said only if a domain is late.
+        let what = || {
+            let phases: Vec<String> = passes.iter().map(|p| p.phase.to_string()).collect();
+            format!(
+                "step {} (passes {} from stage {} iteration {})",
+                ctx.step,
+                phases.join(", "),
+                at.stage,
+                at.iteration
+            )
+        };
+        let mut workers = vec![WorkerCounters::default(); k];
+        let (reduction, waited) = self.collect_segment(&mut workers, first_phase, &what)?;
         let wall = start.elapsed();
         self.segments = (self.segments.0 + 1, self.segments.1 + wall);
         let serial = wall.saturating_sub(waited);

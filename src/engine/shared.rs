@@ -22,9 +22,15 @@ pub struct SharedSnapshot {
 
 impl SharedSnapshot {
     /// Sorts `particles` into the world's grid at once, so that [`Engine::particles`] is in the
-    /// grid's order from the start.
-    pub fn new(backend: Box<dyn Backend>, world: Arc<World>, particles: Vec<Particle>) -> Self {
+    /// grid's order from the start; with a step scratch slot for each where `program` keeps one.
+    pub fn new(
+        backend: Box<dyn Backend>,
+        world: Arc<World>,
+        program: &Program,
+        particles: Vec<Particle>,
+    ) -> Self {
         let mut snapshot = Snapshot::new(particles, world.boundary.grid.clone());
+        snapshot.keep_step_scratch(program.keeps_step_scratch());
         let mut scratch = Vec::new();
         snapshot.sort(&mut scratch, |_| {});
         Self {

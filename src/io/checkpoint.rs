@@ -2,7 +2,8 @@
 //!
 //! Format version 5, little-endian: magic `SPH2DCK\0`; version (u32); header length (u32); the
 //! header, JSON (the run's specification and its output schedule); steps (u64); simulated time in
-//! s (f64); the last dt in s (f32); particle count (u64); the particles in the snapshot's order
+//! s (f64); the last dt in s (f32); the wall contact guard's corrections so far (u64); particle
+//! count (u64); the particles in the snapshot's order
 //! (what the outputs saw; cells order their particles by id, so any order continues to the same
 //! bits), as `state` records; and a CRC-32 of everything before it. A truncated, corrupt or foreign file
 //! fails one of these checks and is refused whole.
@@ -16,8 +17,9 @@ pub const MAGIC: [u8; 8] = *b"SPH2DCK\0";
 /// Version 2: the header names its run (`run_id`) and the scenario's flow speed scales with
 /// its gravity. Version 4: a sensor reads its face's mean pressure, so a run resumed from an
 /// older checkpoint would continue its `sensors.csv` by another definition. Version 5: a sensor
-/// reads the load on the wall particles behind its face, for the same reason.
-pub const VERSION: u32 = 5;
+/// reads the load on the wall particles behind its face, for the same reason. Version 6: the
+/// wall contacts are the run's total, not a count in every particle record.
+pub const VERSION: u32 = 6;
 /// Checkpoints kept in `OUT/checkpoints/`; older ones are removed.
 pub const KEEP: usize = 3;
 
@@ -28,6 +30,8 @@ pub struct Checkpoint<H> {
     pub steps: u64,
     pub time_s: f64,
     pub last_dt_s: f32,
+    /// The wall contact guard's corrections from the run's start.
+    pub wall_contacts: u64,
     /// In the snapshot's order.
     pub particles: Vec<Particle>,
 }
@@ -55,6 +59,7 @@ pub fn write<H: serde::Serialize>(path: &Path, c: &Checkpoint<H>) -> std::io::Re
     bytes.extend_from_slice(&c.steps.to_le_bytes());
     bytes.extend_from_slice(&c.time_s.to_le_bytes());
     bytes.extend_from_slice(&c.last_dt_s.to_le_bytes());
+    bytes.extend_from_slice(&c.wall_contacts.to_le_bytes());
     bytes.extend_from_slice(&(c.particles.len() as u64).to_le_bytes());
     for p in &c.particles {
         bytes.extend_from_slice(&encode(p));
@@ -64,8 +69,8 @@ pub fn write<H: serde::Serialize>(path: &Path, c: &Checkpoint<H>) -> std::io::Re
     super::write_atomically(path, |out| out.write_all(&bytes))
 }
 
-/// Bytes after the header: steps, time, last dt, particle count.
-const STATE_BYTES: usize = 8 + 8 + 4 + 8;
+/// Bytes after the header: steps, time, last dt, wall contacts, particle count.
+const STATE_BYTES: usize = 8 + 8 + 4 + 8 + 8;
 
 /// An open checkpoint whose magic, version and header have been read, and nothing more: the
 /// sizes it declares are checked against the file's length before anything else is read, so a
@@ -149,7 +154,8 @@ pub fn read<H: serde::de::DeserializeOwned>(path: &Path) -> Result<Checkpoint<H>
     let steps = u64::from_le_bytes(at(0, 8).try_into().unwrap());
     let time_s = f64::from_le_bytes(at(8, 8).try_into().unwrap());
     let last_dt_s = f32::from_le_bytes(at(16, 4).try_into().unwrap());
-    let count = u64::from_le_bytes(at(20, 8).try_into().unwrap());
+    let wall_contacts = u64::from_le_bytes(at(20, 8).try_into().unwrap());
+    let count = u64::from_le_bytes(at(28, 8).try_into().unwrap());
     let rest = count
         .checked_mul(RECORD_BYTES as u64)
         .and_then(|r| r.checked_add(4))
@@ -179,6 +185,7 @@ pub fn read<H: serde::de::DeserializeOwned>(path: &Path) -> Result<Checkpoint<H>
         steps,
         time_s,
         last_dt_s,
+        wall_contacts,
         particles: body[fixed + STATE_BYTES..]
             .chunks_exact(RECORD_BYTES)
             .map(decode)
@@ -247,6 +254,7 @@ mod test {
             steps,
             time_s: steps as f64,
             last_dt_s: 1.0,
+            wall_contacts: steps,
             particles: vec![Particle::default(); 3],
         };
         write(&path, &c).unwrap();
@@ -298,15 +306,15 @@ mod test {
         let dir = tempfile::tempdir().unwrap();
         let path = write_one(dir.path(), 1, "mine");
         let mut bytes = std::fs::read(&path).unwrap();
-        // Version 4's sensors interpolated the fluid's pressure; version 5's read the wall's load.
-        bytes[8..12].copy_from_slice(&4u32.to_le_bytes());
+        // Version 5 kept a count of wall contacts in every particle record; version 6 a total.
+        bytes[8..12].copy_from_slice(&5u32.to_le_bytes());
         std::fs::write(&path, &bytes).unwrap();
         let refused = read::<String>(&path).unwrap_err();
-        assert!(matches!(refused, CheckpointError::Version(_, 4)));
+        assert!(matches!(refused, CheckpointError::Version(_, 5)));
         assert!(
             refused
                 .to_string()
-                .ends_with("version 4; this sph2d reads version 5"),
+                .ends_with("version 5; this sph2d reads version 6"),
             "{refused}"
         );
     }

@@ -1,15 +1,18 @@
 //! The exact state of every fluid particle, bit for bit, so that two runs compare with `cmp`.
 //!
-//! Format version 2, little-endian throughout:
+//! Format version 3, little-endian throughout:
 //!
 //! | bytes | field |
 //! |---|---|
 //! | 8 | magic `SPH2DST\0` |
-//! | 4 | format version, u32 = 2 |
+//! | 4 | format version, u32 = 3 |
 //! | 8 | particle count, u64 |
 //! | 8 | steps taken, u64 |
 //! | 8 | simulated time in s, f64 |
-//! | 44 × count | particles in id order: id u32; position x, y (m); velocity x, y (m/s); acceleration x, y (m/s²); density (kg/m³); pressure (Pa); divergence pressure (Pa): f32 each; wall contacts u32 |
+//! | 40 × count | particles in id order: id u32; position x, y (m); velocity x, y (m/s); acceleration x, y (m/s²); density (kg/m³); pressure (Pa); divergence pressure (Pa): f32 each |
+//!
+//! Version 3 dropped version 2's count of wall contacts per particle (the run counts them
+//! as a total, in its checkpoints and `series.csv`).
 
 use crate::particle::Particle;
 use glam::Vec2;
@@ -17,20 +20,19 @@ use std::io::{Read, Write};
 use std::path::Path;
 
 pub const MAGIC: [u8; 8] = *b"SPH2DST\0";
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 const HEADER_BYTES: usize = 8 + 4 + 8 + 8 + 8;
 /// Bytes of one particle record.
-pub const RECORD_BYTES: usize = 4 + 9 * 4 + 4;
+pub const RECORD_BYTES: usize = 4 + 9 * 4;
 
 /// One particle's record: id; position, velocity, acceleration, density, pressure, divergence
-/// pressure; wall contacts.
+/// pressure.
 pub fn encode(p: &Particle) -> [u8; RECORD_BYTES] {
     let mut out = [0u8; RECORD_BYTES];
     out[..4].copy_from_slice(&p.id.to_le_bytes());
     for (k, v) in p.values().iter().enumerate() {
         out[4 + 4 * k..8 + 4 * k].copy_from_slice(&v.to_le_bytes());
     }
-    out[40..].copy_from_slice(&p.wall_contacts.to_le_bytes());
     out
 }
 
@@ -46,8 +48,6 @@ pub fn decode(r: &[u8]) -> Particle {
         density_kg_m3: f(6),
         pressure_pa: f(7),
         divergence_pressure_pa: f(8),
-        wall_contacts: u32_at(40),
-        scratch: Default::default(),
     }
 }
 
@@ -104,7 +104,7 @@ pub fn write(path: &Path, steps: u64, time_s: f64, particles: &[Particle]) -> st
     })
 }
 
-/// Reads a state file, refusing anything that is not exactly a version-2 state. The header is
+/// Reads a state file, refusing anything that is not exactly a state of [`VERSION`]. The header is
 /// read first and the size it declares checked against the file's length (and reading stops
 /// past it), so a device or a huge file that is not a state is refused after its first bytes.
 pub fn read(path: &Path) -> Result<SavedState, StateError> {

@@ -173,11 +173,13 @@ pub fn plot_front(run_dirs: &[PathBuf], output: &Path) -> Result<(), PlotError> 
     })
 }
 
-/// Two figures side by side: steps/s against particle count (log axes, one line per backend at
-/// its largest worker count), and speed-up over `seq` against workers at the largest count.
-pub fn plot_bench(rows: &[Row], path: &Path) -> Result<(), PlotError> {
+/// A line of the bench plots: a backend and, for the snapshot backends, its snapshot mode.
+type BenchSeries = (crate::backend::BackendKind, crate::backend::SnapshotMode);
+
+/// Each series' colour in both figures (a colour-blind-safe palette).
+fn bench_colour((kind, snapshot): BenchSeries) -> RGBColor {
     use crate::backend::{BackendKind, SnapshotMode};
-    let colour = |kind: BackendKind, snapshot: SnapshotMode| match (kind, snapshot) {
+    match (kind, snapshot) {
         (BackendKind::Seq, _) => BLACK,
         (BackendKind::Rayon, _) => RGBColor(0, 114, 178),
         (BackendKind::Actix, SnapshotMode::Arc) => RGBColor(213, 94, 0),
@@ -189,108 +191,59 @@ pub fn plot_bench(rows: &[Row], path: &Path) -> Result<(), PlotError> {
         (BackendKind::ChannelsDomains, _) => RGBColor(0, 90, 60),
         (BackendKind::ActixDomains, _) => RGBColor(140, 50, 0),
         (BackendKind::Mpi, _) => RGBColor(90, 60, 160),
-    };
-    let label = |kind: BackendKind, snapshot: SnapshotMode| match (kind, snapshot) {
+    }
+}
+
+fn bench_label((kind, snapshot): BenchSeries) -> String {
+    use crate::backend::{BackendKind, SnapshotMode};
+    match (kind, snapshot) {
         (BackendKind::Seq | BackendKind::Rayon, _) | (_, SnapshotMode::Arc) => {
             kind.name().to_string()
         }
         (_, SnapshotMode::Copy) => format!("{} (copy)", kind.name()),
-    };
-    let mut series: Vec<(BackendKind, SnapshotMode)> = Vec::new();
+    }
+}
+
+/// What both bench figures draw from: the rows, their series in order of appearance, the
+/// largest worker and particle counts.
+struct BenchRows<'a> {
+    rows: &'a [Row],
+    series: Vec<BenchSeries>,
+    max_workers: usize,
+    max_particles: usize,
+}
+
+impl BenchRows<'_> {
+    /// The rows at the default batch count (a `--batches` sweep is not drawn).
+    fn drawn(&self) -> impl Iterator<Item = &Row> {
+        self.rows.iter().filter(|r| r.config.batches.is_none())
+    }
+}
+
+type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
+
+/// Two figures side by side: steps/s against particle count (log axes, one line per backend at
+/// its largest worker count), and speed-up over `seq` against workers at the largest count.
+pub fn plot_bench(rows: &[Row], path: &Path) -> Result<(), PlotError> {
+    let mut series: Vec<BenchSeries> = Vec::new();
     for r in rows {
         let key = (r.config.kind, r.config.snapshot);
         if !series.contains(&key) {
             series.push(key);
         }
     }
-    let max_workers = rows.iter().map(|r| r.config.workers()).max().unwrap_or(1);
-    let max_particles = rows.iter().map(|r| r.particles).max().unwrap_or(1);
-    let default_batches = |r: &&Row| r.config.batches.is_none();
+    let bench = BenchRows {
+        rows,
+        series,
+        max_workers: rows.iter().map(|r| r.config.workers()).max().unwrap_or(1),
+        max_particles: rows.iter().map(|r| r.particles).max().unwrap_or(1),
+    };
     let draw = || -> Result<(), Box<dyn std::error::Error>> {
         let root = SVGBackend::new(path, (1200, 520)).into_drawing_area();
         root.fill(&WHITE)?;
         let (left, right) = root.split_horizontally(600);
-        let (xs, ys): (Vec<f64>, Vec<f64>) = rows
-            .iter()
-            .map(|r| (r.particles as f64, r.stats().0))
-            .unzip();
-        let bounds = |v: &[f64]| {
-            let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = v.iter().copied().fold(0.0, f64::max);
-            (lo * 0.7)..(hi * 1.4)
-        };
-        let mut chart = ChartBuilder::on(&left)
-            .caption(
-                format!("Dam break: steps/s ({max_workers} workers)"),
-                ("sans-serif", 20),
-            )
-            .margin(14)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(bounds(&xs).log_scale(), bounds(&ys).log_scale())?;
-        chart
-            .configure_mesh()
-            .x_desc("fluid particles")
-            .y_desc("steps/s (median)")
-            .draw()?;
-        for &(kind, snapshot) in &series {
-            let c = colour(kind, snapshot);
-            let points: Vec<(f64, f64)> = rows
-                .iter()
-                .filter(default_batches)
-                .filter(|r| r.config.kind == kind && r.config.snapshot == snapshot)
-                .filter(|r| kind == BackendKind::Seq || r.config.workers() == max_workers)
-                .map(|r| (r.particles as f64, r.stats().0))
-                .collect();
-            line_with_markers(&mut chart, points, c, label(kind, snapshot))?;
-        }
-        legend(&mut chart, SeriesLabelPosition::UpperRight)?;
-
-        let seq = rows
-            .iter()
-            .find(|r| r.config.kind == BackendKind::Seq && r.particles == max_particles)
-            .map(|r| r.stats().0);
-        let mut chart = ChartBuilder::on(&right)
-            .caption(
-                format!("Speed-up over seq, {max_particles} particles"),
-                ("sans-serif", 20),
-            )
-            .margin(14)
-            .x_label_area_size(40)
-            .y_label_area_size(50)
-            .build_cartesian_2d(
-                0.5..(max_workers as f64 + 0.5),
-                0.0..(max_workers as f64 * 1.1),
-            )?;
-        chart
-            .configure_mesh()
-            .x_desc("workers")
-            .y_desc("speed-up")
-            .draw()?;
-        chart
-            .draw_series(LineSeries::new(
-                vec![(1.0, 1.0), (max_workers as f64, max_workers as f64)],
-                BLACK.mix(0.3),
-            ))?
-            .label("ideal")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.3)));
-        if let Some(seq) = seq {
-            for &(kind, snapshot) in series.iter().filter(|s| s.0 != BackendKind::Seq) {
-                let c = colour(kind, snapshot);
-                let points: Vec<(f64, f64)> = rows
-                    .iter()
-                    .filter(default_batches)
-                    .filter(|r| {
-                        r.config.kind == kind
-                            && r.config.snapshot == snapshot
-                            && r.particles == max_particles
-                    })
-                    .map(|r| (r.config.workers() as f64, r.stats().0 / seq))
-                    .collect();
-                line_with_markers(&mut chart, points, c, label(kind, snapshot))?;
-            }
-        }
-        legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+        throughput_figure(&left, &bench)?;
+        speed_up_figure(&right, &bench)?;
         root.present()?;
         Ok(())
     };
@@ -298,6 +251,96 @@ pub fn plot_bench(rows: &[Row], path: &Path) -> Result<(), PlotError> {
         path: path.to_owned(),
         source,
     })
+}
+
+/// Steps/s against particle count, log axes: each backend at its largest worker count.
+fn throughput_figure(area: &Area, bench: &BenchRows) -> Result<(), Box<dyn std::error::Error>> {
+    use crate::backend::BackendKind;
+    let (xs, ys): (Vec<f64>, Vec<f64>) = bench
+        .rows
+        .iter()
+        .map(|r| (r.particles as f64, r.stats().0))
+        .unzip();
+    let bounds = |v: &[f64]| {
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(0.0, f64::max);
+        (lo * 0.7)..(hi * 1.4)
+    };
+    let max_workers = bench.max_workers;
+    let mut chart = ChartBuilder::on(area)
+        .caption(
+            format!("Dam break: steps/s ({max_workers} workers)"),
+            ("sans-serif", 20),
+        )
+        .margin(14)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(bounds(&xs).log_scale(), bounds(&ys).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("fluid particles")
+        .y_desc("steps/s (median)")
+        .draw()?;
+    for &key in &bench.series {
+        let points: Vec<(f64, f64)> = bench
+            .drawn()
+            .filter(|r| (r.config.kind, r.config.snapshot) == key)
+            .filter(|r| key.0 == BackendKind::Seq || r.config.workers() == max_workers)
+            .map(|r| (r.particles as f64, r.stats().0))
+            .collect();
+        line_with_markers(&mut chart, points, bench_colour(key), bench_label(key))?;
+    }
+    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+    Ok(())
+}
+
+/// Speed-up over `seq` against workers, at the largest particle count, beside the ideal.
+fn speed_up_figure(area: &Area, bench: &BenchRows) -> Result<(), Box<dyn std::error::Error>> {
+    use crate::backend::BackendKind;
+    let (max_workers, max_particles) = (bench.max_workers, bench.max_particles);
+    let seq = bench
+        .rows
+        .iter()
+        .find(|r| r.config.kind == BackendKind::Seq && r.particles == max_particles)
+        .map(|r| r.stats().0);
+    let mut chart = ChartBuilder::on(area)
+        .caption(
+            format!("Speed-up over seq, {max_particles} particles"),
+            ("sans-serif", 20),
+        )
+        .margin(14)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(
+            0.5..(max_workers as f64 + 0.5),
+            0.0..(max_workers as f64 * 1.1),
+        )?;
+    chart
+        .configure_mesh()
+        .x_desc("workers")
+        .y_desc("speed-up")
+        .draw()?;
+    chart
+        .draw_series(LineSeries::new(
+            vec![(1.0, 1.0), (max_workers as f64, max_workers as f64)],
+            BLACK.mix(0.3),
+        ))?
+        .label("ideal")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.3)));
+    if let Some(seq) = seq {
+        for &key in bench.series.iter().filter(|s| s.0 != BackendKind::Seq) {
+            let points: Vec<(f64, f64)> = bench
+                .drawn()
+                .filter(|r| {
+                    (r.config.kind, r.config.snapshot) == key && r.particles == max_particles
+                })
+                .map(|r| (r.config.workers() as f64, r.stats().0 / seq))
+                .collect();
+            line_with_markers(&mut chart, points, bench_colour(key), bench_label(key))?;
+        }
+    }
+    legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+    Ok(())
 }
 
 /// One labelled series: a line through `points` (sorted by x) with a dot at each.

@@ -95,6 +95,101 @@ fn reference_peaks(references: &[(String, Reference)]) -> Vec<(String, Vec<(Stri
         .collect()
 }
 
+/// What every sensor's panel draws from: the runs, their lines (solver, reading), the
+/// references' peaks, the x axis's range of `H/Δx`.
+struct PeakFigure<'a> {
+    runs: &'a [RunPeaks],
+    lines: &'a [(String, String)],
+    reference_peaks: &'a [(String, Vec<(String, f64)>)],
+    x_range: (f64, f64),
+}
+
+impl PeakFigure<'_> {
+    /// `sensor`'s panel: Lobovský's band, the references' peaks, a line per solver and reading.
+    fn panel(
+        &self,
+        area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+        sensor: &str,
+    ) -> Result<(), Box<dyn std::error::Error>> {
+        let (runs, lines, reference_peaks) = (self.runs, self.lines, self.reference_peaks);
+        let (low, high) = self.x_range;
+        let probe = format!("{sensor}_probe");
+        let band = lobovsky_band(sensor);
+        let of =
+            |r: &RunPeaks, name: &str| r.peaks.iter().find(|(n, _)| n == name).map(|(_, p)| *p);
+        let top = runs
+            .iter()
+            .flat_map(|r| [of(r, sensor), of(r, &probe)])
+            .flatten()
+            .chain(band.map(|b| b.2))
+            .chain(
+                reference_peaks
+                    .iter()
+                    .flat_map(|(_, p)| p.iter().filter(|(n, _)| n == sensor).map(|(_, v)| *v)),
+            )
+            .fold(0.5, f64::max)
+            * 1.15;
+        let mut chart = ChartBuilder::on(area)
+            .caption(
+                format!("sensor {sensor}: first impact's peak"),
+                ("sans-serif", 18),
+            )
+            .margin(10)
+            .x_label_area_size(36)
+            .y_label_area_size(52)
+            .build_cartesian_2d((low..high).log_scale(), 0.0..top)?;
+        chart
+            .configure_mesh()
+            .x_desc("H / Δx")
+            .y_desc("p / (ρ0 g H)")
+            .draw()?;
+        if let Some((median, p2_5, p97_5)) = band {
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(low, p2_5), (high, p97_5)],
+                    RED.mix(0.15).filled(),
+                )))?
+                .label(format!("Lobovský et al. 2014: {median} (2.5–97.5%)"))
+                .legend(|(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], RED.mix(0.15).filled())
+                });
+        }
+        for (i, (label, peaks)) in reference_peaks.iter().enumerate() {
+            let Some((_, value)) = peaks.iter().find(|(n, _)| n == sensor) else {
+                continue;
+            };
+            let colour = COLOURS[(i + 3) % COLOURS.len()];
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(low, *value), (high, *value)],
+                    6,
+                    4,
+                    colour.stroke_width(2),
+                ))?
+                .label(format!("{label}: {value:.2}"))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+        }
+        for (i, (solver, kind)) in lines.iter().enumerate() {
+            let name = if kind == "probe" { &probe } else { sensor };
+            let points: Vec<(f64, f64)> = runs
+                .iter()
+                .filter(|r| &r.solver == solver)
+                .filter_map(|r| Some((r.h_over_dx, of(r, name)?)))
+                .collect();
+            if points.is_empty() {
+                continue;
+            }
+            let colour = COLOURS[i % COLOURS.len()];
+            let label = format!("sph2d {solver}, {kind}");
+            super::line_with_markers(&mut chart, points, colour, label)?;
+        }
+        legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        Ok(())
+    }
+}
+
 /// Draws `runs`' peaks against `H/Δx` into `output`, a panel per sensor: a line for each solver
 /// and reading (load, probe), the `references`' peaks (named) as dashed lines, Lobovský's band.
 pub fn plot_peaks(
@@ -111,80 +206,14 @@ pub fn plot_peaks(
         let n = sensors.len().max(1);
         let root = SVGBackend::new(output, (800, 260 * n as u32)).into_drawing_area();
         root.fill(&WHITE)?;
+        let figure = PeakFigure {
+            runs,
+            lines: &lines,
+            reference_peaks: &reference_peaks,
+            x_range: (low, high),
+        };
         for (sensor, area) in sensors.iter().zip(root.split_evenly((n, 1))) {
-            let probe = format!("{sensor}_probe");
-            let band = lobovsky_band(sensor);
-            let of =
-                |r: &RunPeaks, name: &str| r.peaks.iter().find(|(n, _)| n == name).map(|(_, p)| *p);
-            let top = runs
-                .iter()
-                .flat_map(|r| [of(r, sensor), of(r, &probe)])
-                .flatten()
-                .chain(band.map(|b| b.2))
-                .chain(
-                    reference_peaks
-                        .iter()
-                        .flat_map(|(_, p)| p.iter().filter(|(n, _)| n == sensor).map(|(_, v)| *v)),
-                )
-                .fold(0.5, f64::max)
-                * 1.15;
-            let mut chart = ChartBuilder::on(&area)
-                .caption(
-                    format!("sensor {sensor}: first impact's peak"),
-                    ("sans-serif", 18),
-                )
-                .margin(10)
-                .x_label_area_size(36)
-                .y_label_area_size(52)
-                .build_cartesian_2d((low..high).log_scale(), 0.0..top)?;
-            chart
-                .configure_mesh()
-                .x_desc("H / Δx")
-                .y_desc("p / (ρ0 g H)")
-                .draw()?;
-            if let Some((median, p2_5, p97_5)) = band {
-                chart
-                    .draw_series(std::iter::once(Rectangle::new(
-                        [(low, p2_5), (high, p97_5)],
-                        RED.mix(0.15).filled(),
-                    )))?
-                    .label(format!("Lobovský et al. 2014: {median} (2.5–97.5%)"))
-                    .legend(|(x, y)| {
-                        Rectangle::new([(x, y - 5), (x + 20, y + 5)], RED.mix(0.15).filled())
-                    });
-            }
-            for (i, (label, peaks)) in reference_peaks.iter().enumerate() {
-                let Some((_, value)) = peaks.iter().find(|(n, _)| n == sensor) else {
-                    continue;
-                };
-                let colour = COLOURS[(i + 3) % COLOURS.len()];
-                chart
-                    .draw_series(DashedLineSeries::new(
-                        [(low, *value), (high, *value)],
-                        6,
-                        4,
-                        colour.stroke_width(2),
-                    ))?
-                    .label(format!("{label}: {value:.2}"))
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                    });
-            }
-            for (i, (solver, kind)) in lines.iter().enumerate() {
-                let name = if kind == "probe" { &probe } else { sensor };
-                let points: Vec<(f64, f64)> = runs
-                    .iter()
-                    .filter(|r| &r.solver == solver)
-                    .filter_map(|r| Some((r.h_over_dx, of(r, name)?)))
-                    .collect();
-                if points.is_empty() {
-                    continue;
-                }
-                let colour = COLOURS[i % COLOURS.len()];
-                let label = format!("sph2d {solver}, {kind}");
-                super::line_with_markers(&mut chart, points, colour, label)?;
-            }
-            legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+            figure.panel(&area, sensor)?;
         }
         root.present()?;
         Ok(())

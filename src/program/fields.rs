@@ -1,13 +1,17 @@
 //! The particle fields a pass publishes to its neighbours, and how each reaches them: as
 //! scalar values in a domain's halo, and as the snapshot's columns.
 
-use crate::particle::{Particle, StepScratch};
-use crate::solver::Solve;
+use crate::particle::Particle;
+use crate::solver::{Solve, StepScratch};
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
-/// A scalar field: its flag, how to read it, how to write it.
-type Scalar = (Fields, fn(&Particle) -> f32, fn(&mut Particle, f32));
+/// A scalar field: its flag, how to read it of a particle and its step scratch, how to write it.
+type Scalar = (
+    Fields,
+    fn(&Particle, &StepScratch) -> f32,
+    fn(&mut Particle, &mut StepScratch, f32),
+);
 
 /// A set of particle fields a pass writes that the next pass reads from neighbours.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -40,53 +44,53 @@ impl Fields {
     const SCALARS: [Scalar; 9] = [
         (
             Fields::DENSITY,
-            |p| p.density_kg_m3,
-            |p, v| p.density_kg_m3 = v,
+            |p, _| p.density_kg_m3,
+            |p, _, v| p.density_kg_m3 = v,
         ),
         (
             Fields::PRESSURE,
-            |p| p.pressure_pa,
-            |p, v| p.pressure_pa = v,
+            |p, _| p.pressure_pa,
+            |p, _, v| p.pressure_pa = v,
         ),
         (
             Fields::DIVERGENCE_PRESSURE,
-            |p| p.divergence_pressure_pa,
-            |p, v| p.divergence_pressure_pa = v,
+            |p, _| p.divergence_pressure_pa,
+            |p, _, v| p.divergence_pressure_pa = v,
         ),
         (
             Fields::VELOCITY,
-            |p| p.velocity_m_s.x,
-            |p, v| p.velocity_m_s.x = v,
+            |p, _| p.velocity_m_s.x,
+            |p, _, v| p.velocity_m_s.x = v,
         ),
         (
             Fields::VELOCITY,
-            |p| p.velocity_m_s.y,
-            |p, v| p.velocity_m_s.y = v,
+            |p, _| p.velocity_m_s.y,
+            |p, _, v| p.velocity_m_s.y = v,
         ),
         (
             Fields::ACCELERATION,
-            |p| p.acceleration_m_s2.x,
-            |p, v| p.acceleration_m_s2.x = v,
+            |p, _| p.acceleration_m_s2.x,
+            |p, _, v| p.acceleration_m_s2.x = v,
         ),
         (
             Fields::ACCELERATION,
-            |p| p.acceleration_m_s2.y,
-            |p, v| p.acceleration_m_s2.y = v,
+            |p, _| p.acceleration_m_s2.y,
+            |p, _, v| p.acceleration_m_s2.y = v,
         ),
         (
             Fields::DENSITY_GRADIENT,
-            |p| p.scratch.density_gradient_kg_m4().x,
-            |p, v| {
-                let g = p.scratch.density_gradient_kg_m4();
-                p.scratch = StepScratch::density_gradient(Vec2::new(v, g.y));
+            |_, s| s.density_gradient_kg_m4().x,
+            |_, s, v| {
+                let g = s.density_gradient_kg_m4();
+                *s = StepScratch::density_gradient(Vec2::new(v, g.y));
             },
         ),
         (
             Fields::DENSITY_GRADIENT,
-            |p| p.scratch.density_gradient_kg_m4().y,
-            |p, v| {
-                let g = p.scratch.density_gradient_kg_m4();
-                p.scratch = StepScratch::density_gradient(Vec2::new(g.x, v));
+            |_, s| s.density_gradient_kg_m4().y,
+            |_, s, v| {
+                let g = s.density_gradient_kg_m4();
+                *s = StepScratch::density_gradient(Vec2::new(g.x, v));
             },
         ),
     ];
@@ -129,23 +133,23 @@ impl Fields {
             .count()
     }
 
-    /// Appends `p`'s values of these scalar fields to `out`.
-    pub fn values(self, p: &Particle, out: &mut Vec<f32>) {
+    /// Appends the values of these scalar fields of `p` and its step scratch to `out`.
+    pub fn values(self, p: &Particle, scratch: &StepScratch, out: &mut Vec<f32>) {
         for (f, get, _) in Self::SCALARS {
             if self.contains(f) {
-                out.push(get(p));
+                out.push(get(p, scratch));
             }
         }
     }
 
-    /// Writes `values` (as [`Fields::values`] listed them) into `p`.
-    pub fn set(self, p: &mut Particle, values: &[f32]) {
+    /// Writes `values` (as [`Fields::values`] listed them) into `p` and its step scratch.
+    pub fn set(self, p: &mut Particle, scratch: &mut StepScratch, values: &[f32]) {
         let mut next = values.iter();
         for (f, _, set) in Self::SCALARS {
             if self.contains(f)
                 && let Some(&v) = next.next()
             {
-                set(p, v);
+                set(p, scratch, v);
             }
         }
     }

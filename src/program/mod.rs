@@ -331,6 +331,17 @@ impl Program {
         .expect("a valid program")
     }
 
+    /// Whether a pass writes step scratch, so that the engines keep a slot per particle for it.
+    pub fn keeps_step_scratch(&self) -> bool {
+        self.stages.iter().any(|stage| {
+            let passes: &[Pass] = match stage {
+                Stage::Pass(p) => std::slice::from_ref(p),
+                Stage::Loop { body, .. } => body,
+            };
+            passes.iter().any(|p| p.phase.writes_step_scratch())
+        })
+    }
+
     /// The program's loops, in order: each one's stage index and maximum iterations.
     pub fn loops(&self) -> impl Iterator<Item = (usize, u32)> + '_ {
         self.stages.iter().enumerate().filter_map(|(i, s)| match s {

@@ -68,16 +68,19 @@ pub struct Reduction {
     pub acceleration2_max: f32,
     pub error_sum: ExactSum,
     pub count: u64,
+    /// The wall contact guard's corrections ([`crate::boundary::Boundary::contact`]).
+    pub wall_contacts: u64,
     /// The motion pass's sensor sums (the world's sensors, in order): none in a world without
     /// sensors, so that its reductions stay a few words.
     pub sensors: Option<Box<SensorSums>>,
 }
 
 impl Reduction {
-    /// Adds one particle's residual to the exact sum.
-    pub fn add_residual(&mut self, error: f32) {
-        self.error_sum.add(error as f64);
-        self.count += 1;
+    /// Adds what a phase tallied as it computed (its residuals, its wall contacts).
+    pub fn add_tally(&mut self, tally: &crate::solver::PhaseTally) {
+        self.error_sum.merge(tally.residual_sum);
+        self.count += tally.residual_count;
+        self.wall_contacts += tally.wall_contacts;
     }
 
     pub fn merge(&mut self, other: &Reduction) {
@@ -85,6 +88,7 @@ impl Reduction {
         self.acceleration2_max = self.acceleration2_max.max(other.acceleration2_max);
         self.error_sum.merge(other.error_sum);
         self.count += other.count;
+        self.wall_contacts += other.wall_contacts;
         if let Some(other) = &other.sensors {
             self.sensors
                 .get_or_insert_with(Default::default)

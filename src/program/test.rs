@@ -1,6 +1,7 @@
 use super::*;
 use crate::particle::Particle;
 use crate::scenario::{self, Resolution, ScenarioKind};
+use crate::solver::StepScratch;
 
 fn pass(phase: Phase, publishes: Fields, reduce: Reduce) -> Pass {
     Pass {
@@ -238,14 +239,22 @@ fn published_fields_travel_as_values_and_back() {
         pressure_pa: 37.25,
         ..Particle::default()
     };
+    let gradient = StepScratch::density_gradient(glam::Vec2::new(-3.5, 9.75));
     let mut values = Vec::new();
-    fields.values(&p, &mut values);
-    Fields::PRESSURE.values(&p, &mut values);
-    assert_eq!(values, [1001.5, 37.25, 37.25]);
-    let mut q = Particle::default();
-    fields.set(&mut q, &values[..2]);
+    fields.values(&p, &gradient, &mut values);
+    Fields::PRESSURE.values(&p, &gradient, &mut values);
+    Fields::DENSITY_GRADIENT.values(&p, &gradient, &mut values);
+    assert_eq!(values, [1001.5, 37.25, 37.25, -3.5, 9.75]);
+    let (mut q, mut q_scratch) = (Particle::default(), StepScratch::default());
+    fields.set(&mut q, &mut q_scratch, &values[..2]);
     assert_eq!((q.density_kg_m3, q.pressure_pa), (1001.5, 37.25));
-    let mut r = Particle::default();
-    Fields::PRESSURE.set(&mut r, &[5.0]);
+    assert_eq!(q_scratch, StepScratch::default());
+    let (mut r, mut r_scratch) = (Particle::default(), StepScratch::default());
+    Fields::PRESSURE.set(&mut r, &mut r_scratch, &[5.0]);
     assert_eq!((r.density_kg_m3, r.pressure_pa), (0.0, 5.0));
+    Fields::DENSITY_GRADIENT.set(&mut r, &mut r_scratch, &values[3..]);
+    assert_eq!(
+        r_scratch, gradient,
+        "the gradient travels in the step scratch"
+    );
 }

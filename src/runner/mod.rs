@@ -178,6 +178,7 @@ impl Runner {
             steps,
             time_s,
             last_dt_s,
+            wall_contacts,
             particles,
         } = saved;
         let mut spec = header.spec;
@@ -213,7 +214,7 @@ impl Runner {
             &backend,
             spec.fixed_dt_s,
             particles,
-            (steps, time_s, last_dt_s),
+            (steps, time_s, last_dt_s, wall_contacts),
         );
         let sim = started(restored, &backend)?;
         let inputs = [("the checkpoint", path.to_owned())];

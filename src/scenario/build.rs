@@ -42,6 +42,9 @@ pub fn build_checked(
         fluid_particles: fluid_count,
         boundary_particles: boundary_count,
         cells: cells.x * cells.y,
+        // What `Program::for_world` will run: DFSPH's constants, Antuono's gradient.
+        step_scratch: physics.solver.kind == crate::solver::SolverKind::Dfsph
+            || physics.density_diffusion == super::DensityDiffusion::Antuono,
     };
     // The grid and the particles are allocated next: refuse before.
     estimate.check(backend)?;

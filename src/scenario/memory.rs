@@ -8,8 +8,9 @@
 //!   wall grid of the world the setup and the running simulation share: 8 bytes;
 //! - a fluid particle, on every backend: the snapshot with its columns and its cell index, the
 //!   scratch buffer, the id-ordered copy an output makes: three particles, the columns and 4
-//!   bytes (the setup's own copy is handed to the simulation, not kept), and what the backend
-//!   adds (`BackendConfig::memory_cost` in `backend`);
+//!   bytes (the setup's own copy is handed to the simulation, not kept), the step scratch where
+//!   the run's program keeps one, and what the backend adds (`BackendConfig::memory_cost` in
+//!   `backend`);
 //! - a wall particle: its position, its columns, its cell index and cell entry: 32 bytes.
 
 use super::SetupError;
@@ -33,6 +34,9 @@ pub struct Estimate {
     pub fluid_particles: u64,
     pub boundary_particles: u64,
     pub cells: f64,
+    /// Whether the run's program keeps a step scratch slot per particle
+    /// ([`crate::solver::StepScratchSlots`]).
+    pub step_scratch: bool,
 }
 
 /// What a backend adds to a run's memory: bytes per fluid particle, and its worker threads.
@@ -45,7 +49,13 @@ pub struct BackendCost {
 impl Estimate {
     /// Bytes a run of this setup allocates on a backend that costs `backend`.
     pub fn bytes(&self, backend: BackendCost) -> f64 {
-        self.fluid_particles as f64 * (BYTES_PER_FLUID_PARTICLE + backend.bytes_per_particle)
+        let scratch = if self.step_scratch {
+            crate::solver::StepScratchSlots::BYTES_PER_PARTICLE as f64
+        } else {
+            0.0
+        };
+        self.fluid_particles as f64
+            * (BYTES_PER_FLUID_PARTICLE + scratch + backend.bytes_per_particle)
             + self.boundary_particles as f64 * BYTES_PER_WALL_PARTICLE
             + self.cells * BYTES_PER_CELL
     }

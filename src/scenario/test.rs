@@ -287,3 +287,31 @@ fn every_preset_runs_the_engineering_formulation_and_dfsph_its_own_walls_and_the
         assert_eq!(dfsph.for_scenario(kind), d);
     }
 }
+
+#[test]
+fn the_estimate_counts_the_step_scratch_of_the_programs_that_keep_one() {
+    use crate::program::Program;
+    use crate::solver::SolverKind;
+    for solver in SolverKind::ALL {
+        for diffusion in [
+            DensityDiffusion::None,
+            DensityDiffusion::Molteni,
+            DensityDiffusion::Fourtakas,
+            DensityDiffusion::Antuono,
+        ] {
+            let kind = ScenarioKind::DamBreak;
+            let mut physics = kind.physics_for(solver);
+            physics.density_diffusion = diffusion;
+            let setup = build(kind, Resolution::Particles(300), physics).unwrap();
+            let keeps = Program::for_world(&setup.world).keeps_step_scratch();
+            assert_eq!(
+                setup.memory.step_scratch, keeps,
+                "{solver:?}, {diffusion:?}"
+            );
+            assert_eq!(
+                keeps,
+                solver == SolverKind::Dfsph || diffusion == DensityDiffusion::Antuono
+            );
+        }
+    }
+}

@@ -1,10 +1,11 @@
+use super::StepScratch;
 use super::pairs::{self, Pairs, splat};
 use super::{
-    DensityModel, DiffusionCorrection, ParticleFault, Phase, Snapshot, StepContext, World,
+    DensityModel, DiffusionCorrection, Mine, ParticleFault, Phase, Snapshot, StepContext, World,
 };
 use crate::kernel::Kernel;
 use crate::lanes::sum_lanes;
-use crate::particle::{Particle, StepScratch};
+use crate::particle::Particle;
 use glam::Vec2;
 use wide::f32x8;
 
@@ -20,45 +21,60 @@ const DIFFUSION_ETA_SQ_PER_H_SQ: f32 = 0.04;
 /// then pressure from the Tait equation of state.
 pub(super) fn density_pressure<K: Kernel>(
     out: &mut [Particle],
-    mine: &[Particle],
+    mine: Mine,
     snapshot: &Snapshot,
     kernel: &K,
     world: &World,
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
-    pairs::each(out, mine, Phase::DensityPressure, |me| {
-        let mut density = match world.density_model {
-            DensityModel::Summation => summed_density_kg_m3(me.position_m, snapshot, kernel, world),
-            DensityModel::Diffusive {
-                diffusion_m2_s,
-                correction,
-            } => {
-                let rate = match correction {
-                    DiffusionCorrection::Fixed(gradient) => density_rate::<K, false>(
-                        me,
-                        snapshot,
-                        kernel,
-                        world,
-                        diffusion_m2_s,
-                        gradient,
-                    ),
-                    DiffusionCorrection::Renormalised => {
-                        let own = me.scratch.density_gradient_kg_m4();
-                        density_rate::<K, true>(me, snapshot, kernel, world, diffusion_m2_s, own)
-                    }
-                };
-                me.density_kg_m3 + ctx.dt_s * rate
+    pairs::each(
+        out,
+        mine,
+        &snapshot.scratch,
+        Phase::DensityPressure,
+        |me, scratch| {
+            let mut density = match world.density_model {
+                DensityModel::Summation => {
+                    summed_density_kg_m3(me.position_m, snapshot, kernel, world)
+                }
+                DensityModel::Diffusive {
+                    diffusion_m2_s,
+                    correction,
+                } => {
+                    let rate = match correction {
+                        DiffusionCorrection::Fixed(gradient) => density_rate::<K, false>(
+                            me,
+                            snapshot,
+                            kernel,
+                            world,
+                            diffusion_m2_s,
+                            gradient,
+                        ),
+                        DiffusionCorrection::Renormalised => {
+                            let own = scratch.density_gradient_kg_m4();
+                            density_rate::<K, true>(
+                                me,
+                                snapshot,
+                                kernel,
+                                world,
+                                diffusion_m2_s,
+                                own,
+                            )
+                        }
+                    };
+                    me.density_kg_m3 + ctx.dt_s * rate
+                }
+            };
+            if let Some(fault) = &world.fault {
+                fault.apply(Phase::DensityPressure, ctx, me.id, &mut density);
             }
-        };
-        if let Some(fault) = &world.fault {
-            fault.apply(Phase::DensityPressure, ctx, me.id, &mut density);
-        }
-        Particle {
-            density_kg_m3: density,
-            pressure_pa: world.eos.pressure_pa(density),
-            ..*me
-        }
-    })
+            Particle {
+                density_kg_m3: density,
+                pressure_pa: world.eos.pressure_pa(density),
+                ..*me
+            }
+        },
+    )
 }
 
 /// Density by summation at `p`, Müller et al. 2003 eq. (3) (the seed report's eq. (2)),
@@ -167,17 +183,22 @@ fn density_rate<K: Kernel, const PAIR_GRADIENT: bool>(
 /// ([`RENORMALISATION_DET_MIN`]): the pairs there diffuse as Molteni's do.
 pub(super) fn density_gradient<K: Kernel>(
     out: &mut [Particle],
-    mine: &[Particle],
+    mine: Mine,
     snapshot: &Snapshot,
     kernel: &K,
     world: &World,
 ) -> Result<(), ParticleFault> {
-    pairs::each(out, mine, Phase::DensityGradient, |me| Particle {
-        scratch: StepScratch::density_gradient(renormalised_density_gradient(
-            me, snapshot, kernel, world,
-        )),
-        ..*me
-    })
+    pairs::each(
+        out,
+        mine,
+        &snapshot.scratch,
+        Phase::DensityGradient,
+        |me, scratch| {
+            let gradient = renormalised_density_gradient(me, snapshot, kernel, world);
+            *scratch = StepScratch::density_gradient(gradient);
+            *me
+        },
+    )
 }
 
 #[inline(always)]

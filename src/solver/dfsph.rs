@@ -28,10 +28,13 @@
 
 use super::pairs::{self, Pairs, splat};
 use super::viscosity::{ViscosityModel, ViscousSums};
-use super::{ParticleFault, Phase, Snapshot, StepContext, WallSlip, World};
+use super::{
+    Mine, ParticleFault, Phase, PhaseTally, Snapshot, SolveConstants, StepContext, StepScratch,
+    WallSlip, World,
+};
 use crate::kernel::Kernel;
 use crate::lanes::{Column, sum_lanes};
-use crate::particle::{Particle, SolveConstants, StepScratch};
+use crate::particle::Particle;
 use glam::Vec2;
 use wide::f32x8;
 
@@ -153,6 +156,7 @@ fn sums<K: Kernel>(me: &Particle, snapshot: &Snapshot, kernel: &K, world: &World
 fn divergence<K: Kernel>(
     me: &Particle,
     own: Vec2,
+    walls_gradient_per_m: Vec2,
     (xs, ys): (&Column, &Column),
     snapshot: &Snapshot,
     kernel: &K,
@@ -170,13 +174,14 @@ fn divergence<K: Kernel>(
         let duy = pair.masked(uy - ys.load(first));
         div += dux * wx + duy * wy;
     });
-    volume * (sum_lanes(div) + own.dot(me.scratch.solve_constants().walls_gradient_per_m))
+    volume * (sum_lanes(div) + own.dot(walls_gradient_per_m))
 }
 
 /// `(Dρ_i/Dt)/ρ0` in 1/s, from the velocities in the snapshot's columns.
 #[inline(always)]
 fn velocity_divergence<K: Kernel>(
     me: &Particle,
+    walls_gradient_per_m: Vec2,
     snapshot: &Snapshot,
     kernel: &K,
     world: &World,
@@ -185,6 +190,7 @@ fn velocity_divergence<K: Kernel>(
     divergence(
         me,
         me.velocity_m_s,
+        walls_gradient_per_m,
         (&c.vx_m_s, &c.vy_m_s),
         snapshot,
         kernel,
@@ -198,6 +204,7 @@ fn velocity_divergence<K: Kernel>(
 #[inline(always)]
 fn acceleration_divergence<K: Kernel>(
     me: &Particle,
+    walls_gradient_per_m: Vec2,
     snapshot: &Snapshot,
     kernel: &K,
     world: &World,
@@ -206,6 +213,7 @@ fn acceleration_divergence<K: Kernel>(
     divergence(
         me,
         me.acceleration_m_s2,
+        walls_gradient_per_m,
         (&c.ax_m_s2, &c.ay_m_s2),
         snapshot,
         kernel,
@@ -219,6 +227,7 @@ fn acceleration_divergence<K: Kernel>(
 fn pressure_acceleration<K: Kernel>(
     me: &Particle,
     pressure_pa: f32,
+    walls_gradient_per_m: Vec2,
     snapshot: &Snapshot,
     kernel: &K,
     world: &World,
@@ -237,7 +246,7 @@ fn pressure_acceleration<K: Kernel>(
         sy += term * pair.dy;
     });
     let fluid_sum = Vec2::new(sum_lanes(sx), sum_lanes(sy));
-    let walls_sum = pi * me.scratch.solve_constants().walls_gradient_per_m;
+    let walls_sum = pi * walls_gradient_per_m;
     -(world.particle_mass_kg * world.pressure_gradient_normalisation) * (fluid_sum + walls_sum)
 }
 
@@ -246,14 +255,14 @@ fn pressure_acceleration<K: Kernel>(
 /// compresses, 0 elsewhere; and the solves' factor `S_i` and the divergence solve's source.
 pub(super) fn density_divergence<K: Kernel>(
     out: &mut [Particle],
-    mine: &[Particle],
+    mine: Mine,
     snapshot: &Snapshot,
     kernel: &K,
     world: &World,
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
     let phase = Phase::DensityDivergence;
-    pairs::each(out, mine, phase, |me| {
+    pairs::each(out, mine, &snapshot.scratch, phase, |me, scratch| {
         let sums = sums(me, snapshot, kernel, world);
         let mut density = sums.density_kg_m3;
         if let Some(fault) = &world.fault {
@@ -261,6 +270,15 @@ pub(super) fn density_divergence<K: Kernel>(
         }
         let resolved = sums.neighbours >= MIN_NEIGHBOURS;
         let compresses = sums.velocity_divergence > 0.0 && resolved;
+        *scratch = StepScratch::solve(SolveConstants {
+            factor_per_m2: sums.s(),
+            source: if resolved {
+                sums.velocity_divergence.max(0.0)
+            } else {
+                LEFT_OUT
+            },
+            walls_gradient_per_m: sums.walls_gradient_per_m,
+        });
         Particle {
             density_kg_m3: density,
             divergence_pressure_pa: if compresses {
@@ -268,15 +286,6 @@ pub(super) fn density_divergence<K: Kernel>(
             } else {
                 0.0
             },
-            scratch: StepScratch::solve(SolveConstants {
-                factor_per_m2: sums.s(),
-                source: if resolved {
-                    sums.velocity_divergence.max(0.0)
-                } else {
-                    LEFT_OUT
-                },
-                walls_gradient_per_m: sums.walls_gradient_per_m,
-            }),
             ..*me
         }
     })
@@ -287,23 +296,28 @@ pub(super) fn density_divergence<K: Kernel>(
 pub(super) fn acceleration<K: Kernel>(
     solve: Solve,
     out: &mut [Particle],
-    mine: &[Particle],
+    mine: Mine,
     snapshot: &Snapshot,
     kernel: &K,
     world: &World,
 ) -> Result<(), ParticleFault> {
-    pairs::each(out, mine, Phase::PressureAcceleration(solve), |me| {
-        Particle {
+    pairs::each(
+        out,
+        mine,
+        &snapshot.scratch,
+        Phase::PressureAcceleration(solve),
+        |me, scratch| Particle {
             acceleration_m_s2: pressure_acceleration(
                 me,
                 solve.pressure_pa(me),
+                scratch.solve_constants().walls_gradient_per_m,
                 snapshot,
                 kernel,
                 world,
             ),
             ..*me
-        }
-    })
+        },
+    )
 }
 
 /// One relaxed, projected Jacobi update of `solve`'s pressure:
@@ -322,70 +336,92 @@ pub(super) fn acceleration<K: Kernel>(
 pub(super) fn update<K: Kernel>(
     solve: Solve,
     out: &mut [Particle],
-    mine: &[Particle],
+    mine: Mine,
     snapshot: &Snapshot,
     kernel: &K,
     world: &World,
     ctx: StepContext,
-    tally: &mut dyn FnMut(f32),
+    tally: &mut PhaseTally,
 ) -> Result<(), ParticleFault> {
     // The pressure acceleration carries the lattice normalisation, and so its derivative.
     let rho0 = world.rest_density_kg_m3();
     let rho0_normalised = rho0 * world.pressure_gradient_normalisation;
     let dt = ctx.dt_s;
-    pairs::each(out, mine, Phase::PressureUpdate(solve), |me| {
-        let SolveConstants {
-            factor_per_m2: s,
-            source,
-            ..
-        } = me.scratch.solve_constants();
-        let rho = me.density_kg_m3;
-        let pressure = solve.pressure_pa(me);
-        // Newton's step on the residual `e` whose slope in p_i is `−slope`.
-        let step = |e: f32, slope: f32| {
-            if s > S_MIN {
-                (pressure + RELAXATION * e / slope).max(0.0)
-            } else {
-                pressure
-            }
-        };
-        let (next, error) = match solve {
-            Solve::Divergence if source < 0.0 => (0.0, 0.0),
-            Solve::Divergence => {
-                let e = source + dt * acceleration_divergence(me, snapshot, kernel, world);
-                let slope = dt * rho0_normalised * s / (rho * rho);
-                (step(e, slope), dt * e.max(0.0))
-            }
-            Solve::Density => {
-                let e =
-                    source + dt * dt * acceleration_divergence(me, snapshot, kernel, world) - 1.0;
-                let slope = dt * dt * rho0_normalised * s / (rho * rho);
-                (step(e, slope), e.max(0.0))
-            }
-        };
-        tally(error);
-        let mut written = *me;
-        solve.set_pressure_pa(&mut written, next);
-        written
-    })
+    pairs::each(
+        out,
+        mine,
+        &snapshot.scratch,
+        Phase::PressureUpdate(solve),
+        |me, scratch| {
+            let SolveConstants {
+                factor_per_m2: s,
+                source,
+                walls_gradient_per_m: walls,
+            } = scratch.solve_constants();
+            let rho = me.density_kg_m3;
+            let pressure = solve.pressure_pa(me);
+            // Newton's step on the residual `e` whose slope in p_i is `−slope`.
+            let step = |e: f32, slope: f32| {
+                if s > S_MIN {
+                    (pressure + RELAXATION * e / slope).max(0.0)
+                } else {
+                    pressure
+                }
+            };
+            let (next, error) = match solve {
+                Solve::Divergence if source < 0.0 => (0.0, 0.0),
+                Solve::Divergence => {
+                    let e =
+                        source + dt * acceleration_divergence(me, walls, snapshot, kernel, world);
+                    let slope = dt * rho0_normalised * s / (rho * rho);
+                    (step(e, slope), dt * e.max(0.0))
+                }
+                Solve::Density => {
+                    let e = source
+                        + dt * dt * acceleration_divergence(me, walls, snapshot, kernel, world)
+                        - 1.0;
+                    let slope = dt * dt * rho0_normalised * s / (rho * rho);
+                    (step(e, slope), e.max(0.0))
+                }
+            };
+            tally.add_residual(error);
+            let mut written = *me;
+            solve.set_pressure_pa(&mut written, next);
+            written
+        },
+    )
 }
 
 /// The divergence solve's velocity correction, `v_i += dt a_i` with its final pressure.
 pub(super) fn divergence_correction<K: Kernel>(
     out: &mut [Particle],
-    mine: &[Particle],
+    mine: Mine,
     snapshot: &Snapshot,
     kernel: &K,
     world: &World,
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
-    pairs::each(out, mine, Phase::DivergenceCorrection, |me| {
-        let a = pressure_acceleration(me, me.divergence_pressure_pa, snapshot, kernel, world);
-        Particle {
-            velocity_m_s: me.velocity_m_s + a * ctx.dt_s,
-            ..*me
-        }
-    })
+    pairs::each(
+        out,
+        mine,
+        &snapshot.scratch,
+        Phase::DivergenceCorrection,
+        |me, scratch| {
+            let walls = scratch.solve_constants().walls_gradient_per_m;
+            let a = pressure_acceleration(
+                me,
+                me.divergence_pressure_pa,
+                walls,
+                snapshot,
+                kernel,
+                world,
+            );
+            Particle {
+                velocity_m_s: me.velocity_m_s + a * ctx.dt_s,
+                ..*me
+            }
+        },
+    )
 }
 
 /// Viscosity (Müller et al. 2003 eq. (14), as WCSPH's, walls at rest: no slip, or none with
@@ -393,7 +429,7 @@ pub(super) fn divergence_correction<K: Kernel>(
 /// then the predicted velocity `v* = v + dt a` (BK17 Algorithm 1, line 7).
 pub(super) fn non_pressure<K: Kernel>(
     out: &mut [Particle],
-    mine: &[Particle],
+    mine: Mine,
     snapshot: &Snapshot,
     kernel: &K,
     world: &World,
@@ -414,7 +450,7 @@ pub(super) fn non_pressure<K: Kernel>(
 #[inline(always)]
 fn non_pressure_with<K: Kernel, const ARTIFICIAL: bool>(
     out: &mut [Particle],
-    mine: &[Particle],
+    mine: Mine,
     snapshot: &Snapshot,
     kernel: &K,
     world: &World,
@@ -423,7 +459,7 @@ fn non_pressure_with<K: Kernel, const ARTIFICIAL: bool>(
     let fluid = &snapshot.columns;
     let artificial = world.artificial_viscosity_m2_s;
     let mu = world.rest_density_kg_m3() * world.kinematic_viscosity_m2_s;
-    pairs::each(out, mine, Phase::NonPressure, |me| {
+    pairs::each(out, mine, &snapshot.scratch, Phase::NonPressure, |me, _| {
         let (p, v) = (me.position_m, me.velocity_m_s);
         let at = splat(p);
         let (vx, vy) = splat(v);
@@ -487,7 +523,7 @@ fn non_pressure_with<K: Kernel, const ARTIFICIAL: bool>(
 /// start does not depend on dt.
 pub(super) fn density_warm_start<K: Kernel>(
     out: &mut [Particle],
-    mine: &[Particle],
+    mine: Mine,
     snapshot: &Snapshot,
     kernel: &K,
     world: &World,
@@ -495,22 +531,30 @@ pub(super) fn density_warm_start<K: Kernel>(
 ) -> Result<(), ParticleFault> {
     let rho0 = world.rest_density_kg_m3();
     let warm_start = world.solver.density_warm_start;
-    pairs::each(out, mine, Phase::DensityWarmStart, |me| {
-        let predicted =
-            me.density_kg_m3 / rho0 + ctx.dt_s * velocity_divergence(me, snapshot, kernel, world);
-        Particle {
-            pressure_pa: if predicted > 1.0 {
-                warm_start * me.pressure_pa
-            } else {
-                0.0
-            },
-            scratch: StepScratch::solve(SolveConstants {
+    pairs::each(
+        out,
+        mine,
+        &snapshot.scratch,
+        Phase::DensityWarmStart,
+        |me, scratch| {
+            let constants = scratch.solve_constants();
+            let walls = constants.walls_gradient_per_m;
+            let predicted = me.density_kg_m3 / rho0
+                + ctx.dt_s * velocity_divergence(me, walls, snapshot, kernel, world);
+            *scratch = StepScratch::solve(SolveConstants {
                 source: predicted,
-                ..me.scratch.solve_constants()
-            }),
-            ..*me
-        }
-    })
+                ..constants
+            });
+            Particle {
+                pressure_pa: if predicted > 1.0 {
+                    warm_start * me.pressure_pa
+                } else {
+                    0.0
+                },
+                ..*me
+            }
+        },
+    )
 }
 
 /// The density solve's pressure acceleration, then the step: `v += dt a`, `x += dt v`, and the
@@ -518,28 +562,20 @@ pub(super) fn density_warm_start<K: Kernel>(
 /// the next step's force limit.
 pub(super) fn pressure_integration<K: Kernel>(
     out: &mut [Particle],
-    mine: &[Particle],
+    mine: Mine,
     snapshot: &Snapshot,
     kernel: &K,
     world: &World,
     ctx: StepContext,
+    tally: &mut PhaseTally,
 ) -> Result<(), ParticleFault> {
     let phase = Phase::PressureIntegration;
-    pairs::each(out, mine, phase, |me| {
-        let mut a = pressure_acceleration(me, me.pressure_pa, snapshot, kernel, world);
+    pairs::each(out, mine, &snapshot.scratch, phase, |me, scratch| {
+        let walls = scratch.solve_constants().walls_gradient_per_m;
+        let mut a = pressure_acceleration(me, me.pressure_pa, walls, snapshot, kernel, world);
         if let Some(fault) = &world.fault {
             fault.apply(phase, ctx, me.id, &mut a.x);
         }
-        let velocity = me.velocity_m_s + a * ctx.dt_s;
-        let (position, velocity, contact) = world
-            .boundary
-            .contact(me.position_m + velocity * ctx.dt_s, velocity);
-        Particle {
-            position_m: position,
-            velocity_m_s: velocity,
-            acceleration_m_s2: a + world.gravity_m_s2,
-            wall_contacts: me.wall_contacts + contact as u32,
-            ..*me
-        }
+        super::forces::integrate(me, a, a + world.gravity_m_s2, world, ctx.dt_s, tally)
     })
 }

@@ -1,7 +1,7 @@
 use super::pairs::{self, Pairs, splat};
 use super::viscosity::{ViscosityModel, ViscousSums};
-use super::wall_pass::WallPressure;
-use super::{ParticleFault, Phase, Snapshot, StepContext, WallSlip, World};
+use super::wall_pass::{WallColumns, WallPressure};
+use super::{Mine, ParticleFault, Phase, PhaseTally, Snapshot, StepContext, WallSlip, World};
 use crate::kernel::Kernel;
 use crate::lanes::sum_lanes;
 use crate::particle::Particle;
@@ -33,25 +33,26 @@ use wide::f32x8;
 /// Candidates are taken eight at a time ([`crate::lanes`]).
 pub(super) fn forces_integration<K: Kernel>(
     out: &mut [Particle],
-    mine: &[Particle],
+    mine: Mine,
     snapshot: &Snapshot,
     kernel: &K,
     world: &World,
     ctx: StepContext,
+    tally: &mut PhaseTally,
 ) -> Result<(), ParticleFault> {
     let adami = world.wall_pressure == WallPressure::Adami;
     match (world.viscosity_model, adami) {
         (ViscosityModel::Laplacian, false) => {
-            forces_with::<K, false, false>(out, mine, snapshot, kernel, world, ctx)
+            forces_with::<K, false, false>(out, mine, snapshot, kernel, world, ctx, tally)
         }
         (ViscosityModel::Artificial, false) => {
-            forces_with::<K, true, false>(out, mine, snapshot, kernel, world, ctx)
+            forces_with::<K, true, false>(out, mine, snapshot, kernel, world, ctx, tally)
         }
         (ViscosityModel::Laplacian, true) => {
-            forces_with::<K, false, true>(out, mine, snapshot, kernel, world, ctx)
+            forces_with::<K, false, true>(out, mine, snapshot, kernel, world, ctx, tally)
         }
         (ViscosityModel::Artificial, true) => {
-            forces_with::<K, true, true>(out, mine, snapshot, kernel, world, ctx)
+            forces_with::<K, true, true>(out, mine, snapshot, kernel, world, ctx, tally)
         }
     }
 }
@@ -62,100 +63,152 @@ pub(super) fn forces_integration<K: Kernel>(
 #[inline(always)]
 fn forces_with<K: Kernel, const ARTIFICIAL: bool, const ADAMI: bool>(
     out: &mut [Particle],
-    mine: &[Particle],
+    mine: Mine,
     snapshot: &Snapshot,
     kernel: &K,
     world: &World,
     ctx: StepContext,
+    tally: &mut PhaseTally,
 ) -> Result<(), ParticleFault> {
     let fluid = &snapshot.columns;
     let artificial = world.artificial_viscosity_m2_s;
     let mass = world.particle_mass_kg;
     let mu = world.rest_density_kg_m3() * world.kinematic_viscosity_m2_s;
     let g = world.gravity_m_s2;
-    pairs::each(out, mine, Phase::ForcesIntegration, |me| {
-        let p = me.position_m;
-        let v = me.velocity_m_s;
-        let rho = me.density_kg_m3;
-        let at = splat(p);
-        let (vx, vy) = splat(v);
-        let p_over_rho2 = f32x8::splat(me.pressure_pa / (rho * rho));
-        // Σ (p_i/ρ_i² + p_j/ρ_j²) ∇W and Σ (v_j − v_i)/ρ_j ∇²W, both without the mass.
-        let [mut pressure_x, mut pressure_y] = [f32x8::ZERO; 2];
-        let mut sums = ViscousSums::default();
-        pairs::fluid(snapshot, p, |first, x, y| {
-            let pair = Pairs::new(kernel, at, x, y);
-            let pressure = pair.masked(
-                (p_over_rho2 + fluid.pressure_over_density_sq.load(first)) * pair.grad_over_r,
-            );
-            pressure_x += pressure * pair.dx;
-            pressure_y += pressure * pair.dy;
-            let volume_j = fluid.specific_volume_m3_kg.load(first);
-            let v_j = (fluid.vx_m_s.load(first), fluid.vy_m_s.load(first));
-            sums.add::<K, ARTIFICIAL>(kernel, artificial, &pair, (vx, vy), v_j, rho, volume_j);
-        });
-        let (mut viscous_x, mut viscous_y) = sums.laplacian;
-        let (artificial_x, artificial_y) = sums.artificial;
-        let (rho_lanes, p_lanes) = (f32x8::splat(rho), f32x8::splat(me.pressure_pa));
-        let (gx, gy) = splat(g);
-        let two = f32x8::splat(2.0);
-        let wall = &snapshot.walls;
-        pairs::walls(world, p, |first, x, y| {
-            let pair = Pairs::new(kernel, at, x, y);
-            let wall_term = if ADAMI {
-                wall.pressure_over_density_sq.load(first)
-            } else {
-                adami_wall_pressure(p_lanes, rho_lanes, (gx, gy), &pair) / (rho_lanes * rho_lanes)
-            };
-            let pressure = pair.masked((p_over_rho2 + wall_term) * pair.grad_over_r);
-            pressure_x += pressure * pair.dx;
-            pressure_y += pressure * pair.dy;
-            match world.walls {
-                WallSlip::NoSlip if ADAMI => {
-                    // The wall's no-slip velocity, and its own density.
-                    let viscous = pair.masked(
-                        kernel.laplacian_lanes(pair.r, pair.r2)
-                            * wall.specific_volume_m3_kg.load(first),
-                    );
-                    viscous_x += (wall.vx_m_s.load(first) - vx) * viscous;
-                    viscous_y += (wall.vy_m_s.load(first) - vy) * viscous;
-                }
-                WallSlip::NoSlip => {
-                    let viscous = pair.masked(kernel.laplacian_lanes(pair.r, pair.r2) / rho_lanes);
-                    viscous_x -= vx * viscous;
-                    viscous_y -= vy * viscous;
-                }
-                WallSlip::Mirror => {
-                    // v_b − v_i = −2 (v_i·n) n: the normal components, twice.
-                    let viscous = pair.masked(kernel.laplacian_lanes(pair.r, pair.r2) / rho_lanes);
-                    let (across_x, across_y) = pairs::mirrored(world, x, y);
-                    viscous_x -= across_x.select(vx * viscous, f32x8::ZERO) * two;
-                    viscous_y -= across_y.select(vy * viscous, f32x8::ZERO) * two;
-                }
-                WallSlip::FreeSlip => {}
+    pairs::each(
+        out,
+        mine,
+        &snapshot.scratch,
+        Phase::ForcesIntegration,
+        |me, _| {
+            let p = me.position_m;
+            let v = me.velocity_m_s;
+            let rho = me.density_kg_m3;
+            let at = splat(p);
+            let (vx, vy) = splat(v);
+            let p_over_rho2 = f32x8::splat(me.pressure_pa / (rho * rho));
+            // Σ (p_i/ρ_i² + p_j/ρ_j²) ∇W and Σ (v_j − v_i)/ρ_j ∇²W, both without the mass.
+            let [mut pressure_x, mut pressure_y] = [f32x8::ZERO; 2];
+            let mut sums = ViscousSums::default();
+            pairs::fluid(snapshot, p, |first, x, y| {
+                let pair = Pairs::new(kernel, at, x, y);
+                let pressure = pair.masked(
+                    (p_over_rho2 + fluid.pressure_over_density_sq.load(first)) * pair.grad_over_r,
+                );
+                pressure_x += pressure * pair.dx;
+                pressure_y += pressure * pair.dy;
+                let volume_j = fluid.specific_volume_m3_kg.load(first);
+                let v_j = (fluid.vx_m_s.load(first), fluid.vy_m_s.load(first));
+                sums.add::<K, ARTIFICIAL>(kernel, artificial, &pair, (vx, vy), v_j, rho, volume_j);
+            });
+            let (mut viscous_x, mut viscous_y) = sums.laplacian;
+            let (artificial_x, artificial_y) = sums.artificial;
+            let (rho_lanes, p_lanes) = (f32x8::splat(rho), f32x8::splat(me.pressure_pa));
+            let (gx, gy) = splat(g);
+            let wall = &snapshot.walls;
+            pairs::walls(world, p, |first, x, y| {
+                let pair = Pairs::new(kernel, at, x, y);
+                let wall_term = if ADAMI {
+                    wall.pressure_over_density_sq.load(first)
+                } else {
+                    let p_wall = adami_wall_pressure(p_lanes, rho_lanes, (gx, gy), &pair);
+                    p_wall / (rho_lanes * rho_lanes)
+                };
+                let pressure = pair.masked((p_over_rho2 + wall_term) * pair.grad_over_r);
+                pressure_x += pressure * pair.dx;
+                pressure_y += pressure * pair.dy;
+                let (dvx, dvy) = wall_viscous_lanes::<K, ADAMI>(
+                    kernel,
+                    world,
+                    wall,
+                    (first, x, y),
+                    &pair,
+                    (vx, vy),
+                    rho_lanes,
+                );
+                viscous_x += dvx;
+                viscous_y += dvy;
+            });
+            let pressure_sum = Vec2::new(sum_lanes(pressure_x), sum_lanes(pressure_y));
+            let viscous_sum = Vec2::new(sum_lanes(viscous_x), sum_lanes(viscous_y));
+            let mut acceleration = g
+                - (mass * world.pressure_gradient_normalisation) * pressure_sum
+                + (mu * mass / rho) * viscous_sum;
+            if ARTIFICIAL {
+                acceleration -= mass * Vec2::new(sum_lanes(artificial_x), sum_lanes(artificial_y));
             }
-        });
-        let pressure_sum = Vec2::new(sum_lanes(pressure_x), sum_lanes(pressure_y));
-        let viscous_sum = Vec2::new(sum_lanes(viscous_x), sum_lanes(viscous_y));
-        let mut acceleration = g - (mass * world.pressure_gradient_normalisation) * pressure_sum
-            + (mu * mass / rho) * viscous_sum;
-        if ARTIFICIAL {
-            acceleration -= mass * Vec2::new(sum_lanes(artificial_x), sum_lanes(artificial_y));
+            if let Some(fault) = &world.fault {
+                fault.apply(Phase::ForcesIntegration, ctx, me.id, &mut acceleration.x);
+            }
+            integrate(me, acceleration, acceleration, world, ctx.dt_s, tally)
+        },
+    )
+}
+
+/// One symplectic Euler step of `me` under `acceleration` (`v += a dt`, then `x += v dt`),
+/// then the wall contact guard ([`crate::boundary::Boundary::contact`]), counted in `tally`;
+/// `stored` is the acceleration the particle keeps for the next step's time step.
+#[inline(always)]
+pub(super) fn integrate(
+    me: &Particle,
+    acceleration: Vec2,
+    stored: Vec2,
+    world: &World,
+    dt_s: f32,
+    tally: &mut PhaseTally,
+) -> Particle {
+    let velocity = me.velocity_m_s + acceleration * dt_s;
+    let (position, velocity, contact) = world
+        .boundary
+        .contact(me.position_m + velocity * dt_s, velocity);
+    tally.wall_contacts += contact as u64;
+    Particle {
+        position_m: position,
+        velocity_m_s: velocity,
+        acceleration_m_s2: stored,
+        ..*me
+    }
+}
+
+/// Eight wall pairs' share of the viscous sum `Σ (v_b − v_i)/ρ_b ∇²W`, as [`WallSlip`] says:
+/// towards the wall pass's no-slip velocity with its density where `ADAMI`, towards rest, or
+/// the mirrored normal velocity (twice the normal components), or none (free slip).
+#[inline(always)]
+fn wall_viscous_lanes<K: Kernel, const ADAMI: bool>(
+    kernel: &K,
+    world: &World,
+    wall: &WallColumns,
+    (first, x, y): (usize, f32x8, f32x8),
+    pair: &Pairs,
+    (vx, vy): (f32x8, f32x8),
+    rho_lanes: f32x8,
+) -> (f32x8, f32x8) {
+    match world.walls {
+        WallSlip::NoSlip if ADAMI => {
+            let viscous = pair.masked(
+                kernel.laplacian_lanes(pair.r, pair.r2) * wall.specific_volume_m3_kg.load(first),
+            );
+            (
+                (wall.vx_m_s.load(first) - vx) * viscous,
+                (wall.vy_m_s.load(first) - vy) * viscous,
+            )
         }
-        if let Some(fault) = &world.fault {
-            fault.apply(Phase::ForcesIntegration, ctx, me.id, &mut acceleration.x);
+        WallSlip::NoSlip => {
+            let viscous = pair.masked(kernel.laplacian_lanes(pair.r, pair.r2) / rho_lanes);
+            (-(vx * viscous), -(vy * viscous))
         }
-        let velocity = v + acceleration * ctx.dt_s;
-        let (position, velocity, contact) =
-            world.boundary.contact(p + velocity * ctx.dt_s, velocity);
-        Particle {
-            position_m: position,
-            velocity_m_s: velocity,
-            acceleration_m_s2: acceleration,
-            wall_contacts: me.wall_contacts + contact as u32,
-            ..*me
+        WallSlip::Mirror => {
+            // v_b − v_i = −2 (v_i·n) n: the normal components, twice.
+            let two = f32x8::splat(2.0);
+            let viscous = pair.masked(kernel.laplacian_lanes(pair.r, pair.r2) / rho_lanes);
+            let (across_x, across_y) = pairs::mirrored(world, x, y);
+            (
+                -(across_x.select(vx * viscous, f32x8::ZERO) * two),
+                -(across_y.select(vy * viscous, f32x8::ZERO) * two),
+            )
         }
-    })
+        WallSlip::FreeSlip => (f32x8::ZERO, f32x8::ZERO),
+    }
 }
 
 /// Adami's wall pressure of eight pairs of a fluid particle (pressure `p_i`, density `ρ_i`) and

@@ -14,6 +14,7 @@ pub mod dfsph;
 pub mod eos;
 mod forces;
 mod pairs;
+pub mod scratch;
 mod snapshot;
 pub mod viscosity;
 mod wall_load;
@@ -25,12 +26,14 @@ pub mod timestep;
 mod test;
 
 use crate::boundary::Boundary;
+use crate::exact_sum::ExactSum;
 use crate::kernel::{Kernel, Kernels};
 use crate::particle::Particle;
 use glam::Vec2;
 
 pub use dfsph::Solve;
 pub use eos::Tait;
+pub use scratch::{SolveConstants, StepScratch, StepScratchSlots};
 pub use snapshot::{Columns, Snapshot};
 pub use wall_load::add_sensor_loads;
 
@@ -62,6 +65,15 @@ pub enum Phase {
 }
 
 impl Phase {
+    /// Whether the phase writes its particles' step scratch ([`StepScratch`]) for the step's
+    /// later passes: a program with one keeps a slot per particle.
+    pub fn writes_step_scratch(self) -> bool {
+        matches!(
+            self,
+            Phase::DensityGradient | Phase::DensityDivergence | Phase::DensityWarmStart
+        )
+    }
+
     /// The phase's name, as the counters, traces and failures give it.
     pub fn name(self) -> &'static str {
         match self {
@@ -378,8 +390,8 @@ impl FaultInjection {
 }
 
 /// Runs `phase` for the particles `first..first + out.len()` of `snapshot`, writing every field of
-/// `out`; a phase that tallies what no particle field holds (a solve's residual) hands each
-/// particle's to `residual`. The one phase function that every backend calls.
+/// `out`; what no particle field holds (a solve's residual, the wall contact guard's
+/// corrections) the phase adds to `tally`. The one phase function that every backend calls.
 pub fn run_phase(
     phase: Phase,
     out: &mut [Particle],
@@ -387,13 +399,34 @@ pub fn run_phase(
     snapshot: &Snapshot,
     world: &World,
     ctx: StepContext,
-    residual: &mut dyn FnMut(f32),
+    tally: &mut PhaseTally,
 ) -> Result<(), ParticleFault> {
-    let mine = &snapshot.particles[first..first + out.len()];
+    let mine = (&snapshot.particles[first..first + out.len()], first);
     crate::with_kernel!(&world.kernel, |kernel| {
-        phase_with(kernel, phase, out, mine, snapshot, world, ctx, residual)
+        phase_with(kernel, phase, out, mine, snapshot, world, ctx, tally)
     })
 }
+
+/// What a phase tallies as it computes, which no particle field holds: a solve's residual
+/// (exact sums, so that any split of the particles merges to the same bits) and the wall
+/// contact guard's corrections. The engines merge it into the pass's reduction.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PhaseTally {
+    pub residual_sum: ExactSum,
+    pub residual_count: u64,
+    pub wall_contacts: u64,
+}
+
+impl PhaseTally {
+    /// Adds one particle's residual.
+    pub fn add_residual(&mut self, error: f32) {
+        self.residual_sum.add(error as f64);
+        self.residual_count += 1;
+    }
+}
+
+/// A batch's particles as the snapshot holds them, and the index of the first.
+type Mine<'a> = (&'a [Particle], usize);
 
 /// [`run_phase`] with the run's kernel as its own type.
 #[allow(clippy::too_many_arguments)]
@@ -402,18 +435,18 @@ fn phase_with<K: Kernel>(
     kernel: &K,
     phase: Phase,
     out: &mut [Particle],
-    mine: &[Particle],
+    mine: Mine,
     snapshot: &Snapshot,
     world: &World,
     ctx: StepContext,
-    residual: &mut dyn FnMut(f32),
+    tally: &mut PhaseTally,
 ) -> Result<(), ParticleFault> {
     match phase {
         Phase::DensityPressure => {
             density::density_pressure(out, mine, snapshot, kernel, world, ctx)
         }
         Phase::ForcesIntegration => {
-            forces::forces_integration(out, mine, snapshot, kernel, world, ctx)
+            forces::forces_integration(out, mine, snapshot, kernel, world, ctx, tally)
         }
         Phase::DensityDivergence => {
             dfsph::density_divergence(out, mine, snapshot, kernel, world, ctx)
@@ -422,7 +455,7 @@ fn phase_with<K: Kernel>(
             dfsph::acceleration(solve, out, mine, snapshot, kernel, world)
         }
         Phase::PressureUpdate(solve) => {
-            dfsph::update(solve, out, mine, snapshot, kernel, world, ctx, residual)
+            dfsph::update(solve, out, mine, snapshot, kernel, world, ctx, tally)
         }
         Phase::DivergenceCorrection => {
             dfsph::divergence_correction(out, mine, snapshot, kernel, world, ctx)
@@ -432,7 +465,7 @@ fn phase_with<K: Kernel>(
             dfsph::density_warm_start(out, mine, snapshot, kernel, world, ctx)
         }
         Phase::PressureIntegration => {
-            dfsph::pressure_integration(out, mine, snapshot, kernel, world, ctx)
+            dfsph::pressure_integration(out, mine, snapshot, kernel, world, ctx, tally)
         }
         Phase::DensityGradient => density::density_gradient(out, mine, snapshot, kernel, world),
         Phase::WallPressure => unreachable!("the wall pass runs over the walls (wall_pass)"),

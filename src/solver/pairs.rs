@@ -1,7 +1,8 @@
 //! What every neighbour sum shares: the candidates of a particle eight at a time, the geometry
 //! of eight pairs, and the loop that writes a batch's particles.
 
-use super::{ParticleFault, Phase, Snapshot, World, check_finite};
+use super::scratch::{StepScratch, StepScratchSlots};
+use super::{Mine, ParticleFault, Phase, Snapshot, World, check_finite};
 use crate::grid::Grid;
 use crate::kernel::Kernel;
 use crate::lanes::{Column, for_each_chunk};
@@ -101,19 +102,27 @@ pub(super) fn splat(p: Vec2) -> (f32x8, f32x8) {
     (f32x8::splat(p.x), f32x8::splat(p.y))
 }
 
-/// Writes `compute(me)` into each particle's slot of `out`, failing at the first whose values
-/// are not finite.
+/// Writes `compute(me, scratch)` into each particle's slot of `out`, the particles
+/// `first..first + out.len()` of the snapshot, failing at the first whose values are not
+/// finite. `scratch` is the particle's step scratch as the step's earlier passes left it
+/// ([`StepScratchSlots`]); what `compute` leaves in it is kept for the later ones.
 #[inline(always)]
 pub(super) fn each(
     out: &mut [Particle],
-    mine: &[Particle],
+    (mine, first): Mine,
+    slots: &StepScratchSlots,
     phase: Phase,
-    mut compute: impl FnMut(&Particle) -> Particle,
+    mut compute: impl FnMut(&Particle, &mut StepScratch) -> Particle,
 ) -> Result<(), ParticleFault> {
-    for (slot, me) in out.iter_mut().zip(mine) {
-        let written = compute(me);
+    for (k, (slot, me)) in out.iter_mut().zip(mine).enumerate() {
+        let kept = slots.get(first + k);
+        let mut scratch = kept;
+        let written = compute(me, &mut scratch);
         check_finite(&written, phase)?;
         *slot = written;
+        if scratch != kept {
+            slots.set(first + k, scratch);
+        }
     }
     Ok(())
 }

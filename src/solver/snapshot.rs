@@ -1,7 +1,9 @@
 //! The read-only side of a phase: the particles as the last pass left them, in the grid's
 //! order, and the columns of what neighbour sums read of them.
 
-use super::{Solve, wall_pass};
+#[cfg(doc)]
+use super::World;
+use super::{Solve, StepScratchSlots, wall_pass};
 use crate::grid::Grid;
 use crate::lanes::Column;
 use crate::particle::Particle;
@@ -16,6 +18,8 @@ pub struct Snapshot {
     pub columns: Columns,
     /// The wall particles' values of the last wall pass ([`wall_pass`]; empty without one).
     pub walls: wall_pass::WallColumns,
+    /// The particles' step scratch, in their order (none unless [`Snapshot::keep_step_scratch`]).
+    pub scratch: StepScratchSlots,
 }
 
 /// The fields of the snapshot's particles that neighbour sums read, one [`Column`] each
@@ -78,10 +82,18 @@ impl Snapshot {
             grid,
             columns: Columns::default(),
             walls: wall_pass::WallColumns::default(),
+            scratch: StepScratchSlots::default(),
         };
         snapshot.refresh_motion();
         snapshot.refresh_pressure(Solve::Density);
         snapshot
+    }
+
+    /// Keeps a step scratch slot for every particle from the next sort on: for a run whose
+    /// program computes step scratch ([`World::uses_step_scratch`]).
+    pub fn keep_step_scratch(&mut self, keep: bool) {
+        self.scratch = StepScratchSlots::new(keep);
+        self.scratch.resize(self.particles.len());
     }
 
     /// Reorders the particles by the grid's cells, and within a cell by id (through `scratch`,
@@ -111,6 +123,7 @@ impl Snapshot {
             &mut self.particles,
         );
         columns.resize_motion(self.particles.len());
+        self.scratch.resize(self.particles.len());
     }
 
     /// Copies positions and velocities into the columns.
@@ -138,12 +151,13 @@ impl Snapshot {
 
     /// Copies the density gradients into the columns.
     pub fn refresh_density_gradient(&mut self) {
-        let (particles, c) = (&self.particles, &mut self.columns);
-        let gradient = |p: &Particle| p.scratch.density_gradient_kg_m4();
+        let (slots, c) = (&self.scratch, &mut self.columns);
+        let n = self.particles.len();
+        let gradient = |i: usize| slots.get(i).density_gradient_kg_m4();
         c.density_gradient_x_kg_m4
-            .fill(particles.iter().map(|p| gradient(p).x));
+            .fill((0..n).map(|i| gradient(i).x));
         c.density_gradient_y_kg_m4
-            .fill(particles.iter().map(|p| gradient(p).y));
+            .fill((0..n).map(|i| gradient(i).y));
     }
 
     /// Copies the accelerations into the columns.

@@ -41,7 +41,8 @@ fn the_columns_follow_the_particles_through_a_sort_and_both_phases() {
         let ctx = StepContext { step, dt_s: 1e-4 };
         for phase in [Phase::DensityPressure, Phase::ForcesIntegration] {
             let mut out = snapshot.particles.clone();
-            run_phase(phase, &mut out, 0, &snapshot, world, ctx, &mut |_| {}).unwrap();
+            let mut tally = super::PhaseTally::default();
+            run_phase(phase, &mut out, 0, &snapshot, world, ctx, &mut tally).unwrap();
             snapshot.particles = out;
             if phase == Phase::DensityPressure {
                 snapshot.refresh_pressure(crate::solver::Solve::Density);
@@ -83,8 +84,8 @@ fn the_renormalised_density_gradient_is_exact_on_a_linear_field_up_to_the_free_s
     let (mut snapshot, out) = density_gradients(particles, world);
     let top = out.iter().map(|p| p.position_m.y).fold(0.0, f32::max);
     let mut surface = 0;
-    for p in &out {
-        let found = p.scratch.density_gradient_kg_m4();
+    for (i, p) in out.iter().enumerate() {
+        let found = snapshot.scratch.get(i).density_gradient_kg_m4();
         assert!(
             (found - gradient).length() < 1e-3 * gradient.length(),
             "particle at {}: {found} against {gradient}",
@@ -96,8 +97,8 @@ fn the_renormalised_density_gradient_is_exact_on_a_linear_field_up_to_the_free_s
     snapshot.particles = out;
     snapshot.refresh_density_gradient();
     let c = &snapshot.columns;
-    for (i, p) in snapshot.particles.iter().enumerate() {
-        let g = p.scratch.density_gradient_kg_m4();
+    for i in 0..snapshot.particles.len() {
+        let g = snapshot.scratch.get(i).density_gradient_kg_m4();
         assert_eq!(c.density_gradient_x_kg_m4.load(i).to_array()[0], g.x);
         assert_eq!(c.density_gradient_y_kg_m4.load(i).to_array()[0], g.y);
     }
@@ -124,10 +125,10 @@ fn the_density_gradient_of_a_lone_particle_or_a_line_is_zero() {
         at(0.05 + spacing, 0.18, 1001.0, 2),
         at(0.05 + 2.0 * spacing, 0.18, 1002.0, 3),
     ];
-    let (_, out) = density_gradients(particles, world);
-    for p in &out {
+    let (snapshot, out) = density_gradients(particles, world);
+    for (i, p) in out.iter().enumerate() {
         assert_eq!(
-            p.scratch.density_gradient_kg_m4(),
+            snapshot.scratch.get(i).density_gradient_kg_m4(),
             glam::Vec2::ZERO,
             "particle {}",
             p.id
@@ -151,10 +152,12 @@ fn one_pass(
     dt_s: f32,
 ) -> (Snapshot, Vec<crate::particle::Particle>) {
     let mut snapshot = Snapshot::new(particles, world.boundary.grid.clone());
+    snapshot.keep_step_scratch(phase.writes_step_scratch());
     snapshot.sort(&mut Vec::new(), |_| {});
     let mut out = snapshot.particles.clone();
     let ctx = StepContext { step: 0, dt_s };
-    run_phase(phase, &mut out, 0, &snapshot, world, ctx, &mut |_| {}).unwrap();
+    let mut tally = super::PhaseTally::default();
+    run_phase(phase, &mut out, 0, &snapshot, world, ctx, &mut tally).unwrap();
     (snapshot, out)
 }
 

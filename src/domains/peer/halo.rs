@@ -187,7 +187,9 @@ impl Domain {
                 if p.id != id {
                     return Err(self.lost(phase, side, "its halo values are for other particles"));
                 }
-                fields.set(p, values);
+                let mut scratch = self.snapshot.scratch.get(i);
+                fields.set(p, &mut scratch, values);
+                self.snapshot.scratch.set(i, scratch);
             }
         }
         fields.refresh(&mut self.snapshot);

@@ -166,6 +166,8 @@ impl Domain {
     /// it from, as if the neighbours had sent it.
     fn hold(&mut self, local: Vec<Particle>) {
         self.snapshot.particles = local;
+        self.snapshot
+            .keep_step_scratch(self.program.keeps_step_scratch());
         self.snapshot.sort(&mut self.results, |_| {});
         self.results.clear();
         self.results.extend_from_slice(&self.snapshot.particles);
@@ -401,6 +403,56 @@ impl Domain {
     }
 }
 
+impl Domain {
+    /// Test-only: whether an injected fault makes this domain stop answering at `step`.
+    fn falls_silent(&self, step: u64) -> bool {
+        self.world.fault.is_some_and(|fault| {
+            fault.kind == (FaultKind::Silent { domain: self.index }) && step >= fault.step
+        })
+    }
+
+    /// Its owned particles' values, row by row, for the coordinator's gather.
+    fn gathered(&self) -> Report {
+        if let Some(fault) = self.world.fault
+            && fault.kind == (FaultKind::FailGather { domain: self.index })
+            && self.step >= fault.step
+        {
+            return Report::Failed {
+                phase: Phase::ForcesIntegration,
+                failure: BackendError::Lost {
+                    worker: self.index,
+                    detail: "its particles could not be gathered (injected)".into(),
+                },
+            };
+        }
+        let grid = &self.snapshot.grid;
+        let rows: Vec<Range<usize>> = (0..grid.rows())
+            .map(|row| grid.band(row, self.columns.clone()))
+            .collect();
+        let mut particles = Vec::with_capacity(rows.iter().map(|r| r.len()).sum());
+        for band in &rows {
+            particles.extend_from_slice(&self.results[band.clone()]);
+        }
+        Report::Gathered {
+            domain: self.index,
+            per_row: rows.iter().map(|r| r.len() as u32).collect(),
+            particles,
+        }
+    }
+
+    /// The series' tally of its owned particles.
+    fn measured(&self) -> Report {
+        let mut tally = Tally::default();
+        for p in self.owned_results() {
+            tally.add(p, &self.world);
+        }
+        Report::Measured {
+            domain: self.index,
+            tally: Box::new(tally),
+        }
+    }
+}
+
 impl Peer for Domain {
     type Message = ToDomain;
     type Report = Report;
@@ -417,10 +469,7 @@ impl Peer for Domain {
                 far,
                 trace,
             } => {
-                if let Some(fault) = self.world.fault
-                    && fault.kind == (FaultKind::Silent { domain: self.index })
-                    && step >= fault.step
-                {
+                if self.falls_silent(step) {
                     self.silent = true;
                     return;
                 }
@@ -442,43 +491,11 @@ impl Peer for Domain {
                 self.redistributions += 1;
             }
             ToDomain::Gather => {
-                if let Some(fault) = self.world.fault
-                    && fault.kind == (FaultKind::FailGather { domain: self.index })
-                    && self.step >= fault.step
-                {
-                    out.report(Report::Failed {
-                        phase: Phase::ForcesIntegration,
-                        failure: BackendError::Lost {
-                            worker: self.index,
-                            detail: "its particles could not be gathered (injected)".into(),
-                        },
-                    });
-                    return;
-                }
-                let grid = &self.snapshot.grid;
-                let rows: Vec<Range<usize>> = (0..grid.rows())
-                    .map(|row| grid.band(row, self.columns.clone()))
-                    .collect();
-                let mut particles = Vec::with_capacity(rows.iter().map(|r| r.len()).sum());
-                for band in &rows {
-                    particles.extend_from_slice(&self.results[band.clone()]);
-                }
-                out.report(Report::Gathered {
-                    domain: self.index,
-                    per_row: rows.iter().map(|r| r.len() as u32).collect(),
-                    particles,
-                });
+                out.report(self.gathered());
                 return;
             }
             ToDomain::Measure => {
-                let mut tally = Tally::default();
-                for p in self.owned_results() {
-                    tally.add(p, &self.world);
-                }
-                out.report(Report::Measured {
-                    domain: self.index,
-                    tally: Box::new(tally),
-                });
+                out.report(self.measured());
                 return;
             }
             ToDomain::Count => {

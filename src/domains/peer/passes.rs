@@ -25,6 +25,7 @@ impl Domain {
         out.resize(self.snapshot.particles.len(), Particle::default());
         for band in self.bands(self.columns.clone()) {
             let first = band.start;
+            let mut tally = crate::solver::PhaseTally::default();
             crate::solver::run_phase(
                 phase,
                 &mut out[band.clone()],
@@ -32,9 +33,10 @@ impl Domain {
                 &self.snapshot,
                 &self.world,
                 ctx,
-                &mut |e| reduction.add_residual(e),
+                &mut tally,
             )
             .map_err(|error| self.failed(phase, error))?;
+            reduction.add_tally(&tally);
             done(
                 &self.snapshot.particles[band.clone()],
                 &out[band],
@@ -96,7 +98,8 @@ impl Domain {
             for i in indices {
                 let p = &self.snapshot.particles[i];
                 halo.ids.push(p.id);
-                pass.publishes.values(p, &mut halo.values);
+                let scratch = self.snapshot.scratch.get(i);
+                pass.publishes.values(p, &scratch, &mut halo.values);
             }
             self.counters.messages += 1;
             self.counters.bytes += (halo.ids.len() * (4 + 4 * width)) as u64;

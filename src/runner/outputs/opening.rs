@@ -57,35 +57,12 @@ pub(super) fn open(
     };
 
     // Every check has passed: from here on, files change.
-    if let (Some(existing), Some(dir)) = (&clear, &o.out) {
-        existing.delete(dir)?;
-    }
-    for file in &earlier_files {
-        std::fs::remove_file(file).map_err(|source| RunError::Write {
-            path: file.clone(),
-            source,
-        })?;
-    }
-    // A killed process leaves its half-written files beside their names: those of every
-    // output this run writes, and of the earlier part's GIF and trace, which a resume
-    // without --gif or --trace does not write again.
-    let mut temporaries_of = files;
-    temporaries_of.extend(
-        opening
-            .earlier
-            .as_ref()
-            .map_or(&[][..], |e| e.files)
-            .iter()
-            .cloned(),
-    );
-    for removed in remove_temporaries(&temporaries_of, &checkpoints, &folder_outputs)? {
-        use std::io::Write as _;
-        let _ = writeln!(
-            std::io::stderr(),
-            "sph2d: note: removed {}, a partial file a killed run left",
-            removed.display()
-        );
-    }
+    let earlier = Cleared {
+        out: clear.as_ref().zip(o.out.as_deref()),
+        files: &earlier_files,
+        opening,
+    };
+    clear_earlier(earlier, files, &checkpoints, &folder_outputs)?;
     let last_row_step = resumed_rows
         .as_ref()
         .and_then(|rows| rows.last())
@@ -113,6 +90,55 @@ pub(super) fn open(
     };
     outputs.write_info()?;
     Ok(outputs)
+}
+
+/// What a run replaces of an earlier one: the files of `--out` that `--overwrite` clears, and
+/// the earlier run's pictures and particle files in the folders it writes.
+struct Cleared<'a> {
+    out: Option<(&'a Existing, &'a Path)>,
+    files: &'a [PathBuf],
+    opening: &'a Opening<'a>,
+}
+
+/// Deletes what `earlier` names, and the partial files a killed run left of `files` (this
+/// run's outputs) and of the earlier part's GIF and trace, naming each one removed.
+fn clear_earlier(
+    earlier: Cleared,
+    files: Vec<PathBuf>,
+    checkpoints: &Option<PathBuf>,
+    folder_outputs: &[(&'static str, Option<&PathBuf>, Patterns)],
+) -> Result<(), RunError> {
+    if let Some((existing, dir)) = earlier.out {
+        existing.delete(dir)?;
+    }
+    for file in earlier.files {
+        std::fs::remove_file(file).map_err(|source| RunError::Write {
+            path: file.clone(),
+            source,
+        })?;
+    }
+    // A killed process leaves its half-written files beside their names: those of every
+    // output this run writes, and of the earlier part's GIF and trace, which a resume
+    // without --gif or --trace does not write again.
+    let mut temporaries_of = files;
+    temporaries_of.extend(
+        earlier
+            .opening
+            .earlier
+            .as_ref()
+            .map_or(&[][..], |e| e.files)
+            .iter()
+            .cloned(),
+    );
+    for removed in remove_temporaries(&temporaries_of, checkpoints, folder_outputs)? {
+        use std::io::Write as _;
+        let _ = writeln!(
+            std::io::stderr(),
+            "sph2d: note: removed {}, a partial file a killed run left",
+            removed.display()
+        );
+    }
+    Ok(())
 }
 
 /// series.csv, continued from `resumed` (the rows kept) or new.

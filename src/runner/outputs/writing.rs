@@ -145,6 +145,7 @@ impl Outputs {
             steps: sim.steps(),
             time_s: sim.time_s(),
             last_dt_s: sim.last_dt_s(),
+            wall_contacts: sim.wall_contacts(),
             particles: sim.particles()?.to_vec(),
         };
         checkpoint::write(&path, &c).map_err(|source| RunError::Write { path, source })?;
