@@ -10,7 +10,9 @@ use crate::engine::{Engine, Failure, SharedSnapshot};
 use crate::particle::Particle;
 use crate::program::{Cursor, Next, Program, Reduction};
 use crate::scenario::Setup;
-use crate::solver::{FaultInjection, Phase, StepContext, World};
+use crate::solver::dfsph::Solve;
+use crate::solver::timestep::StepControl;
+use crate::solver::{FaultInjection, Phase, SolverKind, StepContext, World};
 use crate::stats::StageCounters;
 use std::sync::Arc;
 
@@ -45,6 +47,23 @@ pub struct Simulation {
     loops: Vec<(usize, u32)>,
     /// The iterations each loop took in the last step.
     iterations: Vec<u32>,
+    /// Which of the loops is the density solve (DFSPH), whose iterations steer the step.
+    density_loop: Option<usize>,
+    /// The bound the solver's step control sets on the next step ([`StepControl`]); infinite
+    /// where it sets none.
+    dt_bound_s: f32,
+}
+
+/// Where a run's clock stands: what a checkpoint keeps beside the particles.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Clock {
+    pub steps: u64,
+    pub time_s: f64,
+    pub last_dt_s: f32,
+    /// The wall contact guard's corrections from the run's start.
+    pub wall_contacts: u64,
+    /// The step control's bound on the next step, in s (infinite where there is none).
+    pub dt_bound_s: f32,
 }
 
 /// Why a simulation could not start.
@@ -99,6 +118,7 @@ impl Simulation {
         let world = Arc::clone(&setup.world);
         let fluid_particles = particles.len();
         let loops: Vec<(usize, u32)> = program.loops().collect();
+        let density_loop = program.loop_solving(Solve::Density);
         // What the last step would have left: the particles as they are (no wall pass yet).
         let mut reduction = Reduction::default();
         program.final_reduce().add(
@@ -123,7 +143,6 @@ impl Simulation {
             )),
         };
         Ok(Self {
-            world,
             fluid_particles,
             program,
             engine,
@@ -137,6 +156,13 @@ impl Simulation {
             counters: StageCounters::default(),
             iterations: vec![0; loops.len()],
             loops,
+            density_loop,
+            dt_bound_s: Self::step_control(&world).first_bound_s(
+                world.solver.density_tolerance,
+                world.spacing_m,
+                world.gravity_m_s2.length(),
+            ),
+            world,
         })
     }
 
@@ -146,14 +172,34 @@ impl Simulation {
         config: &BackendConfig,
         fixed_dt_s: Option<f32>,
         particles: Vec<Particle>,
-        (steps, time_s, last_dt_s, wall_contacts): (u64, f64, f32, u64),
+        clock: Clock,
     ) -> Result<Self, StartError> {
         let mut sim = Self::start(setup, config, fixed_dt_s, particles)?;
-        sim.wall_contacts = wall_contacts;
-        sim.steps = steps;
-        sim.time_s = time_s;
-        sim.last_dt_s = last_dt_s;
+        sim.wall_contacts = clock.wall_contacts;
+        sim.steps = clock.steps;
+        sim.time_s = clock.time_s;
+        sim.last_dt_s = clock.last_dt_s;
+        sim.dt_bound_s = clock.dt_bound_s;
         Ok(sim)
+    }
+
+    /// The clock now, as a checkpoint keeps it.
+    pub fn clock(&self) -> Clock {
+        Clock {
+            steps: self.steps,
+            time_s: self.time_s,
+            last_dt_s: self.last_dt_s,
+            wall_contacts: self.wall_contacts,
+            dt_bound_s: self.dt_bound_s,
+        }
+    }
+
+    /// The step control a world's solver runs: WCSPH's step is the CFL condition's alone.
+    fn step_control(world: &World) -> StepControl {
+        match world.solver.kind {
+            SolverKind::Wcsph => StepControl::Cfl,
+            SolverKind::Dfsph => world.solver.step_control,
+        }
     }
 
     /// Advances one time step: the program's segments on the engine, each decision taken here
@@ -161,7 +207,10 @@ impl Simulation {
     pub fn step(&mut self) -> Result<(), StepError> {
         let _step = tracing::info_span!("step", step = self.steps).entered();
         let (v, a) = self.reduction.maxima();
-        let mut dt_s = self.fixed_dt_s.unwrap_or_else(|| self.world.dt_for(v, a));
+        let mut dt_s = self
+            .fixed_dt_s
+            .unwrap_or_else(|| self.world.dt_for(v, a).min(self.dt_bound_s));
+        let full_dt_s = dt_s;
         // The last step ends on the target, not past it (a fixed 1 s step went from 0 to 1 s
         // of a run asked to stop at 0.3 s); the clock is set to the target exactly, so that no
         // sliver of a step follows from rounding dt to f32.
@@ -198,6 +247,12 @@ impl Simulation {
             }
         }
         self.advanced(dt_s);
+        // From the step as chosen, not as cut to the run's end: a resume past the end goes on as
+        // a longer run would have.
+        if let Some(k) = self.density_loop {
+            self.dt_bound_s =
+                Self::step_control(&self.world).next_bound_s(full_dt_s, self.iterations[k]);
+        }
         if let Some(end) = end {
             self.time_s = end;
         }

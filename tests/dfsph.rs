@@ -8,6 +8,7 @@ use sph2d::particle::Particle;
 use sph2d::scenario::{self, Resolution, ScenarioKind, Setup};
 use sph2d::sim::Simulation;
 use sph2d::solver::SolverKind;
+use sph2d::solver::timestep::StepControl;
 
 fn dfsph_setup(kind: ScenarioKind, particles: u64) -> Setup {
     let physics = kind.physics_for(SolverKind::Dfsph);
@@ -107,9 +108,56 @@ fn the_full_warm_start_takes_fewer_iterations_and_either_is_the_same_on_every_ba
     );
 }
 
+/// The dam break under Monaghan's viscosity (the engineering formulation's) with `control`.
+fn monaghan_setup(particles: u64, control: StepControl) -> Setup {
+    let mut physics = ScenarioKind::DamBreak.physics_for(SolverKind::Dfsph);
+    physics.viscosity = sph2d::solver::viscosity::ViscosityModel::Artificial;
+    physics.viscosity_alpha = physics.viscosity.default_alpha();
+    physics.solver.step_control = control;
+    scenario::build(
+        ScenarioKind::DamBreak,
+        Resolution::Particles(particles),
+        physics,
+    )
+    .unwrap()
+}
+
+#[test]
+fn the_iteration_step_control_releases_the_column_without_running_the_solves_out() {
+    // Under Monaghan's small viscosity nothing but the 5 ms cap bounds the first steps: the CFL
+    // step alone ran the density solves to their maximum as the column was released (2 of the
+    // first steps at 2,000 particles, 4 at 5,000, 7.8% compression; measured). The iterations'
+    // bound starts from the tolerance and meets every solve.
+    let (mut maxed, mut largest_error) = ([0u32; 2], [0f32; 2]);
+    for (k, control) in [StepControl::Cfl, StepControl::Iterations]
+        .into_iter()
+        .enumerate()
+    {
+        let setup = monaghan_setup(2000, control);
+        let mut sim = Simulation::new(&setup, &common::seq(), None).unwrap();
+        while sim.time_s() < 0.2 {
+            sim.step().unwrap();
+            maxed[k] += sim.last_step_maxed() as u32;
+            let error = sim.diagnostics().unwrap().max_density_error;
+            largest_error[k] = largest_error[k].max(error);
+        }
+    }
+    assert!(
+        maxed[0] > 0,
+        "the CFL step alone: {} solves at their maximum",
+        maxed[0]
+    );
+    assert_eq!(maxed[1], 0, "under the iterations' bound");
+    assert!(
+        largest_error[1] < 0.015 && largest_error[1] < largest_error[0],
+        "largest compression {largest_error:?} (CFL, iterations)"
+    );
+}
+
 #[test]
 fn a_checkpoint_of_one_backend_resumes_on_another_to_the_same_bits() {
-    let setup = dfsph_setup(ScenarioKind::DamBreak, 700);
+    // Under the iteration step control: the checkpoint's clock carries its bound.
+    let setup = monaghan_setup(700, StepControl::Iterations);
     let (reference, _) = run(&setup, &common::seq(), 80);
     let pairs = [
         (
@@ -134,12 +182,10 @@ fn a_checkpoint_of_one_backend_resumes_on_another_to_the_same_bits() {
         // What a checkpoint keeps of the warm start: both solves' pressures, nonzero.
         assert!(saved.iter().any(|p| p.pressure_pa > 0.0));
         assert!(saved.iter().any(|p| p.divergence_pressure_pa > 0.0));
-        let clock = (
-            sim.steps(),
-            sim.time_s(),
-            sim.last_dt_s(),
-            sim.wall_contacts(),
-        );
+        // The clock with the step control's bound: without it the resumed run's next step
+        // is the CFL step, not the bound the density solve's iterations set.
+        let clock = sim.clock();
+        assert!(clock.dt_bound_s.is_finite());
         drop(sim);
         let mut resumed = Simulation::restore(&setup, &second, None, saved, clock).unwrap();
         for _ in 0..40 {
@@ -352,7 +398,17 @@ fn the_command_line_runs_and_resumes_dfsph_and_reports_its_iterations() {
     let whole = dir.path().join("whole.bin");
     let resumed = dir.path().join("resumed.bin");
     let out_s = out.to_str().unwrap();
-    let args = ["--particles", "400", "--until", "0.06", "--solver", "dfsph"];
+    // Under the iteration step control: the checkpoint carries its bound on the next step.
+    let args = [
+        "--particles",
+        "400",
+        "--until",
+        "0.06",
+        "--solver",
+        "dfsph",
+        "--step-control",
+        "iterations",
+    ];
     common::ok(
         &[
             &["run"],
@@ -379,6 +435,7 @@ fn the_command_line_runs_and_resumes_dfsph_and_reports_its_iterations() {
     let info: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
     assert_eq!(info["solver"]["kind"], "dfsph");
+    assert_eq!(info["solver"]["step_control"], "iterations");
     let summary = &info["summary"];
     assert_eq!(summary["solver"], "dfsph");
     assert!(summary["mean_density_iterations"].as_f64().unwrap() >= 2.0);
@@ -439,4 +496,8 @@ fn the_command_line_runs_and_resumes_dfsph_and_reports_its_iterations() {
     let info: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(half.join("run.json")).unwrap()).unwrap();
     assert_eq!(info["solver"]["density_warm_start"], 0.5);
+    // WCSPH's step is its sound speed's: the step control would change nothing.
+    let o = common::sph2d(&["run", "--steps", "1", "--step-control", "iterations"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--step-control"));
 }

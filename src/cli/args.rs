@@ -70,6 +70,13 @@ pub struct SolverArgs {
     /// quieter [default: 1; lobovsky: 0.5].
     #[arg(long, value_name = "FRACTION")]
     pub density_warm_start: Option<f64>,
+
+    /// DFSPH: what bounds the step beside the CFL condition: iterations (SPlisHSPlasH's "CFL -
+    /// iterations": the last step × 0.9 after a density solve of over 10 iterations, × 1.1 after
+    /// one under 5, from √(tolerance·spacing/g)) or cfl (the CFL condition alone, at most 5 ms:
+    /// the runs before this option) [default: iterations].
+    #[arg(long, value_enum)]
+    pub step_control: Option<crate::solver::timestep::StepControl>,
 }
 
 #[derive(Debug, Args, Clone, Default)]

@@ -321,6 +321,7 @@ fn physics(
             .density_warm_start
             .map(|w| option_f32("--density-warm-start", w, limits::DENSITY_WARM_START))
             .transpose()?,
+        step_control: args.solver.step_control,
     };
     let mut physics = file.physics;
     physics.solver = physics.solver.or(solver);
@@ -420,6 +421,7 @@ fn refuse_inert_run_options(args: &RunArgs, spec: &RunSpec) -> Result<(), CliErr
                 dfsph,
                 DFSPH,
             ),
+            Use::new("--step-control", s.step_control.is_some(), dfsph, DFSPH),
         ],
         spec.physics.solver.kind.name(),
     )?;

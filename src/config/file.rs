@@ -98,6 +98,7 @@ pub struct SolverSection {
     pub divergence_tolerance: Option<Spanned<f64>>,
     pub cfl_factor: Option<Spanned<f64>>,
     pub density_warm_start: Option<Spanned<f64>>,
+    pub step_control: Option<crate::solver::timestep::StepControl>,
 }
 
 #[derive(Debug, Default, Deserialize)]

@@ -134,6 +134,7 @@ pub struct SolverOverrides {
     pub divergence_tolerance: Option<f32>,
     pub cfl_factor: Option<f32>,
     pub density_warm_start: Option<f32>,
+    pub step_control: Option<crate::solver::timestep::StepControl>,
 }
 
 impl SolverOverrides {
@@ -144,6 +145,7 @@ impl SolverOverrides {
             divergence_tolerance: self.divergence_tolerance.unwrap_or(s.divergence_tolerance),
             cfl_factor: self.cfl_factor.unwrap_or(s.cfl_factor),
             density_warm_start: self.density_warm_start.unwrap_or(s.density_warm_start),
+            step_control: self.step_control.unwrap_or(s.step_control),
         }
     }
 
@@ -155,6 +157,7 @@ impl SolverOverrides {
             divergence_tolerance: first.divergence_tolerance.or(self.divergence_tolerance),
             cfl_factor: first.cfl_factor.or(self.cfl_factor),
             density_warm_start: first.density_warm_start.or(self.density_warm_start),
+            step_control: first.step_control.or(self.step_control),
         }
     }
 }

@@ -249,6 +249,7 @@ impl Source<'_> {
                 )?,
                 cfl_factor: single(limits::SOLVER_CFL_FACTOR, &solver.cfl_factor)?,
                 density_warm_start: single(limits::DENSITY_WARM_START, &solver.density_warm_start)?,
+                step_control: solver.step_control,
             },
         })
     }

@@ -1,9 +1,9 @@
 //! Checkpoints: everything needed to continue a run bit for bit.
 //!
-//! Format version 5, little-endian: magic `SPH2DCK\0`; version (u32); header length (u32); the
+//! Format version 7, little-endian: magic `SPH2DCK\0`; version (u32); header length (u32); the
 //! header, JSON (the run's specification and its output schedule); steps (u64); simulated time in
-//! s (f64); the last dt in s (f32); the wall contact guard's corrections so far (u64); particle
-//! count (u64); the particles in the snapshot's order
+//! s (f64); the last dt in s (f32); the wall contact guard's corrections so far (u64); the step
+//! control's bound on the next step in s (f32, infinite where none); particle count (u64); the particles in the snapshot's order
 //! (what the outputs saw; cells order their particles by id, so any order continues to the same
 //! bits), as `state` records; and a CRC-32 of everything before it. A truncated, corrupt or foreign file
 //! fails one of these checks and is refused whole.
@@ -18,8 +18,9 @@ pub const MAGIC: [u8; 8] = *b"SPH2DCK\0";
 /// its gravity. Version 4: a sensor reads its face's mean pressure, so a run resumed from an
 /// older checkpoint would continue its `sensors.csv` by another definition. Version 5: a sensor
 /// reads the load on the wall particles behind its face, for the same reason. Version 6: the
-/// wall contacts are the run's total, not a count in every particle record.
-pub const VERSION: u32 = 6;
+/// wall contacts are the run's total, not a count in every particle record. Version 7: DFSPH's
+/// step control keeps a bound on the next step.
+pub const VERSION: u32 = 7;
 /// Checkpoints kept in `OUT/checkpoints/`; older ones are removed.
 pub const KEEP: usize = 3;
 
@@ -32,6 +33,8 @@ pub struct Checkpoint<H> {
     pub last_dt_s: f32,
     /// The wall contact guard's corrections from the run's start.
     pub wall_contacts: u64,
+    /// The step control's bound on the next step, in s ([`crate::sim::Clock::dt_bound_s`]).
+    pub dt_bound_s: f32,
     /// In the snapshot's order.
     pub particles: Vec<Particle>,
 }
@@ -60,6 +63,7 @@ pub fn write<H: serde::Serialize>(path: &Path, c: &Checkpoint<H>) -> std::io::Re
     bytes.extend_from_slice(&c.time_s.to_le_bytes());
     bytes.extend_from_slice(&c.last_dt_s.to_le_bytes());
     bytes.extend_from_slice(&c.wall_contacts.to_le_bytes());
+    bytes.extend_from_slice(&c.dt_bound_s.to_le_bytes());
     bytes.extend_from_slice(&(c.particles.len() as u64).to_le_bytes());
     for p in &c.particles {
         bytes.extend_from_slice(&encode(p));
@@ -69,8 +73,8 @@ pub fn write<H: serde::Serialize>(path: &Path, c: &Checkpoint<H>) -> std::io::Re
     super::write_atomically(path, |out| out.write_all(&bytes))
 }
 
-/// Bytes after the header: steps, time, last dt, wall contacts, particle count.
-const STATE_BYTES: usize = 8 + 8 + 4 + 8 + 8;
+/// Bytes after the header: steps, time, last dt, wall contacts, the step's bound, particle count.
+const STATE_BYTES: usize = 8 + 8 + 4 + 8 + 4 + 8;
 
 /// An open checkpoint whose magic, version and header have been read, and nothing more: the
 /// sizes it declares are checked against the file's length before anything else is read, so a
@@ -155,7 +159,8 @@ pub fn read<H: serde::de::DeserializeOwned>(path: &Path) -> Result<Checkpoint<H>
     let time_s = f64::from_le_bytes(at(8, 8).try_into().unwrap());
     let last_dt_s = f32::from_le_bytes(at(16, 4).try_into().unwrap());
     let wall_contacts = u64::from_le_bytes(at(20, 8).try_into().unwrap());
-    let count = u64::from_le_bytes(at(28, 8).try_into().unwrap());
+    let dt_bound_s = f32::from_le_bytes(at(28, 4).try_into().unwrap());
+    let count = u64::from_le_bytes(at(32, 8).try_into().unwrap());
     let rest = count
         .checked_mul(RECORD_BYTES as u64)
         .and_then(|r| r.checked_add(4))
@@ -176,7 +181,11 @@ pub fn read<H: serde::de::DeserializeOwned>(path: &Path) -> Result<Checkpoint<H>
     }
     let header: H = serde_json::from_slice(&body[16..fixed]).map_err(|_| corrupt("bad header"))?;
     // Every reader (resume, render) takes the clock as a run writes it.
-    let clock_ok = time_s.is_finite() && time_s >= 0.0 && last_dt_s.is_finite() && last_dt_s >= 0.0;
+    let clock_ok = time_s.is_finite()
+        && time_s >= 0.0
+        && last_dt_s.is_finite()
+        && last_dt_s >= 0.0
+        && dt_bound_s > 0.0;
     if !clock_ok {
         return Err(corrupt("its time is not a finite, non-negative number"));
     }
@@ -186,6 +195,7 @@ pub fn read<H: serde::de::DeserializeOwned>(path: &Path) -> Result<Checkpoint<H>
         time_s,
         last_dt_s,
         wall_contacts,
+        dt_bound_s,
         particles: body[fixed + STATE_BYTES..]
             .chunks_exact(RECORD_BYTES)
             .map(decode)
@@ -255,6 +265,7 @@ mod test {
             time_s: steps as f64,
             last_dt_s: 1.0,
             wall_contacts: steps,
+            dt_bound_s: f32::INFINITY,
             particles: vec![Particle::default(); 3],
         };
         write(&path, &c).unwrap();

@@ -350,6 +350,21 @@ impl Program {
         })
     }
 
+    /// Which of [`Self::loops`] (its place in their order) iterates the pressure solve
+    /// `solve`, if any.
+    pub fn loop_solving(&self, solve: crate::solver::dfsph::Solve) -> Option<usize> {
+        self.stages
+            .iter()
+            .filter_map(|s| match s {
+                Stage::Loop { body, .. } => Some(body),
+                Stage::Pass(_) => None,
+            })
+            .position(|body| {
+                body.iter()
+                    .any(|p| p.phase == Phase::PressureAcceleration(solve))
+            })
+    }
+
     /// The loop whose iteration the segment from `at` ends with, if any: its stage index.
     pub fn loop_ending(&self, at: Cursor) -> Option<usize> {
         self.stages[at.stage as usize..]

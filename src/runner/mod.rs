@@ -179,6 +179,7 @@ impl Runner {
             time_s,
             last_dt_s,
             wall_contacts,
+            dt_bound_s,
             particles,
         } = saved;
         let mut spec = header.spec;
@@ -214,7 +215,13 @@ impl Runner {
             &backend,
             spec.fixed_dt_s,
             particles,
-            (steps, time_s, last_dt_s, wall_contacts),
+            crate::sim::Clock {
+                steps,
+                time_s,
+                last_dt_s,
+                wall_contacts,
+                dt_bound_s,
+            },
         );
         let sim = started(restored, &backend)?;
         let inputs = [("the checkpoint", path.to_owned())];

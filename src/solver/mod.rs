@@ -156,6 +156,10 @@ pub struct Solver {
     /// which started from half: so they resume as they ran.
     #[serde(default = "Solver::half_warm_start")]
     pub density_warm_start: f32,
+    /// What bounds DFSPH's step beside the CFL condition. Absent from the files of runs before
+    /// it was an option, which the CFL condition alone bounded: so they resume as they ran.
+    #[serde(default = "timestep::StepControl::default")]
+    pub step_control: timestep::StepControl,
 }
 
 impl Solver {
@@ -179,6 +183,7 @@ impl Default for Solver {
             divergence_tolerance: 0.001,
             cfl_factor: 0.4,
             density_warm_start: 1.0,
+            step_control: timestep::StepControl::Cfl,
         }
     }
 }

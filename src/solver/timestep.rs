@@ -61,9 +61,74 @@ impl TimeStepRule {
     }
 }
 
+/// How DFSPH bounds its step beside the CFL, force and viscous limits (`--step-control`,
+/// `[solver] step_control`).
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum StepControl {
+    /// Those limits only, at most 5 ms: the runs before the option.
+    #[default]
+    Cfl,
+    /// Those limits and a bound the density solve's iterations steer, SPlisHSPlasH's "CFL -
+    /// iterations" (`Simulation::updateTimeStepSize`, its `cflMethod` 2): the last step times
+    /// 0.9 after a density solve of more than 10 iterations, times 1.1 after one of fewer than
+    /// 5. A solve converges on the compression one step adds (Bender & Koschier 2017 §4.2), so
+    /// its iterations, not the flow's speed alone, say how long a step it can take: without the
+    /// bound a column released from rest takes 5 ms steps its solves cannot meet.
+    Iterations,
+}
+
+impl StepControl {
+    /// Density solves of more iterations than this shorten the next step.
+    pub const MANY_ITERATIONS: u32 = 10;
+    /// Density solves of fewer iterations than this lengthen it.
+    pub const FEW_ITERATIONS: u32 = 5;
+
+    pub fn name(self) -> &'static str {
+        match self {
+            StepControl::Cfl => "cfl",
+            StepControl::Iterations => "iterations",
+        }
+    }
+
+    /// The bound on a run's first step: none for [`StepControl::Cfl`]; for
+    /// [`StepControl::Iterations`], the step in which free fall moves a particle by the density
+    /// solve's tolerance of a spacing, `√(η Δx / |g|)`, so that the solve meets the first
+    /// compression at once and the bound grows from there (none without gravity).
+    pub fn first_bound_s(self, tolerance: f32, spacing_m: f32, gravity_m_s2: f32) -> f32 {
+        match self {
+            StepControl::Cfl => f32::INFINITY,
+            StepControl::Iterations if gravity_m_s2 > 0.0 => {
+                (tolerance * spacing_m / gravity_m_s2).sqrt()
+            }
+            StepControl::Iterations => f32::INFINITY,
+        }
+    }
+
+    /// The bound on the step after one of `dt_s` whose density solve took `iterations`.
+    pub fn next_bound_s(self, dt_s: f32, iterations: u32) -> f32 {
+        match self {
+            StepControl::Cfl => f32::INFINITY,
+            StepControl::Iterations if iterations > Self::MANY_ITERATIONS => 0.9 * dt_s,
+            StepControl::Iterations if iterations < Self::FEW_ITERATIONS => 1.1 * dt_s,
+            StepControl::Iterations => dt_s,
+        }
+    }
+}
+
 #[cfg(test)]
 mod test {
-    use super::TimeStepRule;
+    use super::{StepControl, TimeStepRule};
 
     /// h = 1 cm, c0 = 10 m/s, water's viscosity, the default factors.
     fn rule() -> TimeStepRule {
@@ -105,5 +170,24 @@ mod test {
         let dt = rule.incompressible_dt_for(spacing, lambda, max, 100.0, 0.0);
         assert_eq!(dt, lambda * spacing / 100.0);
         assert!(dt * 100.0 <= lambda * spacing);
+    }
+
+    #[test]
+    fn the_iteration_bound_follows_the_density_solve_and_starts_from_the_tolerance() {
+        let c = StepControl::Iterations;
+        // η = 0.05% of a 3 mm spacing under 9.81 m/s²: 0.39 ms.
+        let first = c.first_bound_s(5e-4, 3e-3, 9.81);
+        assert!((first - 3.91e-4).abs() < 1e-6, "{first}");
+        assert_eq!(c.next_bound_s(1e-3, 2), 1.1 * 1e-3);
+        assert_eq!(c.next_bound_s(1e-3, 5), 1e-3);
+        assert_eq!(c.next_bound_s(1e-3, 10), 1e-3);
+        assert_eq!(c.next_bound_s(1e-3, 11), 0.9 * 1e-3);
+        assert_eq!(c.first_bound_s(5e-4, 3e-3, 0.0), f32::INFINITY);
+        // The runs before the option are bounded by the CFL step alone.
+        assert_eq!(
+            StepControl::Cfl.first_bound_s(5e-4, 3e-3, 9.81),
+            f32::INFINITY
+        );
+        assert_eq!(StepControl::Cfl.next_bound_s(1e-3, 100), f32::INFINITY);
     }
 }

@@ -146,6 +146,7 @@ impl Outputs {
             time_s: sim.time_s(),
             last_dt_s: sim.last_dt_s(),
             wall_contacts: sim.wall_contacts(),
+            dt_bound_s: sim.clock().dt_bound_s,
             particles: sim.particles()?.to_vec(),
         };
         checkpoint::write(&path, &c).map_err(|source| RunError::Write { path, source })?;
