@@ -128,6 +128,11 @@ pub fn seed_formulation() -> sph2d::config::PhysicsOverrides {
         kernel: Some(sph2d::kernel::KernelKind::Muller),
         viscosity: Some(sph2d::solver::viscosity::ViscosityModel::Laplacian),
         wall_pressure: Some(sph2d::solver::wall_pass::WallPressure::PerPair),
+        // DFSPH's step by the CFL condition alone (WCSPH's step has no control).
+        solver: sph2d::config::SolverOverrides {
+            step_control: Some(sph2d::solver::timestep::StepControl::Cfl),
+            ..Default::default()
+        },
         ..Default::default()
     }
 }

@@ -63,13 +63,12 @@ impl ScenarioKind {
 
     /// The physics this preset runs with by default under `solver`.
     ///
-    /// Both solvers take Wendland's kernel. WCSPH runs the engineering formulation
-    /// ([`Physics::default`]). DFSPH keeps its own walls (the wall pass is WCSPH's) and the
-    /// Laplacian viscosity: with Monaghan's, nothing bounds its first steps (5 ms) and the solves
-    /// run out of iterations as the column is released (docs/bench/engineering-formulation.txt);
-    /// and it sums its density, so it runs a preset without WCSPH's diffusion.
-    /// The hydrostatic tank under the Laplacian uses α = 0.5: its equilibrium does not depend on
-    /// viscosity, and the tests it serves want the sloshing of the start damped quickly.
+    /// Both solvers run the engineering formulation ([`Physics::default`]): Wendland's kernel and
+    /// Monaghan's viscosity. DFSPH keeps its own walls (the wall pass is WCSPH's) and sums its
+    /// density, so it runs a preset without WCSPH's diffusion; its step is steered by its
+    /// density solve's iterations ([`crate::solver::timestep::StepControl::Iterations`]), which
+    /// is what lets it run Monaghan's small viscosity: under the CFL step alone the column's
+    /// first 5 ms steps ran its solves out of iterations (docs/bench/dfsph-step-control.txt).
     /// Lobovský's tank has free-slip walls: its front runs 1.01 m along the floor, and a
     /// viscosity's drag there would bring it to the wall late; WCSPH's density diffusion
     /// (Fourtakas's), without which its wall pressure is noise (REPORT §5.8); DFSPH's density
@@ -85,12 +84,8 @@ impl ScenarioKind {
         }
         if solver == crate::solver::SolverKind::Dfsph {
             physics.wall_pressure = WallPressure::PerPair;
-            physics.viscosity = ViscosityModel::Laplacian;
-            physics.viscosity_alpha = match self {
-                ScenarioKind::Hydrostatic => 0.5,
-                _ => ViscosityModel::Laplacian.default_alpha(),
-            };
             physics.density_diffusion = DensityDiffusion::None;
+            physics.solver.step_control = crate::solver::timestep::StepControl::Iterations;
         }
         physics
     }
