@@ -314,7 +314,14 @@ fn the_seeds_options_compute_its_bits_as_before_the_kernel_became_a_choice() {
             0x5af5_12bf_710d_8c0b_u64,
         ),
         (
-            vec!["--steps", "300", "--solver", "dfsph"],
+            vec![
+                "--steps",
+                "300",
+                "--solver",
+                "dfsph",
+                "--step-control",
+                "cfl",
+            ],
             0x680f_37f6_c15d_f91f,
         ),
         (

@@ -1,6 +1,7 @@
 #!/bin/bash
 # The runs of docs/bench/lobovsky-convergence.txt: the lobovsky preset in the reference's tall tank,
 # at H/dx = 50, 100 (and 200, 400 where a machine allows), both solvers; then each run's figures
+# (DFSPH's runs re-run on 2026-12-24 at 01b05a4, its default then Monaghan's viscosity and the step control)
 # against TrixiParticles.jl's H/400 WCSPH trace. Usage: lobovsky-convergence.sh SPH2D REFERENCE_DIR
 set -e
 sph2d=${1:-sph2d}
@@ -15,7 +16,8 @@ TOML
 for job in "wcsph 0.006 50" "wcsph 0.003 100" "dfsph 0.006 50" "dfsph 0.003 100" "dfsph 0.0015 200" "wcsph 0.0015 200"; do
   set -- $job
   "$sph2d" run --config tall.toml --solver "$1" --spacing "$2" --out "$1-$3" --checkpoint-every 0.2 --quiet
-  "$sph2d" plot-pressure "$1-$3" -o "$1-$3/pressure.svg" --reference "$reference/trixi_lobovsky_wcsph_400.csv"
+  # Beside the run's folder, not in it: a run's folder holds that run's files alone.
+  "$sph2d" plot-pressure "$1-$3" -o "$1-$3.svg" --reference "$reference/trixi_lobovsky_wcsph_400.csv"
 done
 # REPORT 5.8's figure: every run's peaks against H/dx beside the references'.
 "$sph2d" plot-peaks wcsph-50 wcsph-100 wcsph-200 dfsph-50 dfsph-100 dfsph-200 -o peaks.svg \

@@ -74,7 +74,7 @@ pub struct SolverArgs {
     /// DFSPH: what bounds the step beside the CFL condition: iterations (SPlisHSPlasH's "CFL -
     /// iterations": the last step × 0.9 after a density solve of over 10 iterations, × 1.1 after
     /// one under 5, from √(tolerance·spacing/g)) or cfl (the CFL condition alone, at most 5 ms:
-    /// the runs before this option) [default: iterations].
+    /// the runs before this option, and the seed's) [default: iterations].
     #[arg(long, value_enum)]
     pub step_control: Option<crate::solver::timestep::StepControl>,
 }
@@ -99,8 +99,7 @@ pub struct RunArgs {
     /// The fluid's viscosity: laplacian (ν = α h c0/8 on every pair and against the walls:
     /// the seed's) or artificial (Monaghan's Π on approaching fluid pairs, as the δ-SPH codes;
     /// water's ν against no-slip walls, none against free-slip ones; α 0.01 unless
-    /// physics.viscosity_alpha is given) [default: artificial; with --solver dfsph, laplacian:
-    /// Monaghan's, at DFSPH's first, long steps, lets its solves run out of iterations].
+    /// physics.viscosity_alpha is given) [default: artificial].
     #[arg(long, value_enum)]
     pub viscosity: Option<crate::solver::viscosity::ViscosityModel>,
 
@@ -401,8 +400,8 @@ pub struct BenchArgs {
     #[arg(long, value_enum, value_delimiter = ',', default_value = "wendland-c2")]
     pub kernels: Vec<crate::kernel::KernelKind>,
 
-    /// The viscosity of every measurement (as `run --viscosity`, with its α) [default: each
-    /// solver's, as `run`: artificial for WCSPH, laplacian for DFSPH].
+    /// The viscosity of every measurement (as `run --viscosity`, with its α) [default:
+    /// artificial, as `run`'s].
     #[arg(long, value_enum)]
     pub viscosity: Option<crate::solver::viscosity::ViscosityModel>,
 

@@ -317,15 +317,15 @@ mod test {
         let dir = tempfile::tempdir().unwrap();
         let path = write_one(dir.path(), 1, "mine");
         let mut bytes = std::fs::read(&path).unwrap();
-        // Version 5 kept a count of wall contacts in every particle record; version 6 a total.
-        bytes[8..12].copy_from_slice(&5u32.to_le_bytes());
+        // Version 6 had no bound of the step control; version 7 keeps one.
+        bytes[8..12].copy_from_slice(&6u32.to_le_bytes());
         std::fs::write(&path, &bytes).unwrap();
         let refused = read::<String>(&path).unwrap_err();
-        assert!(matches!(refused, CheckpointError::Version(_, 5)));
+        assert!(matches!(refused, CheckpointError::Version(_, 6)));
         assert!(
             refused
                 .to_string()
-                .ends_with("version 5; this sph2d reads version 6"),
+                .ends_with("version 6; this sph2d reads version 7"),
             "{refused}"
         );
     }

@@ -247,7 +247,7 @@ fn every_presets_lengths_are_those_of_its_blocks() {
 }
 
 #[test]
-fn every_preset_runs_the_engineering_formulation_and_dfsph_its_own_walls_and_the_laplacian() {
+fn every_preset_runs_the_engineering_formulation_and_dfsph_its_own_walls_and_step_control() {
     use crate::solver::SolverKind;
     use crate::solver::viscosity::ViscosityModel;
     use crate::solver::wall_pass::WallPressure;
@@ -267,12 +267,21 @@ fn every_preset_runs_the_engineering_formulation_and_dfsph_its_own_walls_and_the
         assert_eq!(w.support_factor, wendland.default_support_factor());
         let d = kind.physics_for(SolverKind::Dfsph);
         assert_eq!(
-            (d.kernel, d.viscosity, d.wall_pressure, d.density_diffusion),
+            (
+                d.kernel,
+                d.viscosity,
+                d.viscosity_alpha,
+                d.wall_pressure,
+                d.density_diffusion,
+                d.solver.step_control
+            ),
             (
                 wendland,
-                ViscosityModel::Laplacian,
+                ViscosityModel::Artificial,
+                0.01,
                 WallPressure::PerPair,
-                DensityDiffusion::None
+                DensityDiffusion::None,
+                crate::solver::timestep::StepControl::Iterations
             ),
             "{kind:?}"
         );

@@ -512,7 +512,7 @@ fn a_checkpoint_header_edited_away_from_its_runs_record_is_refused() {
                 h.spec.physics.solver.kind = sph2d::solver::SolverKind::Dfsph;
                 h.spec.physics.wall_pressure = sph2d::solver::wall_pass::WallPressure::PerPair;
             },
-            "\"kind\":\"dfsph\"} in the checkpoint",
+            "\"kind\":\"dfsph\",\"step_control\":\"cfl\"} in the checkpoint",
         ),
         (
             |h| {
