@@ -54,17 +54,7 @@ pub struct Simulation {
     dt_bound_s: f32,
 }
 
-/// Where a run's clock stands: what a checkpoint keeps beside the particles.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Clock {
-    pub steps: u64,
-    pub time_s: f64,
-    pub last_dt_s: f32,
-    /// The wall contact guard's corrections from the run's start.
-    pub wall_contacts: u64,
-    /// The step control's bound on the next step, in s (infinite where there is none).
-    pub dt_bound_s: f32,
-}
+pub use crate::io::checkpoint::Clock;
 
 /// Why a simulation could not start.
 #[derive(Debug, thiserror::Error)]

@@ -16,7 +16,7 @@ pub fn render(args: &RenderArgs) -> Result<(), CliError> {
     ])?;
     let checkpoint = crate::io::checkpoint::read::<crate::runner::CheckpointHeader>(&args.state);
     let (setup, particles, time_s) = match checkpoint {
-        Ok(c) => (c.header.spec.build()?, c.particles, c.time_s),
+        Ok(c) => (c.header.spec.build()?, c.particles, c.clock.time_s),
         Err(crate::io::checkpoint::CheckpointError::NotACheckpoint(_)) => {
             let state = crate::io::state::read(&args.state)?;
             let kind = args.scenario.unwrap_or(ScenarioKind::DamBreak);

@@ -28,15 +28,22 @@ pub const KEEP: usize = 3;
 #[derive(Clone, Debug, PartialEq)]
 pub struct Checkpoint<H> {
     pub header: H,
+    pub clock: Clock,
+    /// In the snapshot's order.
+    pub particles: Vec<Particle>,
+}
+
+/// Where a run's clock stands: what a checkpoint keeps beside the particles, and what a
+/// simulation restores from it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Clock {
     pub steps: u64,
     pub time_s: f64,
     pub last_dt_s: f32,
     /// The wall contact guard's corrections from the run's start.
     pub wall_contacts: u64,
-    /// The step control's bound on the next step, in s ([`crate::sim::Clock::dt_bound_s`]).
+    /// The step control's bound on the next step, in s (infinite where there is none).
     pub dt_bound_s: f32,
-    /// In the snapshot's order.
-    pub particles: Vec<Particle>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -59,11 +66,12 @@ pub fn write<H: serde::Serialize>(path: &Path, c: &Checkpoint<H>) -> std::io::Re
     bytes.extend_from_slice(&VERSION.to_le_bytes());
     bytes.extend_from_slice(&(header.len() as u32).to_le_bytes());
     bytes.extend_from_slice(&header);
-    bytes.extend_from_slice(&c.steps.to_le_bytes());
-    bytes.extend_from_slice(&c.time_s.to_le_bytes());
-    bytes.extend_from_slice(&c.last_dt_s.to_le_bytes());
-    bytes.extend_from_slice(&c.wall_contacts.to_le_bytes());
-    bytes.extend_from_slice(&c.dt_bound_s.to_le_bytes());
+    let clock = &c.clock;
+    bytes.extend_from_slice(&clock.steps.to_le_bytes());
+    bytes.extend_from_slice(&clock.time_s.to_le_bytes());
+    bytes.extend_from_slice(&clock.last_dt_s.to_le_bytes());
+    bytes.extend_from_slice(&clock.wall_contacts.to_le_bytes());
+    bytes.extend_from_slice(&clock.dt_bound_s.to_le_bytes());
     bytes.extend_from_slice(&(c.particles.len() as u64).to_le_bytes());
     for p in &c.particles {
         bytes.extend_from_slice(&encode(p));
@@ -191,11 +199,13 @@ pub fn read<H: serde::de::DeserializeOwned>(path: &Path) -> Result<Checkpoint<H>
     }
     Ok(Checkpoint {
         header,
-        steps,
-        time_s,
-        last_dt_s,
-        wall_contacts,
-        dt_bound_s,
+        clock: Clock {
+            steps,
+            time_s,
+            last_dt_s,
+            wall_contacts,
+            dt_bound_s,
+        },
         particles: body[fixed + STATE_BYTES..]
             .chunks_exact(RECORD_BYTES)
             .map(decode)
@@ -261,11 +271,13 @@ mod test {
         let path = path_for(dir, steps);
         let c = Checkpoint {
             header: run.to_string(),
-            steps,
-            time_s: steps as f64,
-            last_dt_s: 1.0,
-            wall_contacts: steps,
-            dt_bound_s: f32::INFINITY,
+            clock: Clock {
+                steps,
+                time_s: steps as f64,
+                last_dt_s: 1.0,
+                wall_contacts: steps,
+                dt_bound_s: f32::INFINITY,
+            },
             particles: vec![Particle::default(); 3],
         };
         write(&path, &c).unwrap();

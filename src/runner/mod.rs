@@ -175,13 +175,10 @@ impl Runner {
         let (saved, mut setup) = checked_checkpoint(path, &backend)?;
         let Checkpoint {
             header,
-            steps,
-            time_s,
-            last_dt_s,
-            wall_contacts,
-            dt_bound_s,
+            clock,
             particles,
         } = saved;
+        let (steps, time_s) = (clock.steps, clock.time_s);
         let mut spec = header.spec;
         let earlier_out = spec.outputs.out.clone();
         let earlier_files: Vec<PathBuf> = [&spec.outputs.gif, &spec.outputs.trace]
@@ -210,19 +207,7 @@ impl Runner {
         }
         // The checkpoint's particles replace the setup's, which are not kept.
         setup.particles = Vec::new();
-        let restored = Simulation::restore(
-            &setup,
-            &backend,
-            spec.fixed_dt_s,
-            particles,
-            crate::sim::Clock {
-                steps,
-                time_s,
-                last_dt_s,
-                wall_contacts,
-                dt_bound_s,
-            },
-        );
+        let restored = Simulation::restore(&setup, &backend, spec.fixed_dt_s, particles, clock);
         let sim = started(restored, &backend)?;
         let inputs = [("the checkpoint", path.to_owned())];
         let opening = Opening {

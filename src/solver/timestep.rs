@@ -94,13 +94,6 @@ impl StepControl {
     /// Density solves of fewer iterations than this lengthen it.
     pub const FEW_ITERATIONS: u32 = 5;
 
-    pub fn name(self) -> &'static str {
-        match self {
-            StepControl::Cfl => "cfl",
-            StepControl::Iterations => "iterations",
-        }
-    }
-
     /// The bound on a run's first step: none for [`StepControl::Cfl`]; for
     /// [`StepControl::Iterations`], the step in which free fall moves a particle by the density
     /// solve's tolerance of a spacing, `√(η Δx / |g|)`, so that the solve meets the first

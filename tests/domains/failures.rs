@@ -126,9 +126,9 @@ fn a_gather_that_fails_fails_the_run_and_leaves_the_checkpoints_before_it() {
     for path in &saved {
         let c = sph2d::io::checkpoint::read::<sph2d::runner::CheckpointHeader>(path).unwrap();
         assert!(
-            c.steps < 300 && c.particles.len() == particles,
+            c.clock.steps < 300 && c.particles.len() == particles,
             "{path:?}: {} steps",
-            c.steps
+            c.clock.steps
         );
     }
     let info: serde_json::Value =

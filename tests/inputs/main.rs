@@ -118,7 +118,7 @@ fn a_checkpoint_whose_run_is_out_of_range_is_refused_like_a_config() {
             "physics.cfl_factor",
         ),
         (|c| c.header.spec.fixed_dt_s = Some(0.0), "scenario.dt_s"),
-        (|c| c.time_s = f64::NAN, "its time"),
+        (|c| c.clock.time_s = f64::NAN, "its time"),
         (
             |c| c.header.spec.geometry.tank_m.x = 0.0,
             "geometry.tank_width_m",
@@ -137,7 +137,7 @@ fn a_checkpoint_whose_run_is_out_of_range_is_refused_like_a_config() {
     }
     // render read the same checkpoint's clock unchecked and drew "t = NaN s".
     let mut c = saved.clone();
-    c.time_s = f64::NAN;
+    c.clock.time_s = f64::NAN;
     checkpoint::write(&bad, &c).unwrap();
     let png = d.path().join("f.png");
     refused(

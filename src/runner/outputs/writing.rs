@@ -142,11 +142,7 @@ impl Outputs {
         let run_id = header.run_id.clone();
         let c = Checkpoint {
             header,
-            steps: sim.steps(),
-            time_s: sim.time_s(),
-            last_dt_s: sim.last_dt_s(),
-            wall_contacts: sim.wall_contacts(),
-            dt_bound_s: sim.clock().dt_bound_s,
+            clock: sim.clock(),
             particles: sim.particles()?.to_vec(),
         };
         checkpoint::write(&path, &c).map_err(|source| RunError::Write { path, source })?;
