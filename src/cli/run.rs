@@ -393,8 +393,13 @@ fn located(
 /// The backend's options name the backends they apply to; these, the solver and the outputs.
 const DOMAIN_BACKENDS: &str = "the domain backends (channels-domains, actix-domains, mpi)";
 
-/// Refuses the run's options that its solver or outputs would not use ([`inert`]).
-fn refuse_inert_run_options(args: &RunArgs, spec: &RunSpec) -> Result<(), CliError> {
+/// Refuses the run's options that its solver or outputs would not use ([`inert`]); the same
+/// from a config file is said, not refused (as the backend's: [`refuse_inert`]).
+fn refuse_inert_run_options(
+    args: &RunArgs,
+    spec: &RunSpec,
+    file: &Settings,
+) -> Result<(), CliError> {
     const DFSPH: &str = "DFSPH's solves (--solver dfsph)";
     let dfsph = spec.physics.solver.kind == crate::solver::SolverKind::Dfsph;
     let o = &spec.outputs;
@@ -425,6 +430,24 @@ fn refuse_inert_run_options(args: &RunArgs, spec: &RunSpec) -> Result<(), CliErr
         ],
         spec.physics.solver.kind.name(),
     )?;
+    let f = &file.physics.solver;
+    let dfsph_keys = [
+        ("solver.density_tolerance", f.density_tolerance.is_some()),
+        (
+            "solver.divergence_tolerance",
+            f.divergence_tolerance.is_some(),
+        ),
+        ("solver.cfl_factor", f.cfl_factor.is_some()),
+        ("solver.density_warm_start", f.density_warm_start.is_some()),
+        ("solver.step_control", f.step_control.is_some()),
+    ];
+    for (key, _) in dfsph_keys.iter().filter(|(_, given)| !dfsph && *given) {
+        eprintln!(
+            "sph2d: note: {}: {key} does nothing under {}, and is not used",
+            file.file,
+            spec.physics.solver.kind.name()
+        );
+    }
     inert::refuse(
         &[
             Use::new(
@@ -457,7 +480,7 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
     };
     let (spec, from_file) = spec(args, &file)?;
     let backend = backend(&args.backend, &file)?;
-    refuse_inert_run_options(args, &spec)?;
+    refuse_inert_run_options(args, &spec, &file)?;
     let inputs: Vec<(&'static str, PathBuf)> = args
         .config
         .iter()

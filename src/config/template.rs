@@ -58,7 +58,7 @@ kind = "wcsph"               # wcsph (weakly compressible) | dfsph (divergence-f
 # density_tolerance = 0.0005    # dfsph: mean predicted compression allowed, fraction of rho0, in (0, 0.1]
 # divergence_tolerance = 0.001  # dfsph: dt * mean compression rate allowed, fraction of rho0, in (0, 1]
 # cfl_factor = 0.4              # dfsph: dt = cfl_factor * spacing / max speed, in (0, 1]
-density_warm_start = {warm}       # dfsph: share of the last step's pressure the density solve starts from, in [0, 1]
+# density_warm_start = {warm}     # dfsph: share of the last step's pressure the density solve starts from, in [0, 1]
 # step_control = "iterations"  # dfsph: iterations (the step also steered by the density solve's iterations) | cfl (the CFL condition alone, at most 5 ms)
 
 [backend]

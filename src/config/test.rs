@@ -7,7 +7,15 @@ fn the_template_parses_and_sets_what_it_says() {
         let s = parse(&template(kind), "t.toml").unwrap();
         assert_eq!(s.scenario, Some(kind));
         assert_eq!(s.particles, Some(10000));
-        assert_eq!(s.physics.apply(Physics::default()), kind.physics());
+        // Every physics key is set by the file but DFSPH's own settings, which it leaves
+        // commented out: under its kind, wcsph, they would do nothing.
+        let others = Physics {
+            solver: kind.physics().solver,
+            ..Physics::default()
+        };
+        assert_eq!(s.physics.apply(others), kind.physics());
+        assert_eq!(s.physics.solver.kind, Some(crate::solver::SolverKind::Wcsph));
+        assert_eq!(s.physics.solver.density_warm_start, None);
         assert_eq!(s.geometry(kind.geometry()).unwrap(), kind.geometry());
     }
 }

@@ -43,6 +43,55 @@ fn a_config_value_that_does_nothing_for_the_backend_is_said() {
 }
 
 #[test]
+fn a_config_solver_value_that_does_nothing_under_wcsph_is_said() {
+    // DFSPH's settings in a WCSPH run's file were taken in silence, where the same options on
+    // the command line are refused; the printed config leaves them commented out.
+    let d = tempfile::tempdir().unwrap();
+    let config = d.path().join("s.toml");
+    std::fs::write(
+        &config,
+        "[solver]\nkind = \"wcsph\"\nstep_control = \"iterations\"\ndensity_warm_start = 0.5\n",
+    )
+    .unwrap();
+    let run = |config: &std::path::Path| {
+        let o = sph2d(&[
+            "run",
+            "--config",
+            config.to_str().unwrap(),
+            "--particles",
+            "300",
+            "--steps",
+            "2",
+            "-q",
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(o.status.success(), "{err}");
+        err
+    };
+    let err = run(&config);
+    for key in ["solver.step_control", "solver.density_warm_start"] {
+        assert!(
+            err.contains(&format!("{key} does nothing under wcsph")),
+            "{err}"
+        );
+    }
+    // Under DFSPH they are used, and the printed template says nothing of them.
+    std::fs::write(
+        &config,
+        "[solver]\nkind = \"dfsph\"\nstep_control = \"cfl\"\n",
+    )
+    .unwrap();
+    assert!(!run(&config).contains("does nothing"));
+    let template = d.path().join("t.toml");
+    let o = sph2d(&["config", "--scenario", "lobovsky"]);
+    std::fs::write(&template, &o.stdout).unwrap();
+    assert!(
+        !run(&template).contains("does nothing"),
+        "the printed config"
+    );
+}
+
+#[test]
 fn a_particle_spacing_too_fine_for_32_bit_kernels_is_refused_before_the_run() {
     // A 1 µm column of 500 particles: a 31 nm spacing, whose poly6 normalisation 4/(π h⁸)
     // overflows to infinity; the run used to start and fail at step 0 with a NaN density
