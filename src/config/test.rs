@@ -14,7 +14,10 @@ fn the_template_parses_and_sets_what_it_says() {
             ..Physics::default()
         };
         assert_eq!(s.physics.apply(others), kind.physics());
-        assert_eq!(s.physics.solver.kind, Some(crate::solver::SolverKind::Wcsph));
+        assert_eq!(
+            s.physics.solver.kind,
+            Some(crate::solver::SolverKind::Wcsph)
+        );
         assert_eq!(s.physics.solver.density_warm_start, None);
         assert_eq!(s.geometry(kind.geometry()).unwrap(), kind.geometry());
     }
