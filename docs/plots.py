@@ -289,7 +289,7 @@ def scaling(sweep, out):
 
 # DFSPH on the domains: five passes a step and two an iteration, each iteration one round of
 # halo refresh and reduction (o + Kc, as a WCSPH step's), I iterations a step (both solves).
-DFSPH_PASSES, DFSPH_ITERATIONS = 5, (6.6,)  # the dam break at 10,082: 5.49 + 1.12 (docs/bench/dfsph-salva.txt)
+DFSPH_PASSES, DFSPH_ITERATIONS = 5, (6.2,)  # the dam break at 10,082: 5.20 + 1.00 (docs/bench/dfsph-step-control.txt)
 
 
 def dfsph_domains(m, K, iterations):
@@ -302,23 +302,30 @@ def dfsph_domains(m, K, iterations):
     return compute, (iterations + 1) * (d["o"] + K * d["c"])
 
 
-# One rank per machine: t_net = 4 alpha + 2 S / beta, 1/beta = 1/beta_link + 1/beta_serial, with
-# beta_serial from docs/bench/pingpong.txt (a 64 KiB round trip in 108 us), alpha and beta_link
-# typical published figures, S the larger halo a domain sends in the sweep.
+# One rank per machine: t_net = 5 alpha + 2 S / beta (five messages in sequence: the dt, two halo
+# refreshes, the migrants, the report), 1/beta = 1/beta_link + 1/beta_serial, with beta_serial from
+# docs/bench/pingpong.txt (a 64 KiB round trip in 108 us), alpha and beta_link typical published
+# figures, S what a domain sends a step in the sweep (the larger of the two).
 SERIAL_BYTES_PER_S = 1.2e9
 NETWORKS = [("10 GbE", 25.0, 1.25e9), ("InfiniBand HDR", 2.0, 12.5e9)]
-HALO_BYTES = {100352: 94 * 1024, 999698: 298 * 1024}
+def halo_bytes(sweep, particles):
+    """The larger of what the two channels-domains send a step (halos and migrants)."""
+    row = next(r for r in sweep if r["backend"] == "channels-domains" and r["workers"] == "2"
+               and int(r["particles"]) == particles)
+    return max(float(b) for b in row["worker_bytes_per_step"].split(";"))
 
 
 def print_network(sweep):
     for particles in sorted(WATER_COLUMNS):
         m = model(sweep, particles)
+        halo = halo_bytes(sweep, particles)
         for name, alpha_us, link in NETWORKS:
             beta = 1 / (1 / link + 1 / SERIAL_BYTES_PER_S)
-            t_net = 4 * alpha_us + 2 * HALO_BYTES[particles] / beta * 1e6
+            t_net = 5 * alpha_us + 2 * halo / beta * 1e6
             cells = ", ".join(f"{K}: {m['seq_us'] / (m['domains']['T'](K) + t_net):.2f}"
                               for K in (4, 16, 64))
-            print(f"{particles} particles over {name}: t_net {t_net / 1000:.2f} ms; speed-up {cells}")
+            print(f"{particles} particles over {name} (S = {halo / 1024:.0f} KiB): t_net {t_net / 1000:.2f} ms;"
+                  f" speed-up {cells}")
 
 
 def print_model(sweep):

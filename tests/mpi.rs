@@ -207,7 +207,7 @@ fn checkpoints_cross_between_mpi_and_the_other_backends() {
 const FAULT_JOB: &str = "SPH2D_TEST_MPI_FAULT";
 
 /// The ranks' part of the fault test: domains over 3 ranks, a fault in the last domain's
-/// particle at step 5; rank 0 prints the error and exits 1.
+/// particle at step 5; rank 0 prints the error and aborts the job with 1.
 fn fault_job(kind: FaultKind) -> ! {
     let job = actors::mesh::mpi_mesh::join().expect("started by mpirun");
     let code = sph2d::domains::mpi::run_rank(job, || {
@@ -237,9 +237,10 @@ fn fault_job(kind: FaultKind) -> ! {
             Some(e) => eprintln!("FAULT target {target}: {}", sph2d::report::chain(&e)),
             None => eprintln!("NO FAULT"),
         }
-        std::process::ExitCode::FAILURE
+        1
     });
-    // Rank 0 ran the closure and failed; the other ranks served and were told to stop.
+    // Rank 0 ran the closure, failed and aborted the job; the other ranks served and were told to
+    // stop.
     std::process::exit(if code == std::process::ExitCode::SUCCESS {
         0
     } else {
@@ -403,6 +404,30 @@ fn the_trace_has_a_track_per_rank() {
         ],
     );
     common::assert_domain_tracks(&path, 3, 6, &common::WCSPH_PASSES);
+}
+
+/// A job whose command fails on rank 0 (here an output folder that cannot be made) ends, every
+/// rank, with the command's exit status: 2 for bad input, as without `mpirun` (rank 0 aborts the
+/// job with it, `actors::mesh::mpi_mesh::Job::finish`), and says why on one line of its own.
+#[test]
+fn a_failed_command_under_mpirun_ends_the_job_with_its_status() {
+    for ranks in [1, 3] {
+        let start = Instant::now();
+        let o = mpirun(ranks, Path::new(env!("CARGO_BIN_EXE_sph2d")), &[])
+            .args(["run", "-q", "--backend", "mpi", "--particles", "800"])
+            .args(["--steps", "5", "--out", "/proc/sph2d-cannot-make-this"])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{ranks} ranks: {stderr}");
+        assert!(start.elapsed() < Duration::from_secs(20), "{ranks} ranks");
+        assert!(
+            stderr
+                .lines()
+                .any(|l| l.starts_with("sph2d: error: ") && l.contains("/proc/sph2d-cannot")),
+            "{ranks} ranks: {stderr}"
+        );
+    }
 }
 
 #[test]

@@ -142,6 +142,6 @@ fn main() {
             let mesh = actors::mesh::MpiMesh::<Player>::new(vec![Seat(0), Seat(1)]).unwrap();
             row("MPI ranks", measure(&mesh));
         }
-        job.shutdown();
+        let _ = job.finish(0);
     }
 }

@@ -110,11 +110,11 @@ pub fn main() -> ExitCode {
     if let Some(job) = actors::mesh::mpi_mesh::join() {
         return crate::domains::mpi::run_rank(job, command_line);
     }
-    command_line()
+    ExitCode::from(command_line())
 }
 
-/// Parses the command line, runs the command, and reports how it went.
-fn command_line() -> ExitCode {
+/// Parses the command line, runs the command, and reports how it went: the exit status.
+fn command_line() -> u8 {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         // Returned, not exited: under MPI, rank 0 still has to end the job.
@@ -131,12 +131,12 @@ fn command_line() -> ExitCode {
                 "sph2d: error: {} (--help lists the options)",
                 message.join(" ").trim_start_matches("error: ")
             );
-            return ExitCode::from(2);
+            return 2;
         }
         // --help and --version.
         Err(e) => {
             let _ = e.print();
-            return ExitCode::SUCCESS;
+            return 0;
         }
     };
     let result = match cli.command.unwrap_or_default() {
@@ -157,14 +157,14 @@ fn command_line() -> ExitCode {
         Command::Bench(args) => bench::bench(&args),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) => 0,
         Err(e @ CliError::Interrupted { .. }) => {
             eprintln!("sph2d: {e}; the output written so far is kept");
-            ExitCode::from(e.exit_status())
+            e.exit_status()
         }
         Err(e) => {
             eprintln!("sph2d: error: {}", crate::report::chain(&e));
-            ExitCode::from(e.exit_status())
+            e.exit_status()
         }
     }
 }

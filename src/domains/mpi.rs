@@ -13,7 +13,7 @@ use std::process::ExitCode;
 
 /// Runs this rank's part of the job: `rank0` (the command line) on rank 0, domains elsewhere.
 /// Rank 0 ends the job when `rank0` returns or panics; a rank that cannot go on aborts it.
-pub fn run_rank(job: Job, rank0: impl FnOnce() -> ExitCode) -> ExitCode {
+pub fn run_rank(job: Job, rank0: impl FnOnce() -> u8) -> ExitCode {
     let rank = job.rank();
     if rank != 0 {
         match catch_unwind(serve::<Domain, DomainSeed>) {
@@ -26,7 +26,6 @@ pub fn run_rank(job: Job, rank0: impl FnOnce() -> ExitCode) -> ExitCode {
             Err(_) => job.abort(101),
         }
     }
-    let code = catch_unwind(AssertUnwindSafe(rank0)).unwrap_or(ExitCode::from(101));
-    job.shutdown();
-    code
+    let code = catch_unwind(AssertUnwindSafe(rank0)).unwrap_or(101);
+    job.finish(code)
 }

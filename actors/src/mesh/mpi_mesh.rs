@@ -348,9 +348,22 @@ impl Job {
 
     /// Rank 0, at the end of the job: tells every other rank to return from [`serve`] and waits
     /// until each has, receiving whatever they still send (a rank may be waiting for rank 0 to
-    /// take a message before it can read the news). A rank that does not answer in
-    /// [`GOODBYE`] is ended with the whole job (`MPI_Abort`).
-    pub fn shutdown(self) {
+    /// take a message before it can read the news), then gives the exit status for `main` to
+    /// return. A rank that does not answer in [`GOODBYE`] is ended with the whole job
+    /// (`MPI_Abort`). A failed job (`code` not 0) ends with `MPI_Abort(code)` instead of
+    /// finalizing: a rank that exits non-zero after `MPI_Finalize` can leave Open MPI's `mpirun`
+    /// waiting for ever on ranks that have all exited (open-mpi/ompi#3380); after an abort it
+    /// returns `code`.
+    pub fn finish(self, code: u8) -> std::process::ExitCode {
+        self.say_goodbye();
+        if code == 0 {
+            std::process::ExitCode::SUCCESS
+        } else {
+            self.abort(i32::from(code))
+        }
+    }
+
+    fn say_goodbye(&self) {
         let ranks = ranks();
         if ranks < 2 {
             return;
