@@ -308,6 +308,8 @@ def dfsph_domains(m, K, iterations):
 # figures, S what a domain sends a step in the sweep (the larger of the two).
 SERIAL_BYTES_PER_S = 1.2e9
 NETWORKS = [("10 GbE", 25.0, 1.25e9), ("InfiniBand HDR", 2.0, 12.5e9)]
+
+
 def halo_bytes(sweep, particles):
     """The larger of what the two channels-domains send a step (halos and migrants)."""
     row = next(r for r in sweep if r["backend"] == "channels-domains" and r["workers"] == "2"

@@ -24,6 +24,15 @@ fn a_config_value_that_does_nothing_for_the_backend_is_said() {
         "[backend]\nkind = \"channels-domains\"\nbatches = 4\n",
     )
     .unwrap();
+    let err = short_run_with(&config);
+    assert!(
+        err.contains("backend.batches does nothing on channels-domains"),
+        "{err}"
+    );
+}
+
+/// A two-step run of 300 particles with `config`, which must succeed: its standard error.
+fn short_run_with(config: &std::path::Path) -> String {
     let o = sph2d(&[
         "run",
         "--config",
@@ -34,12 +43,9 @@ fn a_config_value_that_does_nothing_for_the_backend_is_said() {
         "2",
         "-q",
     ]);
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
     assert!(o.status.success(), "{err}");
-    assert!(
-        err.contains("backend.batches does nothing on channels-domains"),
-        "{err}"
-    );
+    err
 }
 
 #[test]
@@ -53,22 +59,7 @@ fn a_config_solver_value_that_does_nothing_under_wcsph_is_said() {
         "[solver]\nkind = \"wcsph\"\nstep_control = \"iterations\"\ndensity_warm_start = 0.5\n",
     )
     .unwrap();
-    let run = |config: &std::path::Path| {
-        let o = sph2d(&[
-            "run",
-            "--config",
-            config.to_str().unwrap(),
-            "--particles",
-            "300",
-            "--steps",
-            "2",
-            "-q",
-        ]);
-        let err = String::from_utf8_lossy(&o.stderr).to_string();
-        assert!(o.status.success(), "{err}");
-        err
-    };
-    let err = run(&config);
+    let err = short_run_with(&config);
     for key in ["solver.step_control", "solver.density_warm_start"] {
         assert!(
             err.contains(&format!("{key} does nothing under wcsph")),
@@ -81,12 +72,12 @@ fn a_config_solver_value_that_does_nothing_under_wcsph_is_said() {
         "[solver]\nkind = \"dfsph\"\nstep_control = \"cfl\"\n",
     )
     .unwrap();
-    assert!(!run(&config).contains("does nothing"));
+    assert!(!short_run_with(&config).contains("does nothing"));
     let template = d.path().join("t.toml");
     let o = sph2d(&["config", "--scenario", "lobovsky"]);
     std::fs::write(&template, &o.stdout).unwrap();
     assert!(
-        !run(&template).contains("does nothing"),
+        !short_run_with(&template).contains("does nothing"),
         "the printed config"
     );
 }
