@@ -7,6 +7,45 @@ use crate::grid::Grid;
 use crate::lanes::Column;
 use glam::Vec2;
 
+/// Where the wall contact guard ([`Boundary::contact`]) puts a particle whose step would take it
+/// past a wall's surface (`--wall-contact`, `[physics] wall_contact`).
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum WallContact {
+    /// On the surface, the first wall layer half a spacing away: the seed's. Two particles put
+    /// there can end closer than any lattice has them (a film pair 62 µm apart came from it).
+    #[default]
+    Surface,
+    /// Where it was across that wall before the step, inside the tank as every particle starts:
+    /// the guard never places a particle nearer a wall than the flow brought it.
+    Hold,
+}
+
+impl WallContact {
+    pub fn name(self) -> &'static str {
+        match self {
+            WallContact::Surface => "surface",
+            WallContact::Hold => "hold",
+        }
+    }
+}
+
+impl std::fmt::Display for WallContact {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Boundary {
     /// Sorted by `grid`'s cells.
@@ -94,29 +133,40 @@ impl Boundary {
         }
     }
 
-    /// The wall contact guard, applied after each integration step: a particle that has crossed a
-    /// wall's surface is put back on it and loses the velocity component into the wall
-    /// (an inelastic contact). The boundary particles are what keep the fluid in; the guard only
-    /// catches the rare particle of a thin film whose summation density is so deficient (free
-    /// surface above, wall below) that its pressure stays zero while it sinks into the wall
-    /// lattice. Its use is counted per particle and reported, so a run shows how often it acted.
-    /// Returns the corrected position and velocity, and whether anything was corrected.
+    /// The wall contact guard, applied after each integration step to a particle that was at
+    /// `before` and would move to `p` with velocity `v`: if `p` is past a wall's surface, `model`
+    /// says where it goes, and it loses the velocity component into the wall (an inelastic
+    /// contact). The boundary particles are what keep the fluid in; the guard only catches the
+    /// rare particle of a thin film whose pressure stays too low to stop it (free surface
+    /// above, wall below). Its use is counted per particle and reported, so a run shows how
+    /// often it acted. Returns the corrected position and velocity, and whether anything was
+    /// corrected.
     #[inline]
-    pub fn contact(&self, mut p: Vec2, mut v: Vec2) -> (Vec2, Vec2, bool) {
+    pub fn contact(
+        &self,
+        model: WallContact,
+        before: Vec2,
+        mut p: Vec2,
+        mut v: Vec2,
+    ) -> (Vec2, Vec2, bool) {
         let inside = self.contains(p);
         if !inside {
+            let (low, high) = match model {
+                WallContact::Surface => (Vec2::ZERO, self.tank_m),
+                WallContact::Hold => (before, before),
+            };
             if p.x < 0.0 {
-                p.x = 0.0;
+                p.x = low.x;
                 v.x = v.x.max(0.0);
             } else if p.x > self.tank_m.x {
-                p.x = self.tank_m.x;
+                p.x = high.x;
                 v.x = v.x.min(0.0);
             }
             if p.y < 0.0 {
-                p.y = 0.0;
+                p.y = low.y;
                 v.y = v.y.max(0.0);
             } else if p.y > self.tank_m.y {
-                p.y = self.tank_m.y;
+                p.y = high.y;
                 v.y = v.y.min(0.0);
             }
         }
@@ -132,5 +182,58 @@ impl Boundary {
     pub fn count(tank_m: Vec2, spacing_m: f32, layers: usize) -> usize {
         let n = |length: f32| along_wall(length, spacing_m).0;
         2 * layers * (n(tank_m.x) + 2 * layers) + 2 * layers * n(tank_m.y)
+    }
+}
+
+#[cfg(test)]
+mod test {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn tank() -> Boundary {
+        let tank_m = Vec2::new(1.0, 0.5);
+        let grid = Grid::new(Vec2::splat(-0.1), tank_m + 0.1, 0.05);
+        Boundary::tank(tank_m, 0.02, 3, grid)
+    }
+
+    proptest! {
+        /// From inside the tank, a step past a wall ends strictly inside under `hold` (the
+        /// coordinate across that wall is the one before the step), on the surface under
+        /// `surface`, and neither keeps a velocity into the wall.
+        #[test]
+        fn the_guard_holds_a_particle_inside_and_stops_it_at_the_wall(
+            bx in 1e-6f32..0.999_999, by in 1e-6f32..0.499_999,
+            dx in -2.0f32..2.0, dy in -2.0f32..2.0,
+            vx in -5.0f32..5.0, vy in -5.0f32..5.0,
+        ) {
+            let walls = tank();
+            let before = Vec2::new(bx, by);
+            let after = before + Vec2::new(dx, dy);
+            let v = Vec2::new(vx, vy);
+            let crossed = !walls.contains(after);
+            for model in [WallContact::Hold, WallContact::Surface] {
+                let (p, w, contact) = walls.contact(model, before, after, v);
+                prop_assert_eq!(contact, crossed);
+                prop_assert!(walls.contains(p));
+                for axis in 0..2 {
+                    let (low, high) = (0.0, walls.tank_m[axis]);
+                    if after[axis] < low || after[axis] > high {
+                        let into_wall = if after[axis] < low { -w[axis] } else { w[axis] };
+                        prop_assert!(into_wall <= 0.0);
+                        match model {
+                            WallContact::Hold => prop_assert_eq!(p[axis], before[axis]),
+                            WallContact::Surface => {
+                                prop_assert!(p[axis] == low || p[axis] == high)
+                            }
+                        }
+                    } else {
+                        prop_assert_eq!((p[axis], w[axis]), (after[axis], v[axis]));
+                    }
+                }
+                if model == WallContact::Hold {
+                    prop_assert!(p.cmpgt(Vec2::ZERO).all() && p.cmplt(walls.tank_m).all());
+                }
+            }
+        }
     }
 }

@@ -307,6 +307,8 @@ fn the_seeds_options_compute_its_bits_as_before_the_kernel_became_a_choice() {
         "muller",
         "--viscosity",
         "laplacian",
+        "--wall-contact",
+        "surface",
     ];
     for (extra, expected) in [
         (
@@ -386,9 +388,11 @@ fn a_run_with_another_formulation_resumes_with_it_bit_for_bit_on_another_backend
         "--wall-pressure",
         "adami",
     ];
+    let surface = ["--wall-contact", "surface"];
     for (formulation, key, value) in [
         (&kernel[..], "kernel", "wendland-c2"),
         (&adami[..], "wall_pressure", "adami"),
+        (&surface[..], "wall_contact", "surface"),
     ] {
         resumes_bit_for_bit(formulation, key, value);
     }

@@ -122,12 +122,14 @@ pub fn domain_slices(trace: &Path) -> (Vec<DomainSlice>, Vec<String>) {
     (slices, names)
 }
 
-/// The seed's formulation: Müller's kernels, the Laplacian viscosity, the per-pair wall.
+/// The seed's formulation: Müller's kernels, the Laplacian viscosity, the per-pair wall, the
+/// contact guard that puts a particle on the wall's surface.
 pub fn seed_formulation() -> sph2d::config::PhysicsOverrides {
     sph2d::config::PhysicsOverrides {
         kernel: Some(sph2d::kernel::KernelKind::Muller),
         viscosity: Some(sph2d::solver::viscosity::ViscosityModel::Laplacian),
         wall_pressure: Some(sph2d::solver::wall_pass::WallPressure::PerPair),
+        wall_contact: Some(sph2d::boundary::WallContact::Surface),
         // DFSPH's step by the CFL condition alone (WCSPH's step has no control).
         solver: sph2d::config::SolverOverrides {
             step_control: Some(sph2d::solver::timestep::StepControl::Cfl),

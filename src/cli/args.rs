@@ -110,6 +110,12 @@ pub struct RunArgs {
     #[arg(long, value_enum)]
     pub wall_pressure: Option<crate::solver::wall_pass::WallPressure>,
 
+    /// Where the wall contact guard puts a particle whose step would take it past a wall: hold
+    /// (where it was across that wall before the step) or surface (on the wall's surface: the
+    /// seed's) [default: hold].
+    #[arg(long, value_enum)]
+    pub wall_contact: Option<crate::boundary::WallContact>,
+
     /// A TOML file describing the run (`sph2d config` prints one); options override it.
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,

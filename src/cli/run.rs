@@ -329,6 +329,7 @@ fn physics(
     physics.kernel = args.kernel.or(physics.kernel);
     physics.viscosity = args.viscosity.or(physics.viscosity);
     physics.wall_pressure = args.wall_pressure.or(physics.wall_pressure);
+    physics.wall_contact = args.wall_contact.or(physics.wall_contact);
     // A preset's diffusion and wall pass are WCSPH's: asked for by name with DFSPH, they are
     // refused (`RunSpec::validate`).
     let physics = physics.for_scenario(scenario);

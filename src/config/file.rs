@@ -87,6 +87,7 @@ pub struct PhysicsSection {
     pub kernel: Option<crate::kernel::KernelKind>,
     pub viscosity: Option<crate::solver::viscosity::ViscosityModel>,
     pub wall_pressure: Option<crate::solver::wall_pass::WallPressure>,
+    pub wall_contact: Option<crate::boundary::WallContact>,
 }
 
 /// The pressure solver and its settings (`[solver]`).

@@ -123,6 +123,7 @@ pub struct PhysicsOverrides {
     pub kernel: Option<crate::kernel::KernelKind>,
     pub viscosity: Option<crate::solver::viscosity::ViscosityModel>,
     pub wall_pressure: Option<crate::solver::wall_pass::WallPressure>,
+    pub wall_contact: Option<crate::boundary::WallContact>,
     pub solver: SolverOverrides,
 }
 
@@ -183,6 +184,7 @@ impl PhysicsOverrides {
             }),
             viscosity: self.viscosity.unwrap_or(p.viscosity),
             wall_pressure: self.wall_pressure.unwrap_or(p.wall_pressure),
+            wall_contact: self.wall_contact.unwrap_or(p.wall_contact),
             // Another kernel than the preset's brings its own support unless one is given.
             support_factor: self.support_factor.unwrap_or(match self.kernel {
                 Some(kernel) if kernel != p.kernel => kernel.default_support_factor(),

@@ -240,6 +240,7 @@ impl Source<'_> {
             kernel: ph.kernel,
             viscosity: ph.viscosity,
             wall_pressure: ph.wall_pressure,
+            wall_contact: ph.wall_contact,
             solver: SolverOverrides {
                 kind: solver.kind,
                 density_tolerance: single(limits::DENSITY_TOLERANCE, &solver.density_tolerance)?,

@@ -49,6 +49,7 @@ support_factor = {h}         # kernel support / spacing, in [1.5, 6] (another ke
 cfl_factor = {cfl}           # CFL number, in (0, 1]
 walls = "{walls}"          # no-slip | free-slip | mirror: how the viscosity acts against the walls
 wall_pressure = "{wall_pressure}"   # per-pair (each pair mirrors the fluid particle's pressure) | adami (a pass over the walls, Adami et al. 2012 eq. (27); wcsph)
+wall_contact = "{wall_contact}"     # where a particle past a wall goes: hold (where it was across the wall) | surface (on the wall's surface: the seed's)
 density_diffusion = "{diffusion}"     # wcsph: none (summation density) | molteni | fourtakas | antuono (continuity + diffusion)
 diffusion_delta = {delta}        # the diffusion's delta, in [0, 0.3] (larger can blow up)
 
@@ -97,6 +98,7 @@ snapshot = "arc"           # arc | copy
         a = p.viscosity_alpha,
         viscosity = p.viscosity.name(),
         wall_pressure = p.wall_pressure.name(),
+        wall_contact = p.wall_contact.name(),
         h = p.support_factor,
         kernel = p.kernel.name(),
         cfl = p.cfl_factor,

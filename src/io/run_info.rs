@@ -44,6 +44,10 @@ pub struct RunInfo {
     /// How the walls' pressure was found (absent from runs before it was a choice: per pair).
     #[serde(default)]
     pub wall_pressure: crate::solver::wall_pass::WallPressure,
+    /// Where the wall contact guard put a particle past a wall (absent from runs before it was
+    /// a choice: on the surface).
+    #[serde(default)]
+    pub wall_contact: crate::boundary::WallContact,
     /// The walls' condition on the viscosity (absent from runs before it was a choice).
     #[serde(default)]
     pub walls: crate::scenario::WallSlip,
@@ -171,6 +175,7 @@ impl RunInfo {
             viscosity_alpha: setup.physics.viscosity_alpha,
             viscosity: setup.physics.viscosity,
             wall_pressure: setup.physics.wall_pressure,
+            wall_contact: setup.physics.wall_contact,
             walls: setup.physics.walls,
             density_diffusion: setup.physics.density_diffusion,
             diffusion_delta: setup.physics.diffusion_delta,

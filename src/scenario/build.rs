@@ -251,6 +251,7 @@ fn world(
         artificial_viscosity_m2_s,
         walls: physics.walls,
         wall_pressure: physics.wall_pressure,
+        wall_contact: physics.wall_contact,
         density_model: density_model(physics, smoothing_length_m, sound_speed_m_s),
         kernel: kernel.kernel,
         pressure_gradient_normalisation: kernel.pressure_gradient_normalisation,

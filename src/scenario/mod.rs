@@ -187,6 +187,10 @@ pub struct Physics {
     /// choice: per pair).
     #[serde(default)]
     pub wall_pressure: WallPressure,
+    /// Where the wall contact guard puts a particle past a wall (absent from the files of runs
+    /// before it was a choice: on the surface).
+    #[serde(default)]
+    pub wall_contact: crate::boundary::WallContact,
     /// Whether the viscosity acts between the fluid and the walls (absent from the files of
     /// runs before it was a choice: no-slip).
     #[serde(default)]
@@ -214,6 +218,7 @@ impl Default for Physics {
             kernel: KernelKind::WendlandC2,
             viscosity: ViscosityModel::Artificial,
             wall_pressure: WallPressure::Adami,
+            wall_contact: crate::boundary::WallContact::Hold,
             walls: WallSlip::NoSlip,
             density_diffusion: DensityDiffusion::None,
             diffusion_delta: default_diffusion_delta(),

@@ -266,6 +266,9 @@ fn every_preset_runs_the_engineering_formulation_and_dfsph_its_own_walls_and_ste
         );
         assert_eq!(w.support_factor, wendland.default_support_factor());
         let d = kind.physics_for(SolverKind::Dfsph);
+        // The contact guard never places a particle on the wall line, under either solver.
+        let hold = crate::boundary::WallContact::Hold;
+        assert_eq!((w.wall_contact, d.wall_contact), (hold, hold), "{kind:?}");
         assert_eq!(
             (
                 d.kernel,

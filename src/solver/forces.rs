@@ -158,9 +158,12 @@ pub(super) fn integrate(
     tally: &mut PhaseTally,
 ) -> Particle {
     let velocity = me.velocity_m_s + acceleration * dt_s;
-    let (position, velocity, contact) = world
-        .boundary
-        .contact(me.position_m + velocity * dt_s, velocity);
+    let (position, velocity, contact) = world.boundary.contact(
+        world.wall_contact,
+        me.position_m,
+        me.position_m + velocity * dt_s,
+        velocity,
+    );
     tally.wall_contacts += contact as u64;
     Particle {
         position_m: position,

@@ -305,6 +305,8 @@ pub struct World {
     pub walls: WallSlip,
     /// How the walls' pressure is found: per pair, or by a pass over the walls.
     pub wall_pressure: wall_pass::WallPressure,
+    /// Where the wall contact guard puts a particle past a wall's surface.
+    pub wall_contact: crate::boundary::WallContact,
     /// How WCSPH computes density.
     pub density_model: DensityModel,
     /// The one kernel every operator takes its `W`, `∇W` and Laplacian from.
