@@ -7,42 +7,18 @@ use crate::grid::Grid;
 use crate::lanes::Column;
 use glam::Vec2;
 
-/// Where the wall contact guard ([`Boundary::contact`]) puts a particle whose step would take it
-/// past a wall's surface (`--wall-contact`, `[physics] wall_contact`).
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    clap::ValueEnum,
-    serde::Serialize,
-    serde::Deserialize,
-)]
-#[serde(rename_all = "kebab-case")]
-pub enum WallContact {
-    /// On the surface, the first wall layer half a spacing away: the seed's. Two particles put
-    /// there can end closer than any lattice has them (a film pair 62 µm apart came from it).
-    #[default]
-    Surface,
-    /// Where it was across that wall before the step, inside the tank as every particle starts:
-    /// the guard never places a particle nearer a wall than the flow brought it.
-    Hold,
-}
-
-impl WallContact {
-    pub fn name(self) -> &'static str {
-        match self {
-            WallContact::Surface => "surface",
-            WallContact::Hold => "hold",
-        }
-    }
-}
-
-impl std::fmt::Display for WallContact {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
+crate::choice::choice! {
+    /// Where the wall contact guard ([`Boundary::contact`]) puts a particle whose step would take
+    /// it past a wall's surface (`--wall-contact`, `[physics] wall_contact`).
+    #[derive(Default)]
+    pub enum WallContact {
+        /// On the surface, the first wall layer half a spacing away: the seed's. Two particles put
+        /// there can end closer than any lattice has them (a film pair 62 µm apart came from it).
+        #[default]
+        Surface = "surface",
+        /// Where it was across that wall before the step, inside the tank as every particle starts:
+        /// the guard never places a particle nearer a wall than the flow brought it.
+        Hold = "hold",
     }
 }
 

@@ -15,6 +15,7 @@ pub mod backend;
 pub mod bench;
 pub mod boundary;
 pub mod buffer;
+mod choice;
 pub mod cli;
 pub mod config;
 pub mod diagnostics;

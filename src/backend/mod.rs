@@ -13,32 +13,32 @@ use crate::particle::Particle;
 use crate::program::{Reduce, Reduction};
 use crate::solver::{Columns, ParticleFault, Phase, Snapshot, Solve, StepContext, World};
 pub use crate::stats::PhaseTiming;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use std::sync::Arc;
 
-/// The backends `--backend` names.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum BackendKind {
-    /// One thread, one batch.
-    Seq,
-    /// rayon's `par_chunks_mut` in a pool of `--workers` threads: the OpenMP `parallel for`.
-    Rayon,
-    /// A coordinator actor and `--workers` worker actors on actix, one `Arbiter` each.
-    Actix,
-    /// The same on an actix `SyncArbiter`: `--workers` threads serving one shared mailbox.
-    ActixSync,
-    /// The same coordinator/worker protocol on OS threads with crossbeam-channel mailboxes.
-    Channels,
-    /// Workers that own a slab of the tank each, exchanging halos and migrants with their
-    /// neighbours: on threads with crossbeam-channel mailboxes.
-    ChannelsDomains,
-    /// The same domains as actix actors, one per `Arbiter` (the caller's thread is arbiter 0),
-    /// holding each other's addresses.
-    ActixDomains,
-    /// The same domains over MPI, one per rank (`mpirun -np K`); needs a build with
-    /// `--features mpi`.
-    Mpi,
+crate::choice::choice! {
+    /// The backends `--backend` names.
+    pub enum BackendKind {
+        /// One thread, one batch.
+        Seq = "seq",
+        /// rayon's `par_chunks_mut` in a pool of `--workers` threads: the OpenMP `parallel for`.
+        Rayon = "rayon",
+        /// A coordinator actor and `--workers` worker actors on actix, one `Arbiter` each.
+        Actix = "actix",
+        /// The same on an actix `SyncArbiter`: `--workers` threads serving one shared mailbox.
+        ActixSync = "actix-sync",
+        /// The same coordinator/worker protocol on OS threads with crossbeam-channel mailboxes.
+        Channels = "channels",
+        /// Workers that own a slab of the tank each, exchanging halos and migrants with their
+        /// neighbours: on threads with crossbeam-channel mailboxes.
+        ChannelsDomains = "channels-domains",
+        /// The same domains as actix actors, one per `Arbiter` (the caller's thread is arbiter 0),
+        /// holding each other's addresses.
+        ActixDomains = "actix-domains",
+        /// The same domains over MPI, one per rank (`mpirun -np K`); needs a build with
+        /// `--features mpi`.
+        Mpi = "mpi",
+    }
 }
 
 impl BackendKind {
@@ -46,19 +46,6 @@ impl BackendKind {
     /// actor backends where measured, and faster than `seq` on the main job (REPORT §5.2 has the
     /// figures). The design-card backend is `actix`.
     pub const DEFAULT: BackendKind = BackendKind::ChannelsDomains;
-
-    pub fn name(self) -> &'static str {
-        match self {
-            BackendKind::Seq => "seq",
-            BackendKind::Rayon => "rayon",
-            BackendKind::Actix => "actix",
-            BackendKind::ActixSync => "actix-sync",
-            BackendKind::Channels => "channels",
-            BackendKind::ChannelsDomains => "channels-domains",
-            BackendKind::ActixDomains => "actix-domains",
-            BackendKind::Mpi => "mpi",
-        }
-    }
 
     /// Whether the workers own their part of the tank (see [`crate::domains`]).
     pub fn is_domains(self) -> bool {
@@ -69,24 +56,16 @@ impl BackendKind {
     }
 }
 
-/// How the actor backends hand the snapshot to each worker.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum SnapshotMode {
-    /// One immutable snapshot shared by reference count (Pony's `val`).
-    #[default]
-    Arc,
-    /// A deep copy of the whole particle array per worker per phase, as the report's Pony
-    /// version had to make.
-    Copy,
-}
-
-impl SnapshotMode {
-    pub fn name(self) -> &'static str {
-        match self {
-            SnapshotMode::Arc => "arc",
-            SnapshotMode::Copy => "copy",
-        }
+crate::choice::choice! {
+    /// How the actor backends hand the snapshot to each worker.
+    #[derive(Default)]
+    pub enum SnapshotMode {
+        /// One immutable snapshot shared by reference count (Pony's `val`).
+        #[default]
+        Arc = "arc",
+        /// A deep copy of the whole particle array per worker per phase, as the report's Pony
+        /// version had to make.
+        Copy = "copy",
     }
 }
 

@@ -84,28 +84,19 @@ pub trait Kernel: Copy + Send + Sync {
     fn grad_over_r(&self, r_m: f32) -> f32;
 }
 
-/// Which kernel a run uses (`--kernel`, `[physics] kernel`).
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    clap::ValueEnum,
-    serde::Serialize,
-    serde::Deserialize,
-)]
-#[serde(rename_all = "kebab-case")]
-pub enum KernelKind {
-    /// Müller et al. 2003's three kernels (poly6 density, spiky gradient, viscosity Laplacian):
-    /// the seed's.
-    #[default]
-    Muller,
-    /// Wendland's C2 kernel (Wendland 1995; Dehnen & Aly 2012) for every operator.
-    WendlandC2,
-    /// Monaghan's cubic spline (Monaghan 1992) for every operator.
-    CubicSpline,
+crate::choice::choice! {
+    /// Which kernel a run uses (`--kernel`, `[physics] kernel`).
+    #[derive(Default)]
+    pub enum KernelKind {
+        /// Müller et al. 2003's three kernels (poly6 density, spiky gradient, viscosity Laplacian):
+        /// the seed's.
+        #[default]
+        Muller = "muller",
+        /// Wendland's C2 kernel (Wendland 1995; Dehnen & Aly 2012) for every operator.
+        WendlandC2 = "wendland-c2",
+        /// Monaghan's cubic spline (Monaghan 1992) for every operator.
+        CubicSpline = "cubic-spline",
+    }
 }
 
 impl KernelKind {
@@ -114,14 +105,6 @@ impl KernelKind {
         KernelKind::WendlandC2,
         KernelKind::CubicSpline,
     ];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            KernelKind::Muller => "muller",
-            KernelKind::WendlandC2 => "wendland-c2",
-            KernelKind::CubicSpline => "cubic-spline",
-        }
-    }
 
     /// The support radius over the spacing a run takes unless told otherwise. Müller's: 2.6
     /// (a smoothing length of 1.3 Δx). Wendland's and the spline's: `h = √2 Δx`, a support of
@@ -140,12 +123,6 @@ impl KernelKind {
             KernelKind::WendlandC2 => Kernels::WendlandC2(WendlandC2::new(support_m)),
             KernelKind::CubicSpline => Kernels::CubicSpline(CubicSpline::new(support_m)),
         }
-    }
-}
-
-impl std::fmt::Display for KernelKind {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
     }
 }
 

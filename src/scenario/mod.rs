@@ -24,18 +24,18 @@ use serde::{Deserialize, Serialize};
 
 pub use crate::solver::WallSlip;
 
-/// The presets `sph2d run --scenario` knows.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ScenarioKind {
-    /// The collapse of a water column (Martin & Moyce 1952; Koshizuka & Oka 1996).
-    DamBreak,
-    /// A tank of water at rest, for the hydrostatic pressure test.
-    Hydrostatic,
-    /// A block of water falling into a pool.
-    Drop,
-    /// The dam break of Lobovský et al. 2014, with pressure sensors on the impact wall.
-    Lobovsky,
+crate::choice::choice! {
+    /// The presets `sph2d run --scenario` knows.
+    pub enum ScenarioKind {
+        /// The collapse of a water column (Martin & Moyce 1952; Koshizuka & Oka 1996).
+        DamBreak = "dam-break",
+        /// A tank of water at rest, for the hydrostatic pressure test.
+        Hydrostatic = "hydrostatic",
+        /// A block of water falling into a pool.
+        Drop = "drop",
+        /// The dam break of Lobovský et al. 2014, with pressure sensors on the impact wall.
+        Lobovsky = "lobovsky",
+    }
 }
 
 impl ScenarioKind {
@@ -46,15 +46,6 @@ impl ScenarioKind {
         ScenarioKind::Drop,
         ScenarioKind::Lobovsky,
     ];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            ScenarioKind::DamBreak => "dam-break",
-            ScenarioKind::Hydrostatic => "hydrostatic",
-            ScenarioKind::Drop => "drop",
-            ScenarioKind::Lobovsky => "lobovsky",
-        }
-    }
 
     /// The physics this preset runs with by default under WCSPH: [`Self::physics_for`].
     pub fn physics(self) -> Physics {
@@ -232,45 +223,35 @@ fn default_diffusion_delta() -> f32 {
     0.1
 }
 
-/// WCSPH's density: summation, or the continuity equation with a diffusive term.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum DensityDiffusion {
-    /// Summation density (Müller et al. 2003 eq. (3)), no diffusion.
-    #[default]
-    None,
-    /// The continuity equation, `Dρ_i/Dt = Σ_j m (v_i − v_j)·∇W_ij + D_i`, with the diffusive
-    /// term of Molteni & Colagrossi 2009, "A simple procedure to improve the pressure evaluation
-    /// in hydrodynamic context using the SPH", Comput. Phys. Commun. 180, eq. (9):
-    /// `D_i = 2 δ h c0 Σ_j (ρ_j − ρ_i) (r_ji·∇_i W_ij)/|r_ij|² V_j`, fluid pairs only, with
-    /// `|r_ij|²` at least `0.04 h²` (`solver::density`).
-    Molteni,
-    /// Molteni's term less the hydrostatic density difference, `ρ_j − ρ_i − ρ0 g·r_ji/c0²`
-    /// (Fourtakas et al. 2019, "Local uniform stencil (LUST) boundary condition for arbitrary
-    /// 3-D boundaries in parallel smoothed particle hydrodynamics (SPH) models", Comput. Fluids
-    /// 190, eq. (12), linearised): at rest the term vanishes, where Molteni's pulls the density
-    /// near the floor towards the bulk's.
-    Fourtakas,
-    /// Molteni's term less the pair's density difference along the mean of its two particles'
-    /// renormalised gradients (Antuono et al. 2010, "Free-surface flows solved by means of SPH
-    /// schemes with numerical diffusive terms", Comput. Phys. Commun. 181, the δ-SPH scheme, as
-    /// Antuono, Colagrossi & Marrone 2012, Comput. Phys. Commun. 183, write it out):
-    /// `D_i = 2 δ h c0 Σ_j (ρ_j − ρ_i − ½(⟨∇ρ⟩_i + ⟨∇ρ⟩_j)·r_ji)(r_ji·∇_i W_ij)/|r_ij|² V_j`,
-    /// `⟨∇ρ⟩_i = L_i Σ_j (ρ_j − ρ_i) ∇_i W_ij V_j`, `L_i = (Σ_j r_ji ⊗ ∇_i W_ij V_j)⁻¹`, fluid
-    /// pairs only (the gradient's kernel and volumes as the density gradient pass takes them).
-    /// The term vanishes on any linear density field, the hydrostatic one without being told g,
-    /// at the cost of one more neighbour pass a step.
-    Antuono,
-}
-
-impl DensityDiffusion {
-    pub fn name(self) -> &'static str {
-        match self {
-            DensityDiffusion::None => "none",
-            DensityDiffusion::Molteni => "molteni",
-            DensityDiffusion::Fourtakas => "fourtakas",
-            DensityDiffusion::Antuono => "antuono",
-        }
+crate::choice::choice! {
+    /// WCSPH's density: summation, or the continuity equation with a diffusive term.
+    #[derive(Default)]
+    pub enum DensityDiffusion {
+        /// Summation density (Müller et al. 2003 eq. (3)), no diffusion.
+        #[default]
+        None = "none",
+        /// The continuity equation, `Dρ_i/Dt = Σ_j m (v_i − v_j)·∇W_ij + D_i`, with the diffusive
+        /// term of Molteni & Colagrossi 2009, "A simple procedure to improve the pressure
+        /// evaluation in hydrodynamic context using the SPH", Comput. Phys. Commun. 180, eq. (9):
+        /// `D_i = 2 δ h c0 Σ_j (ρ_j − ρ_i) (r_ji·∇_i W_ij)/|r_ij|² V_j`, fluid pairs only, with
+        /// `|r_ij|²` at least `0.04 h²` (`solver::density`).
+        Molteni = "molteni",
+        /// Molteni's term less the hydrostatic density difference, `ρ_j − ρ_i − ρ0 g·r_ji/c0²`
+        /// (Fourtakas et al. 2019, "Local uniform stencil (LUST) boundary condition for arbitrary
+        /// 3-D boundaries in parallel smoothed particle hydrodynamics (SPH) models", Comput. Fluids
+        /// 190, eq. (12), linearised): at rest the term vanishes, where Molteni's pulls the density
+        /// near the floor towards the bulk's.
+        Fourtakas = "fourtakas",
+        /// Molteni's term less the pair's density difference along the mean of its two particles'
+        /// renormalised gradients (Antuono et al. 2010, "Free-surface flows solved by means of SPH
+        /// schemes with numerical diffusive terms", Comput. Phys. Commun. 181, the δ-SPH scheme, as
+        /// Antuono, Colagrossi & Marrone 2012, Comput. Phys. Commun. 183, write it out):
+        /// `D_i = 2 δ h c0 Σ_j (ρ_j − ρ_i − ½(⟨∇ρ⟩_i + ⟨∇ρ⟩_j)·r_ji)(r_ji·∇_i W_ij)/|r_ij|² V_j`,
+        /// `⟨∇ρ⟩_i = L_i Σ_j (ρ_j − ρ_i) ∇_i W_ij V_j`, `L_i = (Σ_j r_ji ⊗ ∇_i W_ij V_j)⁻¹`, fluid
+        /// pairs only (the gradient's kernel and volumes as the density gradient pass takes them).
+        /// The term vanishes on any linear density field, the hydrostatic one without being told g,
+        /// at the cost of one more neighbour pass a step.
+        Antuono = "antuono",
     }
 }
 

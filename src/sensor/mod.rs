@@ -42,26 +42,17 @@ pub const MAX_PROBE_POINTS: usize = 16;
 /// A probe's points unless told otherwise: TrixiParticles.jl's dam-break validation's 10.
 pub const DEFAULT_PROBE_POINTS: u32 = 10;
 
-/// A wall of the tank.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum Wall {
-    Left,
-    Right,
-    Floor,
-    Roof,
+crate::choice::choice! {
+    /// A wall of the tank.
+    pub enum Wall {
+        Left = "left",
+        Right = "right",
+        Floor = "floor",
+        Roof = "roof",
+    }
 }
 
 impl Wall {
-    pub fn name(self) -> &'static str {
-        match self {
-            Wall::Left => "left",
-            Wall::Right => "right",
-            Wall::Floor => "floor",
-            Wall::Roof => "roof",
-        }
-    }
-
     /// The wall's length in a tank of `tank_m`: a side wall's height, or the floor's width.
     fn length_m(self, tank_m: Vec2) -> f32 {
         match self {

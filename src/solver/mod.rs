@@ -100,43 +100,21 @@ impl std::fmt::Display for Phase {
     }
 }
 
-/// Which pressure solver a run uses.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    clap::ValueEnum,
-    serde::Serialize,
-    serde::Deserialize,
-)]
-#[serde(rename_all = "lowercase")]
-pub enum SolverKind {
-    /// Weakly compressible SPH: pressure from the Tait equation of state, dt from the sound
-    /// speed.
-    #[default]
-    Wcsph,
-    /// Divergence-free SPH: two implicit pressure solves a step, dt from the particle spacing.
-    Dfsph,
+crate::choice::choice! {
+    /// Which pressure solver a run uses.
+    #[derive(Default)]
+    pub enum SolverKind {
+        /// Weakly compressible SPH: pressure from the Tait equation of state, dt from the sound
+        /// speed.
+        #[default]
+        Wcsph = "wcsph",
+        /// Divergence-free SPH: two implicit pressure solves a step, dt from the particle spacing.
+        Dfsph = "dfsph",
+    }
 }
 
 impl SolverKind {
     pub const ALL: [SolverKind; 2] = [SolverKind::Wcsph, SolverKind::Dfsph];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            SolverKind::Wcsph => "wcsph",
-            SolverKind::Dfsph => "dfsph",
-        }
-    }
-}
-
-impl std::fmt::Display for SolverKind {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
 }
 
 /// The pressure solver and, for DFSPH, its tolerances (fractions of ρ0) and time step.
@@ -241,45 +219,26 @@ pub struct ParticleFault {
     pub what: String,
 }
 
-/// The walls' condition on the viscosity.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
-#[serde(rename_all = "kebab-case")]
-pub enum WallSlip {
-    /// The walls hold the fluid next to them at rest through the viscosity (its wall term).
-    #[default]
-    NoSlip,
-    /// The viscosity acts between fluid particles only: the walls push (pressure) but do not
-    /// drag. The artificial viscosity `ν = α h c0 / 8` is thousands of times water's; against a
-    /// wall it is a friction the flow does not have, whose boundary layer `√(ν t)` grows to
-    /// centimetres where water's stays below a particle spacing. Marrone et al. 2011,
-    /// "δ-SPH model for simulating violent impact flows", CMAME 200, §5, run their dam breaks so.
-    FreeSlip,
-    /// Free slip by mirrored ghost velocities (Colagrossi & Landrini 2003, "Numerical simulation
-    /// of interfacial flows by smoothed particle hydrodynamics", J. Comput. Phys. 191, §2.3;
-    /// Libersky et al. 1993): a wall particle moves as the fluid particle's mirror image in
-    /// the wall, the tangential velocity kept and the normal one reversed, so the viscosity
-    /// damps motion into and out of the wall (twice the no-slip term, normal part only) and
-    /// never drags along it. Wall particles beyond a corner mirror both components.
-    Mirror,
-}
-
-impl WallSlip {
-    pub fn name(self) -> &'static str {
-        match self {
-            WallSlip::NoSlip => "no-slip",
-            WallSlip::FreeSlip => "free-slip",
-            WallSlip::Mirror => "mirror",
-        }
+crate::choice::choice! {
+    /// The walls' condition on the viscosity.
+    #[derive(Default)]
+    pub enum WallSlip {
+        /// The walls hold the fluid next to them at rest through the viscosity (its wall term).
+        #[default]
+        NoSlip = "no-slip",
+        /// The viscosity acts between fluid particles only: the walls push (pressure) but do not
+        /// drag. The artificial viscosity `ν = α h c0 / 8` is thousands of times water's; against a
+        /// wall it is a friction the flow does not have, whose boundary layer `√(ν t)` grows to
+        /// centimetres where water's stays below a particle spacing. Marrone et al. 2011, "δ-SPH
+        /// model for simulating violent impact flows", CMAME 200, §5, run their dam breaks so.
+        FreeSlip = "free-slip",
+        /// Free slip by mirrored ghost velocities (Colagrossi & Landrini 2003, "Numerical
+        /// simulation of interfacial flows by smoothed particle hydrodynamics", J. Comput. Phys.
+        /// 191, §2.3; Libersky et al. 1993): a wall particle moves as the fluid particle's mirror
+        /// image in the wall, the tangential velocity kept and the normal one reversed, so the
+        /// viscosity damps motion into and out of the wall (twice the no-slip term, normal part
+        /// only) and never drags along it. Wall particles beyond a corner mirror both components.
+        Mirror = "mirror",
     }
 }
 

@@ -17,37 +17,21 @@ use wide::f32x8;
 /// Water's kinematic viscosity at 20 °C, m²/s.
 pub const WATER_KINEMATIC_VISCOSITY_M2_S: f32 = 1.0e-6;
 
-/// How the fluid's viscosity is modelled (`--viscosity`, `[physics] viscosity`).
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    clap::ValueEnum,
-    serde::Serialize,
-    serde::Deserialize,
-)]
-#[serde(rename_all = "kebab-case")]
-pub enum ViscosityModel {
-    /// `ν = α h c0/8` on every pair (Müller et al. 2003 eq. (14), Monaghan 2005's 2D
-    /// equivalence of α): the seed's.
-    #[default]
-    Laplacian,
-    /// Monaghan's `Π_ij` on approaching fluid pairs (Monaghan 1992 eq. (4.2)); water's own
-    /// viscosity against no-slip walls.
-    Artificial,
+crate::choice::choice! {
+    /// How the fluid's viscosity is modelled (`--viscosity`, `[physics] viscosity`).
+    #[derive(Default)]
+    pub enum ViscosityModel {
+        /// `ν = α h c0/8` on every pair (Müller et al. 2003 eq. (14), Monaghan 2005's 2D
+        /// equivalence of α): the seed's.
+        #[default]
+        Laplacian = "laplacian",
+        /// Monaghan's `Π_ij` on approaching fluid pairs (Monaghan 1992 eq. (4.2)); water's own
+        /// viscosity against no-slip walls.
+        Artificial = "artificial",
+    }
 }
 
 impl ViscosityModel {
-    pub fn name(self) -> &'static str {
-        match self {
-            ViscosityModel::Laplacian => "laplacian",
-            ViscosityModel::Artificial => "artificial",
-        }
-    }
-
     /// The α a run takes unless told otherwise: the seed's 0.1, and for Monaghan's term 0.01,
     /// the δ-SPH dam breaks' (Marrone et al. 2011, "δ-SPH model for simulating violent impact
     /// flows", CMAME 200; TrixiParticles.jl's Lobovský runs).
@@ -56,12 +40,6 @@ impl ViscosityModel {
             ViscosityModel::Laplacian => 0.1,
             ViscosityModel::Artificial => 0.01,
         }
-    }
-}
-
-impl std::fmt::Display for ViscosityModel {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
     }
 }
 

@@ -21,41 +21,17 @@ use crate::kernel::Kernel;
 use crate::lanes::{Column, sum_lanes};
 use wide::f32x8;
 
-/// How the walls' pressure is found (`--wall-pressure`, `[physics] wall_pressure`).
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    clap::ValueEnum,
-    serde::Serialize,
-    serde::Deserialize,
-)]
-#[serde(rename_all = "kebab-case")]
-pub enum WallPressure {
-    /// For each fluid–wall pair, the fluid particle's own pressure with the hydrostatic term,
-    /// `p_b = p_i + ρ_i g·(r_b − r_i)`, and its density: the seed's.
-    #[default]
-    PerPair,
-    /// Adami, Hu & Adams 2012 eq. (27): one pressure per wall particle from its fluid
-    /// neighbours, computed by a pass over the walls (WCSPH).
-    Adami,
-}
-
-impl WallPressure {
-    pub fn name(self) -> &'static str {
-        match self {
-            WallPressure::PerPair => "per-pair",
-            WallPressure::Adami => "adami",
-        }
-    }
-}
-
-impl std::fmt::Display for WallPressure {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
+crate::choice::choice! {
+    /// How the walls' pressure is found (`--wall-pressure`, `[physics] wall_pressure`).
+    #[derive(Default)]
+    pub enum WallPressure {
+        /// For each fluid–wall pair, the fluid particle's own pressure with the hydrostatic term,
+        /// `p_b = p_i + ρ_i g·(r_b − r_i)`, and its density: the seed's.
+        #[default]
+        PerPair = "per-pair",
+        /// Adami, Hu & Adams 2012 eq. (27): one pressure per wall particle from its fluid
+        /// neighbours, computed by a pass over the walls (WCSPH).
+        Adami = "adami",
     }
 }
 
