@@ -1,7 +1,8 @@
 #!/bin/bash
 # The runs of docs/bench/lobovsky-convergence.txt: the lobovsky preset in the reference's tall tank,
 # at H/dx = 50, 100 (and 200, 400 where a machine allows), both solvers; then each run's figures
-# (DFSPH's runs re-run on 2026-12-24 at 01b05a4, its default then Monaghan's viscosity and the step control)
+# (all six re-run on 2026-12-25 at 4570421, whose contact guard holds a particle off the wall line;
+# `--wall-contact surface` gives the runs before, WCSPH's of b96c65f and DFSPH's of 01b05a4)
 # against TrixiParticles.jl's H/400 WCSPH trace. Usage: lobovsky-convergence.sh SPH2D REFERENCE_DIR
 set -e
 sph2d=${1:-sph2d}

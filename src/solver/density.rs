@@ -77,8 +77,9 @@ pub(super) fn density_pressure<K: Kernel>(
     )
 }
 
-/// Density by summation at `p`, Müller et al. 2003 eq. (3) (the seed report's eq. (2)),
-/// `ρ_i = Σ_j m_j W_poly6(r_i − r_j)` over fluid and boundary neighbours (the boundary
+/// Density by summation at `p`, Monaghan 1992 (Müller et al. 2003 eq. (3), the seed
+/// report's eq. (2)), `ρ_i = Σ_j m_j W(r_i − r_j)` with the run's kernel (Müller's poly6 for
+/// the seed's set) over fluid and boundary neighbours (the boundary
 /// particles are a lattice of the same mass, so a particle at a wall sees a full kernel).
 /// Candidates are taken eight at a time ([`crate::lanes`]), in the grid's fixed order.
 #[inline(always)]
@@ -100,22 +101,22 @@ pub(super) fn summed_density_kg_m3<K: Kernel>(
     mass_norm * sum_lanes(sum)
 }
 
-/// `Dρ_i/Dt` in kg/(m³ s) by the continuity equation, `Σ_j m (v_i − v_j)·∇W_ij` over fluid and
-/// wall neighbours (the walls at rest; the gradient divided by its lattice normalisation, as the
+/// `Dρ_i/Dt` in kg/(m³ s) by the continuity equation, `Σ_j m (v_i − v_j)·∇W_ij` over fluid and wall
+/// neighbours (the walls at rest; the gradient divided by its lattice normalisation, as the
 /// pressure's, so a uniform compression is exact on the lattice), plus Molteni & Colagrossi's
-/// diffusion `2 D Σ_j (ρ_j − ρ_i − G·r_ji)(r_ji·∇_i W_ij)/|r_ij|² V_j` with `D = δ h c0`,
-/// between fluid particles. `G` is `gradient` (the hydrostatic one, Fourtakas's; zero for
-/// Molteni's), or where `PAIR_GRADIENT` (Antuono's) the mean of `gradient`, the particle's own
-/// renormalised gradient, and the neighbour's in the snapshot's columns. The neighbours'
-/// velocities and densities are the step's start, in the grid's order.
+/// diffusion `2 D Σ_j (ρ_j − ρ_i − G·r_ji)(r_ji·∇_i W_ij)/|r_ij|² V_j` with `D = δ h c0`, between
+/// fluid particles. `G` is `gradient` (the hydrostatic one, Fourtakas's; zero for Molteni's), or
+/// where `PAIR_GRADIENT` (Antuono's) the mean of `gradient`, the particle's own renormalised
+/// gradient, and the neighbour's in the snapshot's columns. The neighbours' velocities and
+/// densities are the step's start, in the grid's order.
 ///
-/// `|r_ij|²` is at least `η² = 0.04 h²` ([`DIFFUSION_ETA_SQ_PER_H_SQ`]): the spiky gradient does
-/// not vanish at `r = 0`, so `(r_ji·∇W)/|r|²` grows as `1/r`, and two particles that the wall
-/// guard lays on a wall's line a few micrometres apart in a thin film would exchange density
-/// without bound in one step. Morris, Fox & Zhu 1997 (J. Comput. Phys. 136, eq. (8)) bound their
-/// Laplacian's `1/r²` the same way with `0.01 h²`; `0.04 h²` is the least that keeps an isolated
-/// pair at the CFL step from reversing its difference (`src/solver/test.rs`). Pairs farther than
-/// `η = 0.2 h` keep their bits.
+/// `|r_ij|²` is at least `η² = 0.04 h²` ([`DIFFUSION_ETA_SQ_PER_H_SQ`]): Müller's spiky gradient
+/// does not vanish at `r = 0`, so `(r_ji·∇W)/|r|²` grows as `1/r`, and two particles that the
+/// seed's wall guard laid on a wall's line a few micrometres apart in a thin film would exchange
+/// density without bound in one step. Morris, Fox & Zhu 1997 (J. Comput. Phys. 136, eq. (8)) bound
+/// their Laplacian's `1/r²` the same way with `0.01 h²`; `0.04 h²` is the least that keeps an
+/// isolated pair at the CFL step from reversing its difference (`src/solver/test.rs`). Pairs
+/// farther than `η = 0.2 h` keep their bits.
 #[inline(always)]
 fn density_rate<K: Kernel, const PAIR_GRADIENT: bool>(
     me: &Particle,

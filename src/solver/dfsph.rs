@@ -13,10 +13,10 @@
 //! the fluid's lattice continued, with the fluid's mass, so a particle at rest by a wall sees a
 //! full kernel; Akinci's volumes from the walls' own number density, `1/Σ_k W_bk`, would give
 //! the layer facing the water more than its lattice share, its wall neighbours being on one
-//! side only), `∇W_ij` Müller's spiky gradient, `π_i = p_i/ρ_i²`. The pressure acceleration is
-//! the symmetric form `a_i = −m Σ_j (π_i + π_j) ∇W_ij − m Σ_b π_i ∇W_ib` (Monaghan 1992 §3;
-//! divided, as WCSPH's, by the gradient's lattice normalisation, so that it is exact on the
-//! initial lattice and a tank at rest holds `ρ0 g h`;
+//! side only), `∇W_ij` the gradient of the run's kernel (every operator's), `π_i = p_i/ρ_i²`.
+//! The pressure acceleration is the symmetric form
+//! `a_i = −m Σ_j (π_i + π_j) ∇W_ij − m Σ_b π_i ∇W_ib` (Monaghan 1992 §3; for Müller's set
+//! divided, as WCSPH's, by its gradient's lattice normalisation, 1 for a consistent kernel;
 //! walls after Akinci et al. 2012, "Versatile rigid-fluid coupling for incompressible SPH",
 //! ACM TOG 31(4), eq. (10): the wall mirrors the particle's own pressure). Its divergence,
 //! `Σ_j V (a_i − a_j)·∇W_ij + Σ_b V a_i·∇W_ib`, is the density change it causes (BK17 eq. (12)),
@@ -250,9 +250,10 @@ fn pressure_acceleration<K: Kernel>(
     -(world.particle_mass_kg * world.pressure_gradient_normalisation) * (fluid_sum + walls_sum)
 }
 
-/// Summation density (Müller et al. 2003 eq. (3), as WCSPH) and the divergence solve's warm
-/// start: [`DIVERGENCE_WARM_START`] times the last step's divergence pressure where the velocity field
-/// compresses, 0 elsewhere; and the solves' factor `S_i` and the divergence solve's source.
+/// Summation density (as WCSPH's, [`super::density::summed_density_kg_m3`]) and the divergence
+/// solve's warm start: [`DIVERGENCE_WARM_START`] times the last step's divergence pressure where
+/// the velocity field compresses, 0 elsewhere; and the solves' factor `S_i` and the divergence
+/// solve's source.
 pub(super) fn density_divergence<K: Kernel>(
     out: &mut [Particle],
     mine: Mine,
@@ -424,9 +425,9 @@ pub(super) fn divergence_correction<K: Kernel>(
     )
 }
 
-/// Viscosity (Müller et al. 2003 eq. (14), as WCSPH's, walls at rest: no slip, or none with
-/// the walls: free slip) and gravity,
-/// then the predicted velocity `v* = v + dt a` (BK17 Algorithm 1, line 7).
+/// Viscosity (the run's model, as WCSPH's forces take it, [`super::viscosity`]; walls at rest: no
+/// slip, or none with the walls: free slip) and gravity, then the predicted velocity `v* = v + dt
+/// a` (BK17 Algorithm 1, line 7).
 pub(super) fn non_pressure<K: Kernel>(
     out: &mut [Particle],
     mine: Mine,
