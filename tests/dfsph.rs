@@ -516,3 +516,32 @@ fn the_command_line_runs_and_resumes_dfsph_and_reports_its_iterations() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--step-control"));
 }
+
+#[test]
+fn a_run_ends_on_its_target_without_a_sliver_of_a_step() {
+    // The last step of a run with a target is at least about half the step before it, for any
+    // target (a cut step was any fraction of it: a DFSPH step's pressure grows as 1/dt², so a
+    // sliver read many times the walls' pressure), and the clock ends on the target.
+    for solver in SolverKind::ALL {
+        let physics = ScenarioKind::DamBreak.physics_for(solver);
+        let setup =
+            scenario::build(ScenarioKind::DamBreak, Resolution::Particles(400), physics).unwrap();
+        for k in 0..8 {
+            let end_s = 0.0104 + 0.00037 * k as f64;
+            let mut sim =
+                Simulation::new(&setup, &backend(BackendKind::Seq, 1, None), None).unwrap();
+            sim.end_at(Some(end_s));
+            let mut before = 0.0;
+            while sim.time_s() < end_s {
+                before = sim.last_dt_s();
+                sim.step().unwrap();
+            }
+            let last = sim.last_dt_s();
+            assert_eq!(sim.time_s(), end_s, "{solver:?}");
+            assert!(
+                last >= 0.45 * before,
+                "{solver:?} to {end_s} s: the last step {last} s after one of {before} s"
+            );
+        }
+    }
+}
