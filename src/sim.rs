@@ -204,22 +204,19 @@ impl Simulation {
         // The last step ends on the target, not past it (a fixed 1 s step went from 0 to 1 s
         // of a run asked to stop at 0.3 s); the clock is set to the target exactly, so that no
         // sliver of a step follows from rounding dt to f32.
-        let left_s = self.end_s.map(|end| end - self.time_s);
-        let end = self
-            .end_s
-            .filter(|&end| end > self.time_s && self.time_s + dt_s as f64 >= end);
-        if let Some(end) = end {
-            dt_s = ((end - self.time_s) as f32).max(f32::MIN_POSITIVE);
-        } else if let Some(left_s) = left_s
-            && self.fixed_dt_s.is_none()
-            && left_s > 0.0
-            && left_s < 2.0 * dt_s as f64
-        {
-            // Nor is the last step a sliver of the one the run chose: with the target less than
-            // two steps away, the two left share it. A DFSPH step's pressure removes the
-            // compression left from earlier steps within the step, as 1/dt²: a last step a fifth
-            // as long read 20 times the pressure at the walls' sensors.
-            dt_s = (0.5 * left_s) as f32;
+        let mut end = None;
+        if let Some(end_s) = self.end_s.filter(|&end_s| end_s > self.time_s) {
+            let left_s = end_s - self.time_s;
+            if self.time_s + dt_s as f64 >= end_s {
+                dt_s = (left_s as f32).max(f32::MIN_POSITIVE);
+                end = Some(end_s);
+            } else if self.fixed_dt_s.is_none() && left_s < 2.0 * dt_s as f64 {
+                // Nor is the last step a sliver of the one the run chose: with the target less
+                // than two steps away, the two left share it. A DFSPH step's pressure removes the
+                // compression left from earlier steps within the step, as 1/dt²: a last step a
+                // fifth as long read 20 times the pressure at the walls' sensors.
+                dt_s = (0.5 * left_s) as f32;
+            }
         }
         let ctx = StepContext {
             step: self.steps,
