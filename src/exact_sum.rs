@@ -46,6 +46,32 @@ impl ExactSum {
         self.add_fixed(if term < 0.0 { -fixed } else { fixed });
     }
 
+    /// [`ExactSum::add`] of an `f32` term, the same bits: its value in units of 2⁻⁸⁰ is its
+    /// significand shifted by its exponent, rounded toward zero as `add` rounds, with no
+    /// conversion through `f64` (the residuals every iteration of a pressure solve tallies).
+    #[inline]
+    pub fn add_f32(&mut self, term: f32) {
+        let bits = term.to_bits();
+        let biased = (bits >> 23) & 0xff;
+        // |term| ≥ 2⁴⁷ (biased exponent 127 + 47), or not finite: past the range.
+        if biased >= 174 {
+            return self.add(term as f64);
+        }
+        let fraction = (bits & 0x7f_ffff) as i128;
+        // A subnormal's significand has no implicit bit and the exponent of the smallest normal.
+        let (significand, biased) = match biased {
+            0 => (fraction, 1),
+            _ => (fraction | 0x80_0000, biased),
+        };
+        // term = significand · 2^(biased − 150), so in units of 2⁻⁸⁰ it is
+        // significand · 2^(biased − 70).
+        let fixed = match biased {
+            70.. => significand << (biased - 70),
+            _ => significand >> (70 - biased),
+        };
+        self.add_fixed(if bits >> 31 == 1 { -fixed } else { fixed });
+    }
+
     /// Adds `x` units of 2⁻⁸⁰, sign-extended to 192 bits.
     fn add_fixed(&mut self, x: i128) {
         let (low, carry) = self.low.overflowing_add(x as u128);
@@ -129,6 +155,44 @@ mod test {
         // And it is the sum: within rounding of the floating-point one.
         let float: f64 = terms.iter().sum();
         assert!((forward.value() - float).abs() <= 1e-12 * float.abs().max(1.0));
+    }
+
+    #[test]
+    fn an_f32_term_adds_the_bits_of_its_f64() {
+        let mut terms: Vec<f32> = vec![
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            f32::MIN_POSITIVE,
+            1.0e-45,
+            -1.0e-45,
+            2.0f32.powi(-80),
+            2.0f32.powi(-81) * 3.0,
+            1.4e14,
+            -1.4e14,
+            2.0f32.powi(47),
+            -2.0f32.powi(47),
+            f32::MAX,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ];
+        // Every binade the range holds, with odd significands, both signs.
+        for e in -150..60 {
+            for m in [1.0f32, 1.5, 1.999_999_9, 1.234_567] {
+                let t = m * 2.0f32.powi(e);
+                terms.extend([t, -t]);
+            }
+        }
+        for term in terms {
+            let (mut wide, mut narrow) = (ExactSum::default(), ExactSum::default());
+            wide.add(0.75);
+            narrow.add(0.75);
+            wide.add(term as f64);
+            narrow.add_f32(term);
+            assert_eq!(narrow, wide, "{term:e}");
+        }
     }
 
     #[test]

@@ -147,12 +147,13 @@ fn a_run_that_would_not_fit_is_refused_with_the_estimate_and_the_limit() {
 
 #[test]
 fn a_domain_run_holds_each_particle_about_twice() {
-    // Each domain keeps its particles in two buffers that trade roles, with their columns and
-    // cell indices, and its window's cells. A run whose outputs gather nothing (the series
+    // Each domain keeps its particles in two buffers that trade roles, with their columns,
+    // neighbour notes and cell indices, and its window's cells. A run whose outputs gather nothing (the series
     // comes from the domains' tallies) stays near that; a domain used to hold a particle up to
     // five times.
     let held = 2 * std::mem::size_of::<sph2d::particle::Particle>()
         + sph2d::solver::Columns::BYTES_PER_PARTICLE
+        + sph2d::solver::near::NearRows::BYTES_PER_PARTICLE
         + 4;
     let d = tempfile::tempdir().unwrap();
     let baseline = peak_rss_of(d.path(), &["--particles", "300", "--steps", "2"]);

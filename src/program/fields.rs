@@ -165,7 +165,7 @@ impl Fields {
             snapshot.refresh_pressure(Solve::Density);
         }
         if self.contains(Fields::VELOCITY) {
-            snapshot.refresh_motion();
+            snapshot.refresh_velocity();
         }
         if self.contains(Fields::ACCELERATION) {
             snapshot.refresh_acceleration();

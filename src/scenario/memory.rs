@@ -7,10 +7,10 @@
 //! - a grid cell: its start index in the fluid grid (or the domains' windows of it), and in the
 //!   wall grid of the world the setup and the running simulation share: 8 bytes;
 //! - a fluid particle, on every backend: the snapshot with its columns and its cell index, the
-//!   scratch buffer, the id-ordered copy an output makes: three particles, the columns and 4
-//!   bytes (the setup's own copy is handed to the simulation, not kept), the step scratch where
-//!   the run's program keeps one, and what the backend adds (`BackendConfig::memory_cost` in
-//!   `backend`);
+//!   scratch buffer, the id-ordered copy an output makes: three particles, the columns, the
+//!   neighbour notes (`solver::near`) and 4 bytes (the setup's own copy is handed to the
+//!   simulation, not kept), the step scratch where the run's program keeps one, and what the
+//!   backend adds (`BackendConfig::memory_cost` in `backend`);
 //! - a wall particle: its position, its columns, its cell index and cell entry: 32 bytes.
 
 use super::SetupError;
@@ -18,6 +18,7 @@ use super::SetupError;
 pub const BYTES_PER_CELL: f64 = 8.0;
 pub const BYTES_PER_FLUID_PARTICLE: f64 = (3 * std::mem::size_of::<crate::particle::Particle>()
     + crate::solver::Columns::BYTES_PER_PARTICLE
+    + crate::solver::near::NearRows::BYTES_PER_PARTICLE
     + std::mem::size_of::<u32>()) as f64;
 pub const BYTES_PER_WALL_PARTICLE: f64 = 32.0;
 /// Address space a worker thread reserves beyond what it touches: its stack (2 MiB) and the

@@ -32,10 +32,10 @@ pub(super) fn density_pressure<K: Kernel>(
         mine,
         &snapshot.scratch,
         Phase::DensityPressure,
-        |me, scratch| {
+        |me, index, scratch| {
             let mut density = match world.density_model {
                 DensityModel::Summation => {
-                    summed_density_kg_m3(me.position_m, snapshot, kernel, world)
+                    summed_density_kg_m3((me.position_m, index), snapshot, kernel, world)
                 }
                 DensityModel::Diffusive {
                     diffusion_m2_s,
@@ -43,7 +43,7 @@ pub(super) fn density_pressure<K: Kernel>(
                 } => {
                     let rate = match correction {
                         DiffusionCorrection::Fixed(gradient) => density_rate::<K, false>(
-                            me,
+                            (me, index),
                             snapshot,
                             kernel,
                             world,
@@ -53,7 +53,7 @@ pub(super) fn density_pressure<K: Kernel>(
                         DiffusionCorrection::Renormalised => {
                             let own = scratch.density_gradient_kg_m4();
                             density_rate::<K, true>(
-                                me,
+                                (me, index),
                                 snapshot,
                                 kernel,
                                 world,
@@ -84,7 +84,7 @@ pub(super) fn density_pressure<K: Kernel>(
 /// Candidates are taken eight at a time ([`crate::lanes`]), in the grid's fixed order.
 #[inline(always)]
 pub(super) fn summed_density_kg_m3<K: Kernel>(
-    p: Vec2,
+    (p, index): (Vec2, usize),
     snapshot: &Snapshot,
     kernel: &K,
     world: &World,
@@ -96,8 +96,8 @@ pub(super) fn summed_density_kg_m3<K: Kernel>(
         let (dx, dy) = (px - x, py - y);
         sum += kernel.shape_r2_lanes(dx * dx + dy * dy);
     };
-    pairs::fluid(snapshot, p, &mut add);
-    pairs::walls(world, p, &mut add);
+    let notes = pairs::fluid_recording(snapshot, kernel, p, &mut add);
+    pairs::walls_recording((world, snapshot), kernel, (index, p), notes, &mut add);
     mass_norm * sum_lanes(sum)
 }
 
@@ -119,7 +119,7 @@ pub(super) fn summed_density_kg_m3<K: Kernel>(
 /// farther than `η = 0.2 h` keep their bits.
 #[inline(always)]
 fn density_rate<K: Kernel, const PAIR_GRADIENT: bool>(
-    me: &Particle,
+    (me, index): (&Particle, usize),
     snapshot: &Snapshot,
     kernel: &K,
     world: &World,
@@ -137,7 +137,7 @@ fn density_rate<K: Kernel, const PAIR_GRADIENT: bool>(
     let eta_sq = f32x8::splat(DIFFUSION_ETA_SQ_PER_H_SQ * h * h);
     let over_eta_sq = f32x8::splat(1.0 / (DIFFUSION_ETA_SQ_PER_H_SQ * h * h));
     let [mut divergence, mut diffusion] = [f32x8::ZERO; 2];
-    pairs::fluid(snapshot, p, |first, x, y| {
+    let notes = pairs::fluid_recording(snapshot, kernel, p, |first, x, y| {
         let pair = Pairs::new(kernel, at, x, y);
         // (dW/dr)/r, the diffusion's (r_ji·∇W)/|r|², is (dW/dr)·r/η² inside η.
         let diffusion_weight = pair
@@ -163,7 +163,7 @@ fn density_rate<K: Kernel, const PAIR_GRADIENT: bool>(
         diffusion -= pair.masked(difference * diffusion_weight / rho_j);
     });
     let [mut bx, mut by] = [f32x8::ZERO; 2];
-    pairs::walls(world, p, |_, x, y| {
+    pairs::walls_recording((world, snapshot), kernel, (index, p), notes, |_, x, y| {
         let pair = Pairs::new(kernel, at, x, y);
         bx += pair.grad_over_r * pair.dx;
         by += pair.grad_over_r * pair.dy;
@@ -194,7 +194,7 @@ pub(super) fn density_gradient<K: Kernel>(
         mine,
         &snapshot.scratch,
         Phase::DensityGradient,
-        |me, scratch| {
+        |me, _, scratch| {
             let gradient = renormalised_density_gradient(me, snapshot, kernel, world);
             *scratch = StepScratch::density_gradient(gradient);
             *me

@@ -105,7 +105,13 @@ impl Sums {
 /// The neighbour sums of `me`, and in the same pass over the candidates the summation density
 /// (the sum [`super::density::summed_density_kg_m3`] takes, in its order, so the same bits).
 #[inline(always)]
-fn sums<K: Kernel>(me: &Particle, snapshot: &Snapshot, kernel: &K, world: &World) -> Sums {
+fn sums<K: Kernel>(
+    me: &Particle,
+    index: usize,
+    snapshot: &Snapshot,
+    kernel: &K,
+    world: &World,
+) -> Sums {
     let volume = world.particle_mass_kg / world.rest_density_kg_m3();
     let fluid = &snapshot.columns;
     let (p, v) = (me.position_m, me.velocity_m_s);
@@ -114,7 +120,7 @@ fn sums<K: Kernel>(me: &Particle, snapshot: &Snapshot, kernel: &K, world: &World
     let [mut gx, mut gy, mut g2, mut div_v, mut count] = [f32x8::ZERO; 5];
     let mut density = f32x8::ZERO;
     let one = f32x8::ONE;
-    pairs::fluid(snapshot, p, |first, x, y| {
+    let notes = pairs::fluid_recording(snapshot, kernel, p, |first, x, y| {
         let pair = Pairs::new(kernel, at, x, y);
         density += kernel.shape_r2_lanes(pair.r2);
         let (wx, wy) = (pair.grad_over_r * pair.dx, pair.grad_over_r * pair.dy);
@@ -127,7 +133,7 @@ fn sums<K: Kernel>(me: &Particle, snapshot: &Snapshot, kernel: &K, world: &World
         div_v += dvx * wx + dvy * wy;
     });
     let [mut bx, mut by, mut bcount] = [f32x8::ZERO; 3];
-    pairs::walls(world, p, |_, x, y| {
+    pairs::walls_recording((world, snapshot), kernel, (index, p), notes, |_, x, y| {
         let pair = Pairs::new(kernel, at, x, y);
         density += kernel.shape_r2_lanes(pair.r2);
         bx += pair.grad_over_r * pair.dx;
@@ -154,7 +160,7 @@ fn sums<K: Kernel>(me: &Particle, snapshot: &Snapshot, kernel: &K, world: &World
 /// the same bits.
 #[inline(always)]
 fn divergence<K: Kernel>(
-    me: &Particle,
+    (me, index): (&Particle, usize),
     own: Vec2,
     walls_gradient_per_m: Vec2,
     (xs, ys): (&Column, &Column),
@@ -167,7 +173,7 @@ fn divergence<K: Kernel>(
     let at = splat(p);
     let (ux, uy) = splat(own);
     let mut div = f32x8::ZERO;
-    pairs::fluid(snapshot, p, |first, x, y| {
+    pairs::fluid_near(snapshot, index, p, |first, x, y| {
         let pair = Pairs::new(kernel, at, x, y);
         let (wx, wy) = (pair.grad_over_r * pair.dx, pair.grad_over_r * pair.dy);
         let dux = pair.masked(ux - xs.load(first));
@@ -180,7 +186,7 @@ fn divergence<K: Kernel>(
 /// `(Dρ_i/Dt)/ρ0` in 1/s, from the velocities in the snapshot's columns.
 #[inline(always)]
 fn velocity_divergence<K: Kernel>(
-    me: &Particle,
+    me: (&Particle, usize),
     walls_gradient_per_m: Vec2,
     snapshot: &Snapshot,
     kernel: &K,
@@ -189,7 +195,7 @@ fn velocity_divergence<K: Kernel>(
     let c = &snapshot.columns;
     divergence(
         me,
-        me.velocity_m_s,
+        me.0.velocity_m_s,
         walls_gradient_per_m,
         (&c.vx_m_s, &c.vy_m_s),
         snapshot,
@@ -203,7 +209,7 @@ fn velocity_divergence<K: Kernel>(
 /// others are in [`SolveConstants`]).
 #[inline(always)]
 fn acceleration_divergence<K: Kernel>(
-    me: &Particle,
+    me: (&Particle, usize),
     walls_gradient_per_m: Vec2,
     snapshot: &Snapshot,
     kernel: &K,
@@ -212,7 +218,7 @@ fn acceleration_divergence<K: Kernel>(
     let c = &snapshot.columns;
     divergence(
         me,
-        me.acceleration_m_s2,
+        me.0.acceleration_m_s2,
         walls_gradient_per_m,
         (&c.ax_m_s2, &c.ay_m_s2),
         snapshot,
@@ -225,7 +231,7 @@ fn acceleration_divergence<K: Kernel>(
 /// in the snapshot's `pressure_over_density_sq` column.
 #[inline(always)]
 fn pressure_acceleration<K: Kernel>(
-    me: &Particle,
+    (me, index): (&Particle, usize),
     pressure_pa: f32,
     walls_gradient_per_m: Vec2,
     snapshot: &Snapshot,
@@ -238,7 +244,7 @@ fn pressure_acceleration<K: Kernel>(
     let pi = pressure_pa / (me.density_kg_m3 * me.density_kg_m3);
     let pi_lanes = f32x8::splat(pi);
     let [mut sx, mut sy] = [f32x8::ZERO; 2];
-    pairs::fluid(snapshot, p, |first, x, y| {
+    pairs::fluid_near(snapshot, index, p, |first, x, y| {
         let pair = Pairs::new(kernel, at, x, y);
         let term =
             pair.masked((pi_lanes + fluid.pressure_over_density_sq.load(first)) * pair.grad_over_r);
@@ -263,8 +269,8 @@ pub(super) fn density_divergence<K: Kernel>(
     ctx: StepContext,
 ) -> Result<(), ParticleFault> {
     let phase = Phase::DensityDivergence;
-    pairs::each(out, mine, &snapshot.scratch, phase, |me, scratch| {
-        let sums = sums(me, snapshot, kernel, world);
+    pairs::each(out, mine, &snapshot.scratch, phase, |me, index, scratch| {
+        let sums = sums(me, index, snapshot, kernel, world);
         let mut density = sums.density_kg_m3;
         if let Some(fault) = &world.fault {
             fault.apply(phase, ctx, me.id, &mut density);
@@ -307,9 +313,9 @@ pub(super) fn acceleration<K: Kernel>(
         mine,
         &snapshot.scratch,
         Phase::PressureAcceleration(solve),
-        |me, scratch| Particle {
+        |me, index, scratch| Particle {
             acceleration_m_s2: pressure_acceleration(
-                me,
+                (me, index),
                 solve.pressure_pa(me),
                 scratch.solve_constants().walls_gradient_per_m,
                 snapshot,
@@ -353,7 +359,7 @@ pub(super) fn update<K: Kernel>(
         mine,
         &snapshot.scratch,
         Phase::PressureUpdate(solve),
-        |me, scratch| {
+        |me, index, scratch| {
             let SolveConstants {
                 factor_per_m2: s,
                 source,
@@ -372,14 +378,15 @@ pub(super) fn update<K: Kernel>(
             let (next, error) = match solve {
                 Solve::Divergence if source < 0.0 => (0.0, 0.0),
                 Solve::Divergence => {
-                    let e =
-                        source + dt * acceleration_divergence(me, walls, snapshot, kernel, world);
+                    let e = source
+                        + dt * acceleration_divergence((me, index), walls, snapshot, kernel, world);
                     let slope = dt * rho0_normalised * s / (rho * rho);
                     (step(e, slope), dt * e.max(0.0))
                 }
                 Solve::Density => {
                     let e = source
-                        + dt * dt * acceleration_divergence(me, walls, snapshot, kernel, world)
+                        + dt * dt
+                            * acceleration_divergence((me, index), walls, snapshot, kernel, world)
                         - 1.0;
                     let slope = dt * dt * rho0_normalised * s / (rho * rho);
                     (step(e, slope), e.max(0.0))
@@ -407,10 +414,10 @@ pub(super) fn divergence_correction<K: Kernel>(
         mine,
         &snapshot.scratch,
         Phase::DivergenceCorrection,
-        |me, scratch| {
+        |me, index, scratch| {
             let walls = scratch.solve_constants().walls_gradient_per_m;
             let a = pressure_acceleration(
-                me,
+                (me, index),
                 me.divergence_pressure_pa,
                 walls,
                 snapshot,
@@ -460,7 +467,8 @@ fn non_pressure_with<K: Kernel, const ARTIFICIAL: bool>(
     let fluid = &snapshot.columns;
     let artificial = world.artificial_viscosity_m2_s;
     let mu = world.rest_density_kg_m3() * world.kinematic_viscosity_m2_s;
-    pairs::each(out, mine, &snapshot.scratch, Phase::NonPressure, |me, _| {
+    let phase = Phase::NonPressure;
+    pairs::each(out, mine, &snapshot.scratch, phase, |me, index, _| {
         let (p, v) = (me.position_m, me.velocity_m_s);
         let at = splat(p);
         let (vx, vy) = splat(v);
@@ -469,7 +477,7 @@ fn non_pressure_with<K: Kernel, const ARTIFICIAL: bool>(
         // The mirror's normal sums: Σ ∇²W over the wall particles that mirror x, and y.
         let [mut across_x_sum, mut across_y_sum] = [f32x8::ZERO; 2];
         let rho = me.density_kg_m3;
-        pairs::fluid(snapshot, p, |first, x, y| {
+        pairs::fluid_near(snapshot, index, p, |first, x, y| {
             let pair = Pairs::new(kernel, at, x, y);
             let volume_j = fluid.specific_volume_m3_kg.load(first);
             let v_j = (fluid.vx_m_s.load(first), fluid.vy_m_s.load(first));
@@ -478,11 +486,11 @@ fn non_pressure_with<K: Kernel, const ARTIFICIAL: bool>(
         let (sx, sy) = sums.laplacian;
         let (artificial_x, artificial_y) = sums.artificial;
         match world.walls {
-            WallSlip::NoSlip => pairs::walls(world, p, |_, x, y| {
+            WallSlip::NoSlip => pairs::walls_near((world, snapshot), index, p, |_, x, y| {
                 let pair = Pairs::new(kernel, at, x, y);
                 walls_sum += pair.masked(kernel.laplacian_lanes(pair.r, pair.r2));
             }),
-            WallSlip::Mirror => pairs::walls(world, p, |_, x, y| {
+            WallSlip::Mirror => pairs::walls_near((world, snapshot), index, p, |_, x, y| {
                 let pair = Pairs::new(kernel, at, x, y);
                 let w = pair.masked(kernel.laplacian_lanes(pair.r, pair.r2));
                 let (across_x, across_y) = pairs::mirrored(world, x, y);
@@ -537,11 +545,11 @@ pub(super) fn density_warm_start<K: Kernel>(
         mine,
         &snapshot.scratch,
         Phase::DensityWarmStart,
-        |me, scratch| {
+        |me, index, scratch| {
             let constants = scratch.solve_constants();
             let walls = constants.walls_gradient_per_m;
             let predicted = me.density_kg_m3 / rho0
-                + ctx.dt_s * velocity_divergence(me, walls, snapshot, kernel, world);
+                + ctx.dt_s * velocity_divergence((me, index), walls, snapshot, kernel, world);
             *scratch = StepScratch::solve(SolveConstants {
                 source: predicted,
                 ..constants
@@ -571,9 +579,10 @@ pub(super) fn pressure_integration<K: Kernel>(
     tally: &mut PhaseTally,
 ) -> Result<(), ParticleFault> {
     let phase = Phase::PressureIntegration;
-    pairs::each(out, mine, &snapshot.scratch, phase, |me, scratch| {
+    pairs::each(out, mine, &snapshot.scratch, phase, |me, index, scratch| {
         let walls = scratch.solve_constants().walls_gradient_per_m;
-        let mut a = pressure_acceleration(me, me.pressure_pa, walls, snapshot, kernel, world);
+        let pressure = me.pressure_pa;
+        let mut a = pressure_acceleration((me, index), pressure, walls, snapshot, kernel, world);
         if let Some(fault) = &world.fault {
             fault.apply(phase, ctx, me.id, &mut a.x);
         }

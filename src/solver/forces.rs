@@ -80,7 +80,7 @@ fn forces_with<K: Kernel, const ARTIFICIAL: bool, const ADAMI: bool>(
         mine,
         &snapshot.scratch,
         Phase::ForcesIntegration,
-        |me, _| {
+        |me, index, _| {
             let p = me.position_m;
             let v = me.velocity_m_s;
             let rho = me.density_kg_m3;
@@ -90,7 +90,7 @@ fn forces_with<K: Kernel, const ARTIFICIAL: bool, const ADAMI: bool>(
             // Σ (p_i/ρ_i² + p_j/ρ_j²) ∇W and Σ (v_j − v_i)/ρ_j ∇²W, both without the mass.
             let [mut pressure_x, mut pressure_y] = [f32x8::ZERO; 2];
             let mut sums = ViscousSums::default();
-            pairs::fluid(snapshot, p, |first, x, y| {
+            pairs::fluid_near(snapshot, index, p, |first, x, y| {
                 let pair = Pairs::new(kernel, at, x, y);
                 let pressure = pair.masked(
                     (p_over_rho2 + fluid.pressure_over_density_sq.load(first)) * pair.grad_over_r,
@@ -106,7 +106,7 @@ fn forces_with<K: Kernel, const ARTIFICIAL: bool, const ADAMI: bool>(
             let (rho_lanes, p_lanes) = (f32x8::splat(rho), f32x8::splat(me.pressure_pa));
             let (gx, gy) = splat(g);
             let wall = &snapshot.walls;
-            pairs::walls(world, p, |first, x, y| {
+            pairs::walls_near((world, snapshot), index, p, |first, x, y| {
                 let pair = Pairs::new(kernel, at, x, y);
                 let wall_term = if ADAMI {
                     wall.pressure_over_density_sq.load(first)

@@ -13,6 +13,7 @@ mod density;
 pub mod dfsph;
 pub mod eos;
 mod forces;
+pub mod near;
 mod pairs;
 pub mod scratch;
 mod snapshot;
@@ -386,7 +387,7 @@ pub struct PhaseTally {
 impl PhaseTally {
     /// Adds one particle's residual.
     pub fn add_residual(&mut self, error: f32) {
-        self.residual_sum.add(error as f64);
+        self.residual_sum.add_f32(error);
         self.residual_count += 1;
     }
 }

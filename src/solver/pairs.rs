@@ -1,28 +1,41 @@
 //! What every neighbour sum shares: the candidates of a particle eight at a time, the geometry
 //! of eight pairs, and the loop that writes a batch's particles.
 
+use super::near::RowNotes;
 use super::scratch::{StepScratch, StepScratchSlots};
 use super::{Mine, ParticleFault, Phase, Snapshot, World, check_finite};
 use crate::grid::Grid;
 use crate::kernel::Kernel;
-use crate::lanes::{Column, for_each_chunk};
+use crate::lanes::{Column, LANES, for_each_chunk};
 use crate::particle::Particle;
 use glam::Vec2;
 use wide::f32x8;
 
 /// Calls `visit(first, x, y)` for each chunk of eight candidates of `p` in `grid`, whose
 /// coordinates are the columns `xs`, `ys` (the lanes past a cell range moved out of reach), in
-/// the grid's fixed order.
+/// the grid's fixed order; of each row only the chunks `rows` keeps ([`super::near`]).
 #[inline(always)]
 fn chunks(
     grid: &Grid,
-    xs: &Column,
-    ys: &Column,
+    (xs, ys): (&Column, &Column),
     p: Vec2,
+    rows: Option<RowNotes>,
     mut visit: impl FnMut(usize, f32x8, f32x8),
 ) {
+    let mut row = 0;
     grid.for_each_candidate_range(p, |range| {
-        for_each_chunk(range, |first, valid| {
+        let kept = match rows {
+            Some(notes) => {
+                let chunks = range.len().div_ceil(LANES);
+                let kept = notes.chunks(row, chunks);
+                // The kept chunks keep their place in the row, so their lanes.
+                let start = range.start + kept.start * LANES;
+                start..(range.start + kept.end * LANES).min(range.end)
+            }
+            None => range,
+        };
+        row += 1;
+        for_each_chunk(kept, |first, valid| {
             visit(
                 first,
                 xs.load_coordinate(first, valid),
@@ -36,14 +49,119 @@ fn chunks(
 #[inline(always)]
 pub(super) fn fluid(snapshot: &Snapshot, p: Vec2, visit: impl FnMut(usize, f32x8, f32x8)) {
     let c = &snapshot.columns;
-    chunks(&snapshot.grid, &c.x_m, &c.y_m, p, visit);
+    chunks(&snapshot.grid, (&c.x_m, &c.y_m), p, None, visit);
+}
+
+/// Every chunk of `p`'s candidates, as [`chunks`] visits them, noting of each row (its place
+/// in the query) the first and the last chunk with a true neighbour within `support_sq`.
+#[inline(always)]
+fn chunks_noting(
+    grid: &Grid,
+    (xs, ys): (&Column, &Column),
+    p: Vec2,
+    support_sq: f32x8,
+    mut note: impl FnMut(usize, Option<(usize, usize)>),
+    mut visit: impl FnMut(usize, f32x8, f32x8),
+) {
+    let at = splat(p);
+    let mut row = 0;
+    grid.for_each_candidate_range(p, |range| {
+        let (row_start, mut near) = (range.start, None);
+        for_each_chunk(range, |first, valid| {
+            let (x, y) = (
+                xs.load_coordinate(first, valid),
+                ys.load_coordinate(first, valid),
+            );
+            if near_lanes(at, x, y, support_sq).any() {
+                let k = (first - row_start) / LANES;
+                near = Some(near.map_or((k, k), |(lo, _): (usize, usize)| (lo, k)));
+            }
+            visit(first, x, y)
+        });
+        note(row, near);
+        row += 1;
+    });
+}
+
+/// [`fluid`], noting which chunks of each row hold neighbours within `kernel`'s support: for
+/// the step's later passes ([`fluid_near`]), once [`walls_recording`] has added the walls'.
+#[inline(always)]
+pub(super) fn fluid_recording<K: Kernel>(
+    snapshot: &Snapshot,
+    kernel: &K,
+    p: Vec2,
+    visit: impl FnMut(usize, f32x8, f32x8),
+) -> RowNotes {
+    let c = &snapshot.columns;
+    let mut notes = RowNotes::default();
+    let support_sq = f32x8::splat(kernel.support_m() * kernel.support_m());
+    let note = |row, near| notes.note(row, near);
+    chunks_noting(&snapshot.grid, (&c.x_m, &c.y_m), p, support_sq, note, visit);
+    notes
+}
+
+/// [`walls`], noting whether a wall particle lies within `kernel`'s support, then keeping
+/// `notes` (of [`fluid_recording`]) as the snapshot's particle `index`'s for the step's later
+/// passes ([`fluid_near`], [`walls_near`]).
+#[inline(always)]
+pub(super) fn walls_recording<K: Kernel>(
+    (world, snapshot): (&World, &Snapshot),
+    kernel: &K,
+    (index, p): (usize, Vec2),
+    mut notes: RowNotes,
+    visit: impl FnMut(usize, f32x8, f32x8),
+) {
+    let b = &world.boundary;
+    let support_sq = f32x8::splat(kernel.support_m() * kernel.support_m());
+    let mut any = false;
+    let note = |_, near: Option<_>| any |= near.is_some();
+    chunks_noting(
+        &b.grid,
+        (&b.columns.x_m, &b.columns.y_m),
+        p,
+        support_sq,
+        note,
+        visit,
+    );
+    notes.note_walls(any);
+    snapshot.near.set(index, notes);
+}
+
+/// [`fluid`] for the snapshot's particle `index` at `p`, visiting of each row only the chunks
+/// that hold its neighbours where the step's density pass noted them ([`super::near`]; the
+/// same bits: every term of a chunk left out is masked to ±0). Only for sums whose terms are
+/// masked to the true neighbours: not the particle's own lane.
+#[inline(always)]
+pub(super) fn fluid_near(
+    snapshot: &Snapshot,
+    index: usize,
+    p: Vec2,
+    visit: impl FnMut(usize, f32x8, f32x8),
+) {
+    let c = &snapshot.columns;
+    let rows = snapshot.near.get(index);
+    chunks(&snapshot.grid, (&c.x_m, &c.y_m), p, rows, visit);
 }
 
 /// The wall candidates of `p`: `visit(first, x, y)` per chunk of eight.
 #[inline(always)]
 pub(super) fn walls(world: &World, p: Vec2, visit: impl FnMut(usize, f32x8, f32x8)) {
     let b = &world.boundary;
-    chunks(&b.grid, &b.columns.x_m, &b.columns.y_m, p, visit);
+    chunks(&b.grid, (&b.columns.x_m, &b.columns.y_m), p, None, visit);
+}
+
+/// [`walls`] for the snapshot's particle `index` at `p`: none where the step's density pass
+/// noted that no wall particle is in reach (the same bits, as [`fluid_near`]'s).
+#[inline(always)]
+pub(super) fn walls_near(
+    (world, snapshot): (&World, &Snapshot),
+    index: usize,
+    p: Vec2,
+    visit: impl FnMut(usize, f32x8, f32x8),
+) {
+    if snapshot.near.get(index).is_none_or(|n| n.walls_in_reach()) {
+        walls(world, p, visit);
+    }
 }
 
 /// Which velocity components a wall particle at `(x, y)` mirrors: x beyond the side walls,
@@ -76,7 +194,7 @@ impl Pairs {
         let support_sq = f32x8::splat(support * support);
         let (dx, dy) = (px - x, py - y);
         let r2 = dx * dx + dy * dy;
-        let near = r2.simd_lt(support_sq) & r2.simd_gt(f32x8::ZERO);
+        let near = within(r2, support_sq);
         let r = r2.sqrt();
         let grad_over_r = near.select(kernel.grad_over_r_lanes(r), f32x8::ZERO);
         Self {
@@ -96,28 +214,42 @@ impl Pairs {
     }
 }
 
+/// The lanes of true neighbours: inside the support, not the particle itself.
+#[inline(always)]
+fn within(r2: f32x8, support_sq: f32x8) -> f32x8 {
+    r2.simd_lt(support_sq) & r2.simd_gt(f32x8::ZERO)
+}
+
+/// [`Pairs::near`] of eight candidates at `(x, y)` of the particle at `(px, py)`, by the same
+/// arithmetic.
+#[inline(always)]
+fn near_lanes((px, py): (f32x8, f32x8), x: f32x8, y: f32x8, support_sq: f32x8) -> f32x8 {
+    let (dx, dy) = (px - x, py - y);
+    within(dx * dx + dy * dy, support_sq)
+}
+
 /// `p` in eight lanes each way.
 #[inline(always)]
 pub(super) fn splat(p: Vec2) -> (f32x8, f32x8) {
     (f32x8::splat(p.x), f32x8::splat(p.y))
 }
 
-/// Writes `compute(me, scratch)` into each particle's slot of `out`, the particles
-/// `first..first + out.len()` of the snapshot, failing at the first whose values are not
-/// finite. `scratch` is the particle's step scratch as the step's earlier passes left it
-/// ([`StepScratchSlots`]); what `compute` leaves in it is kept for the later ones.
+/// Writes `compute(me, index, scratch)` into each particle's slot of `out`, the particles
+/// `first..first + out.len()` of the snapshot (`index` its place there), failing at the first
+/// whose values are not finite. `scratch` is the particle's step scratch as the step's earlier
+/// passes left it ([`StepScratchSlots`]); what `compute` leaves in it is kept for the later ones.
 #[inline(always)]
 pub(super) fn each(
     out: &mut [Particle],
     (mine, first): Mine,
     slots: &StepScratchSlots,
     phase: Phase,
-    mut compute: impl FnMut(&Particle, &mut StepScratch) -> Particle,
+    mut compute: impl FnMut(&Particle, usize, &mut StepScratch) -> Particle,
 ) -> Result<(), ParticleFault> {
     for (k, (slot, me)) in out.iter_mut().zip(mine).enumerate() {
         let kept = slots.get(first + k);
         let mut scratch = kept;
-        let written = compute(me, &mut scratch);
+        let written = compute(me, first + k, &mut scratch);
         check_finite(&written, phase)?;
         *slot = written;
         if scratch != kept {

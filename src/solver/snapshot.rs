@@ -3,6 +3,7 @@
 
 #[cfg(doc)]
 use super::World;
+use super::near::NearRows;
 use super::{Solve, StepScratchSlots, wall_pass};
 use crate::grid::Grid;
 use crate::lanes::Column;
@@ -20,6 +21,8 @@ pub struct Snapshot {
     pub walls: wall_pass::WallColumns,
     /// The particles' step scratch, in their order (none unless [`Snapshot::keep_step_scratch`]).
     pub scratch: StepScratchSlots,
+    /// Which chunks of each particle's candidates hold its neighbours, for the present positions.
+    pub near: NearRows,
 }
 
 /// The fields of the snapshot's particles that neighbour sums read, one [`Column`] each
@@ -83,6 +86,7 @@ impl Snapshot {
             columns: Columns::default(),
             walls: wall_pass::WallColumns::default(),
             scratch: StepScratchSlots::default(),
+            near: NearRows::default(),
         };
         snapshot.refresh_motion();
         snapshot.refresh_pressure(Solve::Density);
@@ -124,10 +128,18 @@ impl Snapshot {
         );
         columns.resize_motion(self.particles.len());
         self.scratch.resize(self.particles.len());
+        self.near.resize(self.particles.len());
     }
 
-    /// Copies positions and velocities into the columns.
+    /// Copies positions, velocities and densities into the columns.
     pub fn refresh_motion(&mut self) {
+        self.near.resize(self.particles.len());
+        self.refresh_velocity();
+    }
+
+    /// [`Snapshot::refresh_motion`] after a pass that left the particles where they were (a
+    /// velocity's correction): the neighbours noted for their positions stand.
+    pub fn refresh_velocity(&mut self) {
         self.columns.resize_motion(self.particles.len());
         for (i, p) in self.particles.iter().enumerate() {
             self.columns.set_motion(i, p);

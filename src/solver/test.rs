@@ -200,3 +200,113 @@ fn density_diffusion_between_two_close_particles_narrows_their_difference_and_ne
         last_change = a - light;
     }
 }
+
+/// A pass after the step's density pass visits only the chunks that pass noted
+/// ([`super::near`]) and computes the bits of one that scans every candidate: each later phase
+/// of both solvers, with each kernel and under each wall model, on a dam break in motion.
+#[test]
+fn the_passes_after_the_density_pass_leave_out_chunks_without_neighbours_and_keep_the_bits() {
+    use crate::kernel::KernelKind;
+    use crate::scenario::WallSlip;
+    use crate::solver::{SolverKind, pairs};
+    let kind = ScenarioKind::DamBreak;
+    let mut cases = Vec::new();
+    for solver in [SolverKind::Wcsph, SolverKind::Dfsph] {
+        for kernel in [
+            KernelKind::WendlandC2,
+            KernelKind::CubicSpline,
+            KernelKind::Muller,
+        ] {
+            cases.push((solver, kernel, WallSlip::NoSlip));
+        }
+        cases.push((solver, KernelKind::WendlandC2, WallSlip::Mirror));
+    }
+    for (solver, kernel, walls) in cases {
+        let mut physics = kind.physics_for(solver);
+        physics.kernel = kernel;
+        physics.support_factor = kernel.default_support_factor();
+        physics.walls = walls;
+        let setup = scenario::build(kind, Resolution::Particles(1500), physics).unwrap();
+        let config = crate::backend::BackendConfig {
+            kind: crate::backend::BackendKind::Seq,
+            workers: 1,
+            batches: None,
+            snapshot: crate::backend::SnapshotMode::Arc,
+            domains: None,
+        };
+        let mut sim = crate::sim::Simulation::new(&setup, &config, None).unwrap();
+        // Into the collapse, the front along the floor: particles at walls and free surfaces.
+        for _ in 0..60 {
+            sim.step().unwrap();
+        }
+        let world = sim.world();
+        let ctx = StepContext {
+            step: sim.steps(),
+            dt_s: sim.last_dt_s(),
+        };
+        let mut snapshot = Snapshot::new(
+            sim.particles().unwrap().to_vec(),
+            world.boundary.grid.clone(),
+        );
+        snapshot.keep_step_scratch(true);
+        snapshot.sort(&mut Vec::new(), |_| {});
+        snapshot.refresh_acceleration();
+        let run = |phase, snapshot: &Snapshot| {
+            let mut out = snapshot.particles.clone();
+            let mut tally = super::PhaseTally::default();
+            run_phase(phase, &mut out, 0, snapshot, world, ctx, &mut tally).unwrap();
+            (out, tally)
+        };
+        let (first, later): (Phase, &[Phase]) = match solver {
+            SolverKind::Wcsph => (Phase::DensityPressure, &[Phase::ForcesIntegration]),
+            SolverKind::Dfsph => (
+                Phase::DensityDivergence,
+                &[
+                    Phase::PressureAcceleration(super::Solve::Divergence),
+                    Phase::PressureUpdate(super::Solve::Divergence),
+                    Phase::DivergenceCorrection,
+                    Phase::NonPressure,
+                    Phase::DensityWarmStart,
+                    Phase::PressureAcceleration(super::Solve::Density),
+                    Phase::PressureUpdate(super::Solve::Density),
+                    Phase::PressureIntegration,
+                ],
+            ),
+        };
+        // The density pass notes every particle's chunks.
+        snapshot.particles = run(first, &snapshot).0;
+        snapshot.refresh_pressure(super::Solve::Density);
+        let wall_particles = 0..world.boundary.positions_m.len();
+        super::wall_pass::wall_pass(wall_particles, &mut snapshot, world);
+        let n = snapshot.particles.len();
+        assert!((0..n).all(|i| snapshot.near.get(i).is_some()), "{solver:?}");
+        // A copy whose notes are not those of its positions scans every candidate.
+        let mut full = snapshot.clone();
+        full.near.invalidate();
+        for &phase in later {
+            let ((noted, noted_tally), (scanned, scanned_tally)) =
+                (run(phase, &snapshot), run(phase, &full));
+            let bits = |ps: &[crate::particle::Particle]| -> Vec<u32> {
+                ps.iter()
+                    .flat_map(|p| p.values().map(f32::to_bits))
+                    .collect()
+            };
+            let case = format!("{solver:?} {kernel:?} {walls:?} {phase}");
+            assert!(bits(&noted) == bits(&scanned), "{case}");
+            assert_eq!(
+                noted_tally.residual_sum, scanned_tally.residual_sum,
+                "{case}"
+            );
+        }
+        // And the notes leave chunks out.
+        let mut chunks = [0usize; 2];
+        for (i, p) in snapshot.particles.iter().enumerate() {
+            pairs::fluid_near(&snapshot, i, p.position_m, |_, _, _| chunks[0] += 1);
+            pairs::fluid(&snapshot, p.position_m, |_, _, _| chunks[1] += 1);
+        }
+        assert!(
+            (chunks[0] as f64) < 0.85 * chunks[1] as f64,
+            "{solver:?} {kernel:?}: {chunks:?}"
+        );
+    }
+}
