@@ -13,43 +13,38 @@ use wide::f32x8;
 
 /// Calls `visit(first, x, y)` for each chunk of eight candidates of `p` in `grid`, whose
 /// coordinates are the columns `xs`, `ys` (the lanes past a cell range moved out of reach), in
-/// the grid's fixed order; of each row only the chunks `rows` keeps ([`super::near`]).
+/// the grid's fixed order.
 #[inline(always)]
 fn chunks(
     grid: &Grid,
-    (xs, ys): (&Column, &Column),
+    columns: (&Column, &Column),
     p: Vec2,
-    rows: Option<RowNotes>,
     mut visit: impl FnMut(usize, f32x8, f32x8),
 ) {
-    let mut row = 0;
-    grid.for_each_candidate_range(p, |range| {
-        let kept = match rows {
-            Some(notes) => {
-                let chunks = range.len().div_ceil(LANES);
-                let kept = notes.chunks(row, chunks);
-                // The kept chunks keep their place in the row, so their lanes.
-                let start = range.start + kept.start * LANES;
-                start..(range.start + kept.end * LANES).min(range.end)
-            }
-            None => range,
-        };
-        row += 1;
-        for_each_chunk(kept, |first, valid| {
-            visit(
-                first,
-                xs.load_coordinate(first, valid),
-                ys.load_coordinate(first, valid),
-            )
-        })
-    });
+    grid.for_each_candidate_range(p, |range| chunks_of(range, columns, &mut visit));
+}
+
+/// Calls `visit(first, x, y)` for each chunk of eight of the candidates `range`.
+#[inline(always)]
+fn chunks_of(
+    range: std::ops::Range<usize>,
+    (xs, ys): (&Column, &Column),
+    visit: &mut impl FnMut(usize, f32x8, f32x8),
+) {
+    for_each_chunk(range, |first, valid| {
+        visit(
+            first,
+            xs.load_coordinate(first, valid),
+            ys.load_coordinate(first, valid),
+        )
+    })
 }
 
 /// The fluid candidates of `p` in the snapshot: `visit(first, x, y)` per chunk of eight.
 #[inline(always)]
 pub(super) fn fluid(snapshot: &Snapshot, p: Vec2, visit: impl FnMut(usize, f32x8, f32x8)) {
     let c = &snapshot.columns;
-    chunks(&snapshot.grid, (&c.x_m, &c.y_m), p, None, visit);
+    chunks(&snapshot.grid, (&c.x_m, &c.y_m), p, visit);
 }
 
 /// Every chunk of `p`'s candidates, as [`chunks`] visits them, noting of each row (its place
@@ -60,14 +55,14 @@ fn chunks_noting(
     (xs, ys): (&Column, &Column),
     p: Vec2,
     support_sq: f32x8,
-    mut note: impl FnMut(usize, Option<(usize, usize)>),
+    mut note: impl FnMut(usize, std::ops::Range<usize>, Option<(usize, usize)>),
     mut visit: impl FnMut(usize, f32x8, f32x8),
 ) {
     let at = splat(p);
     let mut row = 0;
     grid.for_each_candidate_range(p, |range| {
         let (row_start, mut near) = (range.start, None);
-        for_each_chunk(range, |first, valid| {
+        for_each_chunk(range.clone(), |first, valid| {
             let (x, y) = (
                 xs.load_coordinate(first, valid),
                 ys.load_coordinate(first, valid),
@@ -78,7 +73,7 @@ fn chunks_noting(
             }
             visit(first, x, y)
         });
-        note(row, near);
+        note(row, range, near);
         row += 1;
     });
 }
@@ -95,7 +90,7 @@ pub(super) fn fluid_recording<K: Kernel>(
     let c = &snapshot.columns;
     let mut notes = RowNotes::default();
     let support_sq = f32x8::splat(kernel.support_m() * kernel.support_m());
-    let note = |row, near| notes.note(row, near);
+    let note = |row, range, near| notes.note(row, range, near);
     chunks_noting(&snapshot.grid, (&c.x_m, &c.y_m), p, support_sq, note, visit);
     notes
 }
@@ -114,7 +109,7 @@ pub(super) fn walls_recording<K: Kernel>(
     let b = &world.boundary;
     let support_sq = f32x8::splat(kernel.support_m() * kernel.support_m());
     let mut any = false;
-    let note = |_, near: Option<_>| any |= near.is_some();
+    let note = |_, _, near: Option<_>| any |= near.is_some();
     chunks_noting(
         &b.grid,
         (&b.columns.x_m, &b.columns.y_m),
@@ -128,26 +123,32 @@ pub(super) fn walls_recording<K: Kernel>(
 }
 
 /// [`fluid`] for the snapshot's particle `index` at `p`, visiting of each row only the chunks
-/// that hold its neighbours where the step's density pass noted them ([`super::near`]; the
-/// same bits: every term of a chunk left out is masked to ±0). Only for sums whose terms are
-/// masked to the true neighbours: not the particle's own lane.
+/// that hold its neighbours where the step's density pass noted them, without a query of the
+/// grid ([`super::near`]; the same bits: every term of a chunk left out is masked to ±0). Only
+/// for sums whose terms are masked to the true neighbours: not the particle's own lane.
 #[inline(always)]
 pub(super) fn fluid_near(
     snapshot: &Snapshot,
     index: usize,
     p: Vec2,
-    visit: impl FnMut(usize, f32x8, f32x8),
+    mut visit: impl FnMut(usize, f32x8, f32x8),
 ) {
     let c = &snapshot.columns;
-    let rows = snapshot.near.get(index);
-    chunks(&snapshot.grid, (&c.x_m, &c.y_m), p, rows, visit);
+    match snapshot.near.get(index).and_then(RowNotes::rows) {
+        Some(rows) => {
+            for range in rows {
+                chunks_of(range, (&c.x_m, &c.y_m), &mut visit);
+            }
+        }
+        None => chunks(&snapshot.grid, (&c.x_m, &c.y_m), p, visit),
+    }
 }
 
 /// The wall candidates of `p`: `visit(first, x, y)` per chunk of eight.
 #[inline(always)]
 pub(super) fn walls(world: &World, p: Vec2, visit: impl FnMut(usize, f32x8, f32x8)) {
     let b = &world.boundary;
-    chunks(&b.grid, (&b.columns.x_m, &b.columns.y_m), p, None, visit);
+    chunks(&b.grid, (&b.columns.x_m, &b.columns.y_m), p, visit);
 }
 
 /// [`walls`] for the snapshot's particle `index` at `p`: none where the step's density pass
