@@ -62,14 +62,10 @@ fn chunks_noting(
     let mut row = 0;
     grid.for_each_candidate_range(p, |range| {
         let (row_start, mut near) = (range.start, None);
-        for_each_chunk(range.clone(), |first, valid| {
-            let (x, y) = (
-                xs.load_coordinate(first, valid),
-                ys.load_coordinate(first, valid),
-            );
+        chunks_of(range.clone(), (xs, ys), &mut |first, x, y| {
             if near_lanes(at, x, y, support_sq).any() {
                 let k = (first - row_start) / LANES;
-                near = Some(near.map_or((k, k), |(lo, _): (usize, usize)| (lo, k)));
+                near = Some((near.map_or(k, |(first_near, _)| first_near), k));
             }
             visit(first, x, y)
         });
