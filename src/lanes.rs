@@ -83,17 +83,21 @@ impl Column {
     }
 }
 
-/// Calls `visit(first, valid)` for the chunks `first..first + 8` that cover `range`, `valid`
-/// masking the lanes of the last chunk that lie past its end (they hold the next cells'
-/// particles, or padding).
+/// Calls `visit(first, valid)` for the chunks `first..first + 8` that cover `range`: `valid`
+/// is `None` for a chunk inside it, and for the last chunk, where some lanes lie past its end
+/// (they hold the next cells' particles, or padding), the mask of those that do not. A full
+/// chunk needs no mask: its loads are used as they are.
 #[inline(always)]
-pub(crate) fn for_each_chunk(range: Range<usize>, mut visit: impl FnMut(usize, f32x8)) {
+pub(crate) fn for_each_chunk(range: Range<usize>, mut visit: impl FnMut(usize, Option<f32x8>)) {
     const LANE: f32x8 = f32x8::new([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
     let mut first = range.start;
-    while first < range.end {
-        let left = f32x8::splat((range.end - first) as f32);
-        visit(first, LANE.simd_lt(left));
+    while first + LANES <= range.end {
+        visit(first, None);
         first += LANES;
+    }
+    if first < range.end {
+        let left = f32x8::splat((range.end - first) as f32);
+        visit(first, Some(LANE.simd_lt(left)));
     }
 }
 
@@ -113,6 +117,7 @@ mod test {
         for (start, end) in [(0, 0), (3, 3), (0, 1), (5, 13), (2, 10), (7, 31)] {
             let mut seen = Vec::new();
             for_each_chunk(start..end, |first, valid| {
+                let valid = valid.unwrap_or(f32x8::splat(f32::from_bits(u32::MAX)));
                 for (k, &v) in valid.to_array().iter().enumerate() {
                     // A mask lane is all ones (a NaN pattern) or all zeros.
                     if v.to_bits() == u32::MAX {
@@ -138,7 +143,7 @@ mod test {
         assert_eq!(column.load(9).to_array()[1], FAR_M);
         let mut masked = None;
         for_each_chunk(8..10, |first, valid| {
-            masked = Some(column.load_coordinate(first, valid).to_array())
+            masked = Some(column.load_coordinate(first, valid.unwrap()).to_array())
         });
         assert_eq!(
             masked.unwrap(),

@@ -439,18 +439,26 @@ fn phase_with<K: Kernel>(
     }
 }
 
-/// The fault for a particle whose written values are not all finite, or whose density is not
-/// positive (a particle that has diverged: no equation of state holds there, and the run would
-/// otherwise limp on until its time step collapses). Called for every particle of every pass:
-/// the finiteness test has no branch per value (`0 v` is ±0 for a finite `v`, NaN otherwise),
-/// the message is built out of line.
+/// The fault of the first particle of `written` (a pass's batch, in its order) whose values are
+/// not all finite, or whose density is not positive (a particle that has diverged: no equation
+/// of state holds there, and the run would otherwise limp on until its time step collapses).
+/// Checked once the batch is written, with no branch per particle or value (`0 v` is ±0 for a
+/// finite `v`, NaN otherwise): a branch per particle inside the pass's loop cost more than a
+/// trivial pass's copy (`docs/bench/pass-overhead.txt`). The message is built out of line.
 #[inline(always)]
-fn check_finite(p: &Particle, phase: Phase) -> Result<(), ParticleFault> {
-    let residue = p.values().iter().fold(0.0f32, |sum, v| sum + v * 0.0);
-    if residue == 0.0 && p.density_kg_m3 > 0.0 {
+fn check_written(written: &[Particle], phase: Phase) -> Result<(), ParticleFault> {
+    let sound = |p: &Particle| {
+        let residue = p.values().iter().fold(0.0f32, |sum, v| sum + v * 0.0);
+        residue == 0.0 && p.density_kg_m3 > 0.0
+    };
+    if written.iter().fold(true, |all, p| all & sound(p)) {
         Ok(())
     } else {
-        Err(not_finite(p, phase))
+        let first = written
+            .iter()
+            .find(|p| !sound(p))
+            .expect("an unsound particle");
+        Err(not_finite(first, phase))
     }
 }
 

@@ -3,7 +3,7 @@
 
 use super::near::RowNotes;
 use super::scratch::{StepScratch, StepScratchSlots};
-use super::{Mine, ParticleFault, Phase, Snapshot, World, check_finite};
+use super::{Mine, ParticleFault, Phase, Snapshot, World, check_written};
 use crate::grid::Grid;
 use crate::kernel::Kernel;
 use crate::lanes::{Column, LANES, for_each_chunk};
@@ -31,12 +31,13 @@ fn chunks_of(
     (xs, ys): (&Column, &Column),
     visit: &mut impl FnMut(usize, f32x8, f32x8),
 ) {
-    for_each_chunk(range, |first, valid| {
-        visit(
+    for_each_chunk(range, |first, valid| match valid {
+        None => visit(first, xs.load(first), ys.load(first)),
+        Some(valid) => visit(
             first,
             xs.load_coordinate(first, valid),
             ys.load_coordinate(first, valid),
-        )
+        ),
     })
 }
 
@@ -232,8 +233,8 @@ pub(super) fn splat(p: Vec2) -> (f32x8, f32x8) {
 }
 
 /// Writes `compute(me, index, scratch)` into each particle's slot of `out`, the particles
-/// `first..first + out.len()` of the snapshot (`index` its place there), failing at the first
-/// whose values are not finite. `scratch` is the particle's step scratch as the step's earlier
+/// `first..first + out.len()` of the snapshot (`index` its place there), then fails with the
+/// first whose values are not finite ([`check_written`]). `scratch` is the particle's step scratch as the step's earlier
 /// passes left it ([`StepScratchSlots`]); what `compute` leaves in it is kept for the later ones.
 #[inline(always)]
 pub(super) fn each(
@@ -246,12 +247,10 @@ pub(super) fn each(
     for (k, (slot, me)) in out.iter_mut().zip(mine).enumerate() {
         let kept = slots.get(first + k);
         let mut scratch = kept;
-        let written = compute(me, first + k, &mut scratch);
-        check_finite(&written, phase)?;
-        *slot = written;
-        if scratch != kept {
+        *slot = compute(me, first + k, &mut scratch);
+        if !scratch.same_bits(kept) {
             slots.set(first + k, scratch);
         }
     }
-    Ok(())
+    check_written(out, phase)
 }

@@ -15,6 +15,12 @@ use std::sync::atomic::{AtomicU32, Ordering};
 pub struct StepScratch([f32; 4]);
 
 impl StepScratch {
+    /// Whether `other` holds the same bits (a test without a branch per value).
+    #[inline(always)]
+    pub fn same_bits(self, other: StepScratch) -> bool {
+        self.0.map(f32::to_bits) == other.0.map(f32::to_bits)
+    }
+
     #[inline(always)]
     pub fn solve(c: SolveConstants) -> Self {
         let g = c.walls_gradient_per_m;

@@ -310,3 +310,30 @@ fn the_passes_after_the_density_pass_leave_out_chunks_without_neighbours_and_kee
         );
     }
 }
+
+#[test]
+fn a_written_batch_fails_with_its_first_unsound_particle() {
+    use crate::particle::Particle;
+    let sound = |id| Particle {
+        density_kg_m3: 1000.0,
+        id,
+        ..Particle::default()
+    };
+    let mut batch: Vec<Particle> = (0..20).map(sound).collect();
+    assert!(super::check_written(&batch, Phase::NonPressure).is_ok());
+    batch[13].velocity_m_s.y = f32::INFINITY;
+    batch[7].pressure_pa = f32::NAN;
+    batch[17].density_kg_m3 = 0.0;
+    let fault = super::check_written(&batch, Phase::NonPressure).unwrap_err();
+    assert_eq!(fault.particle_id, 7, "the first in the batch's order");
+    assert!(fault.what.contains("non-finite"), "{}", fault.what);
+    batch[7].pressure_pa = 0.0;
+    batch[13].velocity_m_s.y = 0.0;
+    let fault = super::check_written(&batch, Phase::NonPressure).unwrap_err();
+    assert_eq!(fault.particle_id, 17);
+    assert!(fault.what.contains("not positive"), "{}", fault.what);
+    // The id's bits are not a value: an id whose bits read as NaN is sound.
+    batch[17].density_kg_m3 = 1000.0;
+    batch[3].id = u32::MAX;
+    assert!(super::check_written(&batch, Phase::NonPressure).is_ok());
+}
