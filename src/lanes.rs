@@ -91,13 +91,12 @@ impl Column {
 pub(crate) fn for_each_chunk(range: Range<usize>, mut visit: impl FnMut(usize, Option<f32x8>)) {
     const LANE: f32x8 = f32x8::new([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
     let mut first = range.start;
-    while first + LANES <= range.end {
-        visit(first, None);
+    // One call of `visit`, so that a caller's sum is inlined once.
+    while first < range.end {
+        let valid = (first + LANES > range.end)
+            .then(|| LANE.simd_lt(f32x8::splat((range.end - first) as f32)));
+        visit(first, valid);
         first += LANES;
-    }
-    if first < range.end {
-        let left = f32x8::splat((range.end - first) as f32);
-        visit(first, Some(LANE.simd_lt(left)));
     }
 }
 

@@ -31,13 +31,15 @@ fn chunks_of(
     (xs, ys): (&Column, &Column),
     visit: &mut impl FnMut(usize, f32x8, f32x8),
 ) {
-    for_each_chunk(range, |first, valid| match valid {
-        None => visit(first, xs.load(first), ys.load(first)),
-        Some(valid) => visit(
-            first,
-            xs.load_coordinate(first, valid),
-            ys.load_coordinate(first, valid),
-        ),
+    for_each_chunk(range, |first, valid| {
+        let (x, y) = match valid {
+            None => (xs.load(first), ys.load(first)),
+            Some(valid) => (
+                xs.load_coordinate(first, valid),
+                ys.load_coordinate(first, valid),
+            ),
+        };
+        visit(first, x, y)
     })
 }
 
