@@ -226,6 +226,19 @@ impl Grid {
         }
     }
 
+    /// The ranges [`Grid::for_each_candidate_range`] visits, in its order, as three (the rows
+    /// past the grid's edge empty).
+    #[inline(always)]
+    pub fn candidate_ranges(&self, p: Vec2) -> [Range<usize>; 3] {
+        let mut ranges = [0..0, 0..0, 0..0];
+        let mut row = 0;
+        self.for_each_candidate_range(p, |range| {
+            ranges[row] = range;
+            row += 1;
+        });
+        ranges
+    }
+
     /// Indices `j` of `positions` (sorted by this grid) with `|p − positions[j]| < radius_m`, in
     /// query order. For tests and tools; the phases run the same query eight candidates at a time.
     pub fn neighbours(&self, p: Vec2, positions: &[Vec2], radius_m: f32) -> Vec<usize> {

@@ -133,13 +133,13 @@ pub(super) fn fluid_near(
     mut visit: impl FnMut(usize, f32x8, f32x8),
 ) {
     let c = &snapshot.columns;
-    match snapshot.near.get(index).and_then(RowNotes::rows) {
-        Some(rows) => {
-            for range in rows {
-                chunks_of(range, (&c.x_m, &c.y_m), &mut visit);
-            }
-        }
-        None => chunks(&snapshot.grid, (&c.x_m, &c.y_m), p, visit),
+    // Either way three ranges, so that the sum is inlined once.
+    let rows = match snapshot.near.get(index).and_then(RowNotes::rows) {
+        Some(rows) => rows,
+        None => snapshot.grid.candidate_ranges(p),
+    };
+    for range in rows {
+        chunks_of(range, (&c.x_m, &c.y_m), &mut visit);
     }
 }
 
