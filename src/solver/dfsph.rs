@@ -375,21 +375,23 @@ pub(super) fn update<K: Kernel>(
                     pressure
                 }
             };
-            let (next, error) = match solve {
-                Solve::Divergence if source < 0.0 => (0.0, 0.0),
-                Solve::Divergence => {
-                    let e = source
-                        + dt * acceleration_divergence((me, index), walls, snapshot, kernel, world);
-                    let slope = dt * rho0_normalised * s / (rho * rho);
-                    (step(e, slope), dt * e.max(0.0))
-                }
-                Solve::Density => {
-                    let e = source
-                        + dt * dt
-                            * acceleration_divergence((me, index), walls, snapshot, kernel, world)
-                        - 1.0;
-                    let slope = dt * dt * rho0_normalised * s / (rho * rho);
-                    (step(e, slope), e.max(0.0))
+            let (next, error) = if solve == Solve::Divergence && source < 0.0 {
+                (0.0, 0.0)
+            } else {
+                // One call of the sum for both solves, so that it is inlined once.
+                let divergence =
+                    acceleration_divergence((me, index), walls, snapshot, kernel, world);
+                match solve {
+                    Solve::Divergence => {
+                        let e = source + dt * divergence;
+                        let slope = dt * rho0_normalised * s / (rho * rho);
+                        (step(e, slope), dt * e.max(0.0))
+                    }
+                    Solve::Density => {
+                        let e = source + dt * dt * divergence - 1.0;
+                        let slope = dt * dt * rho0_normalised * s / (rho * rho);
+                        (step(e, slope), e.max(0.0))
+                    }
                 }
             };
             tally.add_residual(error);
