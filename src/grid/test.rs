@@ -21,6 +21,13 @@ fn check(points: &[Vec2], min: Vec2, max: Vec2) {
     b.sort_by(|p, q| p.to_array().partial_cmp(&q.to_array()).unwrap());
     assert_eq!(a, b, "the sort is a permutation");
     for &p in &sorted {
+        // The three ranges are the query's rows in its order, the rows past the grid's edge empty.
+        let mut visited = Vec::new();
+        grid.for_each_candidate_range(p, |range| visited.push(range));
+        let ranges = grid.candidate_ranges(p);
+        assert!((1..=3).contains(&visited.len()));
+        assert_eq!(ranges[..visited.len()], visited[..], "rows of {p}");
+        assert!(ranges[visited.len()..].iter().all(|r| r.is_empty()));
         let mut from_grid = grid.neighbours(p, &sorted, H);
         from_grid.sort_unstable();
         assert_eq!(from_grid, brute_force(&sorted, p), "neighbours of {p}");
