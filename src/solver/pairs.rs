@@ -21,7 +21,9 @@ fn chunks(
     p: Vec2,
     mut visit: impl FnMut(usize, f32x8, f32x8),
 ) {
-    grid.for_each_candidate_range(p, |range| chunks_of(range, columns, &mut visit));
+    for range in grid.candidate_ranges(p) {
+        chunks_of(range, columns, &mut visit);
+    }
 }
 
 /// Calls `visit(first, x, y)` for each chunk of eight of the candidates `range`.
@@ -62,8 +64,7 @@ fn chunks_noting(
     mut visit: impl FnMut(usize, f32x8, f32x8),
 ) {
     let at = splat(p);
-    let mut row = 0;
-    grid.for_each_candidate_range(p, |range| {
+    for (row, range) in grid.candidate_ranges(p).into_iter().enumerate() {
         let (row_start, mut near) = (range.start, None);
         chunks_of(range.clone(), (xs, ys), &mut |first, x, y| {
             if near_lanes(at, x, y, support_sq).any() {
@@ -73,8 +74,7 @@ fn chunks_noting(
             visit(first, x, y)
         });
         note(row, range, near);
-        row += 1;
-    });
+    }
 }
 
 /// [`fluid`], noting which chunks of each row hold neighbours within `kernel`'s support: for
