@@ -323,6 +323,8 @@ fn the_seeds_options_compute_its_bits_as_before_the_kernel_became_a_choice() {
                 "dfsph",
                 "--step-control",
                 "cfl",
+                "--density-max-error",
+                "off",
             ],
             0x680f_37f6_c15d_f91f,
         ),

@@ -157,6 +157,47 @@ fn the_iteration_step_control_releases_the_column_without_running_the_solves_out
 }
 
 #[test]
+fn a_deep_column_is_released_without_running_the_solves_out() {
+    // About 200 particles deep. With the mean compression alone the density solves stop at
+    // their minimum while the compression gathers at the floor, until they cannot meet it (5
+    // of the first 102 steps at their maximum, a particle at 1.7 m/s by 30 ms; measured). With
+    // the largest bounded too, the fastest water is the toe's, as at 10,000 and 100,000
+    // particles (0.8 m/s; free fall gives 0.29 m/s).
+    let mut results = Vec::new();
+    for largest in [None, Some(0.005)] {
+        let mut physics = ScenarioKind::DamBreak.physics_for(SolverKind::Dfsph);
+        assert_eq!(physics.solver.density_max_error, Some(0.005), "the default");
+        physics.solver.density_max_error = largest;
+        let setup = scenario::build(
+            ScenarioKind::DamBreak,
+            Resolution::Particles(40_000),
+            physics,
+        )
+        .unwrap();
+        let mut sim = Simulation::new(&setup, &common::seq(), None).unwrap();
+        let (mut maxed, mut fastest_m_s) = (0, 0f32);
+        while sim.time_s() < 0.03 {
+            sim.step().unwrap();
+            maxed += sim.last_step_maxed() as u32;
+            fastest_m_s = fastest_m_s.max(sim.diagnostics().unwrap().max_speed_m_s);
+        }
+        results.push((maxed, fastest_m_s));
+    }
+    let [(maxed_mean, fastest_mean), (maxed, fastest)] = results[..] else {
+        unreachable!()
+    };
+    assert!(
+        maxed_mean > 0,
+        "the mean alone: {maxed_mean} solves at their maximum"
+    );
+    assert_eq!(maxed, 0, "with the largest bounded");
+    assert!(
+        fastest < 1.0 && fastest < fastest_mean,
+        "fastest {fastest} m/s ({fastest_mean} with the mean alone)"
+    );
+}
+
+#[test]
 fn a_checkpoint_of_one_backend_resumes_on_another_to_the_same_bits() {
     // Under the iteration step control: the checkpoint's clock carries its bound.
     let setup = monaghan_setup(700, StepControl::Iterations);
@@ -489,6 +530,43 @@ fn the_command_line_runs_and_resumes_dfsph_and_reports_its_iterations() {
     let o = common::sph2d(&["run", "--config", config.to_str().unwrap(), "--steps", "1"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("solver.density_tolerance"));
+    // The largest error's bound: out of range or not a number refused by name; off, recorded in
+    // run.json as null.
+    for bad in ["0", "1.5", "of"] {
+        let o = common::sph2d(&[&["run"], &args[..], &["--density-max-error", bad]].concat());
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains("--density-max-error"));
+    }
+    std::fs::write(
+        &config,
+        "[solver]\nkind = \"dfsph\"\ndensity_max_error = \"none\"\n",
+    )
+    .unwrap();
+    let o = common::sph2d(&["run", "--config", config.to_str().unwrap(), "--steps", "1"]);
+    assert_eq!(o.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("density_max_error") && stderr.contains("off"),
+        "{stderr}"
+    );
+    let mean_alone = dir.path().join("mean-alone");
+    common::ok(
+        &[
+            &["run"],
+            &args[..],
+            &[
+                "--density-max-error",
+                "off",
+                "--out",
+                mean_alone.to_str().unwrap(),
+            ],
+        ]
+        .concat(),
+    );
+    let info: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(mean_alone.join("run.json")).unwrap())
+            .unwrap();
+    assert_eq!(info["solver"]["density_max_error"], serde_json::Value::Null);
     // The warm start: out of range refused by name; in range, recorded in run.json.
     let o = common::sph2d(&[&["run"], &args[..], &["--density-warm-start", "1.5"]].concat());
     assert_eq!(o.status.code(), Some(2));

@@ -60,6 +60,11 @@ pub struct SolverArgs {
     #[arg(long, value_name = "FRACTION")]
     pub density_tolerance: Option<f64>,
 
+    /// DFSPH: and until the largest predicted compression is at most this, or off (the mean
+    /// alone: the runs before this option, and the seed's) [default: 0.005].
+    #[arg(long, value_name = "FRACTION|off")]
+    pub density_max_error: Option<crate::config::OrOff>,
+
     /// DFSPH: the divergence solve iterates until dt·mean(max(Dρ/Dt, 0))/ρ0 is at most this
     /// [default: 0.001].
     #[arg(long, value_name = "FRACTION")]

@@ -310,6 +310,14 @@ fn physics(
             .density_tolerance
             .map(|t| option_f32("--density-tolerance", t, limits::DENSITY_TOLERANCE))
             .transpose()?,
+        density_max_error: args
+            .solver
+            .density_max_error
+            .map(|m| {
+                m.check_f32(limits::DENSITY_MAX_ERROR.for_option("--density-max-error"))
+                    .map_err(CliError::from)
+            })
+            .transpose()?,
         divergence_tolerance: args
             .solver
             .divergence_tolerance
@@ -416,6 +424,12 @@ fn refuse_inert_run_options(
                 DFSPH,
             ),
             Use::new(
+                "--density-max-error",
+                s.density_max_error.is_some(),
+                dfsph,
+                DFSPH,
+            ),
+            Use::new(
                 "--divergence-tolerance",
                 s.divergence_tolerance.is_some(),
                 dfsph,
@@ -434,6 +448,7 @@ fn refuse_inert_run_options(
     let f = &file.physics.solver;
     let dfsph_keys = [
         ("solver.density_tolerance", f.density_tolerance.is_some()),
+        ("solver.density_max_error", f.density_max_error.is_some()),
         (
             "solver.divergence_tolerance",
             f.divergence_tolerance.is_some(),

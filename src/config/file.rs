@@ -96,6 +96,7 @@ pub struct PhysicsSection {
 pub struct SolverSection {
     pub kind: Option<crate::solver::SolverKind>,
     pub density_tolerance: Option<Spanned<f64>>,
+    pub density_max_error: Option<Spanned<super::OrOff>>,
     pub divergence_tolerance: Option<Spanned<f64>>,
     pub cfl_factor: Option<Spanned<f64>>,
     pub density_warm_start: Option<Spanned<f64>>,

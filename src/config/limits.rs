@@ -110,6 +110,7 @@ pub const VISCOSITY_ALPHA: Limit = Limit::new("physics.viscosity_alpha", 0.0, 10
 pub const SUPPORT_FACTOR: Limit = Limit::new("physics.support_factor", 1.5, 6.0, false);
 pub const CFL_FACTOR: Limit = Limit::new("physics.cfl_factor", 0.0, 1.0, true);
 pub const DENSITY_TOLERANCE: Limit = Limit::new("solver.density_tolerance", 0.0, 0.1, true);
+pub const DENSITY_MAX_ERROR: Limit = Limit::new("solver.density_max_error", 0.0, 1.0, true);
 pub const DIVERGENCE_TOLERANCE: Limit = Limit::new("solver.divergence_tolerance", 0.0, 1.0, true);
 pub const SOLVER_CFL_FACTOR: Limit = Limit::new("solver.cfl_factor", 0.0, 1.0, true);
 pub const DENSITY_WARM_START: Limit = Limit::new("solver.density_warm_start", 0.0, 1.0, false);

@@ -23,6 +23,53 @@ pub use file::{
 pub use parse::parse;
 pub use template::template;
 
+/// A setting that may be switched off: a number, or the word `off` (on the command line and,
+/// as a string, in a file).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum OrOff {
+    Off,
+    Value(f64),
+}
+
+impl std::str::FromStr for OrOff {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "off" => Ok(OrOff::Off),
+            _ => s
+                .parse()
+                .map(OrOff::Value)
+                .map_err(|_| format!("expected a number or off, not {s:?}")),
+        }
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for OrOff {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(serde::Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            Number(f64),
+            Word(String),
+        }
+        match Raw::deserialize(d)? {
+            Raw::Number(x) => Ok(OrOff::Value(x)),
+            Raw::Word(w) => w.parse().map_err(serde::de::Error::custom),
+        }
+    }
+}
+
+impl OrOff {
+    /// The value checked against `limit` (`None`: off), or why it is out of range.
+    pub fn check_f32(self, limit: limits::Limit) -> Result<Option<f32>, limits::OutOfRange> {
+        match self {
+            OrOff::Off => Ok(None),
+            OrOff::Value(x) => limit.check_f32(x).map(Some),
+        }
+    }
+}
+
 /// The output paths a config file names, each with the line that names it.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct OutputPaths {
@@ -132,6 +179,8 @@ pub struct PhysicsOverrides {
 pub struct SolverOverrides {
     pub kind: Option<crate::solver::SolverKind>,
     pub density_tolerance: Option<f32>,
+    /// `Some(None)`: the largest error switched off.
+    pub density_max_error: Option<Option<f32>>,
     pub divergence_tolerance: Option<f32>,
     pub cfl_factor: Option<f32>,
     pub density_warm_start: Option<f32>,
@@ -143,6 +192,7 @@ impl SolverOverrides {
         crate::solver::Solver {
             kind: self.kind.unwrap_or(s.kind),
             density_tolerance: self.density_tolerance.unwrap_or(s.density_tolerance),
+            density_max_error: self.density_max_error.unwrap_or(s.density_max_error),
             divergence_tolerance: self.divergence_tolerance.unwrap_or(s.divergence_tolerance),
             cfl_factor: self.cfl_factor.unwrap_or(s.cfl_factor),
             density_warm_start: self.density_warm_start.unwrap_or(s.density_warm_start),
@@ -155,6 +205,7 @@ impl SolverOverrides {
         SolverOverrides {
             kind: first.kind.or(self.kind),
             density_tolerance: first.density_tolerance.or(self.density_tolerance),
+            density_max_error: first.density_max_error.or(self.density_max_error),
             divergence_tolerance: first.divergence_tolerance.or(self.divergence_tolerance),
             cfl_factor: first.cfl_factor.or(self.cfl_factor),
             density_warm_start: first.density_warm_start.or(self.density_warm_start),

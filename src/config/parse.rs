@@ -244,6 +244,14 @@ impl Source<'_> {
             solver: SolverOverrides {
                 kind: solver.kind,
                 density_tolerance: single(limits::DENSITY_TOLERANCE, &solver.density_tolerance)?,
+                density_max_error: match &solver.density_max_error {
+                    None => None,
+                    Some(s) => Some(
+                        s.get_ref()
+                            .check_f32(limits::DENSITY_MAX_ERROR)
+                            .map_err(|e| self.err(s.span(), e.to_string()))?,
+                    ),
+                },
                 divergence_tolerance: single(
                     limits::DIVERGENCE_TOLERANCE,
                     &solver.divergence_tolerance,

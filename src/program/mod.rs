@@ -48,6 +48,8 @@ pub enum Until {
     Never,
     /// The reduction's mean error is at most this.
     MeanErrorAtMost(f64),
+    /// The reduction's mean error is at most `mean` and its largest at most `largest`.
+    ErrorAtMost { mean: f64, largest: f32 },
 }
 
 impl Until {
@@ -55,6 +57,9 @@ impl Until {
         match self {
             Until::Never => false,
             Until::MeanErrorAtMost(limit) => r.mean_error() <= limit,
+            Until::ErrorAtMost { mean, largest } => {
+                r.mean_error() <= mean && r.error_max <= largest
+            }
         }
     }
 }
@@ -265,7 +270,7 @@ impl Program {
             publishes,
             reduce,
         };
-        let solve = |solve: Solve, published, (min, max), tolerance: f32| Stage::Loop {
+        let solve = |solve: Solve, published, (min, max), until| Stage::Loop {
             body: vec![
                 pass(
                     Phase::PressureAcceleration(solve),
@@ -282,7 +287,7 @@ impl Program {
             ],
             min,
             max,
-            until: Until::MeanErrorAtMost(tolerance as f64),
+            until,
         };
         Self::new(vec![
             Stage::Pass(pass(
@@ -295,7 +300,7 @@ impl Program {
                 Solve::Divergence,
                 Fields::DIVERGENCE_PRESSURE,
                 Solver::DIVERGENCE_ITERATIONS,
-                solver.divergence_tolerance,
+                Until::MeanErrorAtMost(solver.divergence_tolerance as f64),
             ),
             Stage::Pass(pass(
                 Phase::DivergenceCorrection,
@@ -319,7 +324,13 @@ impl Program {
                 Solve::Density,
                 Fields::PRESSURE,
                 Solver::DENSITY_ITERATIONS,
-                solver.density_tolerance,
+                match solver.density_max_error {
+                    Some(largest) => Until::ErrorAtMost {
+                        mean: solver.density_tolerance as f64,
+                        largest,
+                    },
+                    None => Until::MeanErrorAtMost(solver.density_tolerance as f64),
+                },
             ),
             Stage::Pass(pass(
                 Phase::PressureIntegration,

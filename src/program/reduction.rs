@@ -68,6 +68,8 @@ pub struct Reduction {
     pub acceleration2_max: f32,
     pub error_sum: ExactSum,
     pub count: u64,
+    /// The largest error tallied (a solve's residual): a maximum, so order-free.
+    pub error_max: f32,
     /// The wall contact guard's corrections ([`crate::boundary::Boundary::contact`]).
     pub wall_contacts: u64,
     /// The motion pass's sensor sums (the world's sensors, in order): none in a world without
@@ -80,6 +82,7 @@ impl Reduction {
     pub fn add_tally(&mut self, tally: &crate::solver::PhaseTally) {
         self.error_sum.merge(tally.residual_sum);
         self.count += tally.residual_count;
+        self.error_max = self.error_max.max(tally.residual_max);
         self.wall_contacts += tally.wall_contacts;
     }
 
@@ -88,6 +91,7 @@ impl Reduction {
         self.acceleration2_max = self.acceleration2_max.max(other.acceleration2_max);
         self.error_sum.merge(other.error_sum);
         self.count += other.count;
+        self.error_max = self.error_max.max(other.error_max);
         self.wall_contacts += other.wall_contacts;
         if let Some(other) = &other.sensors {
             self.sensors

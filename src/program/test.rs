@@ -96,6 +96,36 @@ fn a_loop_runs_at_least_its_minimum_at_most_its_maximum_and_stops_once_converged
 }
 
 #[test]
+fn a_bound_on_the_largest_error_holds_only_with_the_mean_s() {
+    let until = Until::ErrorAtMost {
+        mean: 0.1,
+        largest: 0.5,
+    };
+    let with_largest = |mean, largest| Reduction {
+        error_max: largest,
+        ..mean_error(mean)
+    };
+    assert!(until.holds(&with_largest(0.05, 0.4)));
+    assert!(
+        !until.holds(&with_largest(0.05, 0.6)),
+        "a large error the mean hides"
+    );
+    assert!(!until.holds(&with_largest(0.2, 0.4)));
+    assert!(Until::MeanErrorAtMost(0.1).holds(&with_largest(0.05, 0.6)));
+    // Merged in any order to the same largest error.
+    let (mut a, mut b) = (with_largest(0.0, 0.3), with_largest(0.0, 0.6));
+    let a_then_b = {
+        let mut r = a.clone();
+        r.merge(&b);
+        r
+    };
+    b.merge(&a);
+    a = a_then_b;
+    assert_eq!(a.error_max, 0.6);
+    assert_eq!(b.error_max, 0.6);
+}
+
+#[test]
 fn programs_that_engines_cannot_run_are_refused() {
     assert_eq!(Program::new(vec![]), Err(InvalidProgram::Empty));
     assert_eq!(

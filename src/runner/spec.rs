@@ -134,6 +134,9 @@ impl RunSpec {
             return Err(SpecError::WallPassNeedsWcsph);
         }
         f32s(limits::DENSITY_TOLERANCE, p.solver.density_tolerance)?;
+        if let Some(largest) = p.solver.density_max_error {
+            f32s(limits::DENSITY_MAX_ERROR, largest)?;
+        }
         f32s(limits::DIVERGENCE_TOLERANCE, p.solver.divergence_tolerance)?;
         f32s(limits::SOLVER_CFL_FACTOR, p.solver.cfl_factor)?;
         f32s(limits::DENSITY_WARM_START, p.solver.density_warm_start)?;

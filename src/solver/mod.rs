@@ -124,8 +124,15 @@ impl SolverKind {
 pub struct Solver {
     pub kind: SolverKind,
     /// The density solve stops when the mean predicted compression, `mean(max(ρ*/ρ0 − 1, 0))`,
-    /// is at most this.
+    /// is at most this,
     pub density_tolerance: f32,
+    /// and the largest, `max(ρ*/ρ0 − 1)`, at most this (`None`: the mean alone). The mean over
+    /// a column thins out with its depth while the compression gathers at the floor, so the
+    /// mean alone lets a deep column from rest take steps its solve cannot meet. Absent from the
+    /// files of runs before it was an option, which the mean alone stopped: so they resume as
+    /// they ran.
+    #[serde(default)]
+    pub density_max_error: Option<f32>,
     /// The divergence solve stops when `dt mean(max(Dρ/Dt, 0))/ρ0` is at most this.
     pub divergence_tolerance: f32,
     /// DFSPH's CFL number on the spacing: `dt = λ Δx / |v|max`.
@@ -159,6 +166,7 @@ impl Default for Solver {
         Self {
             kind: SolverKind::Wcsph,
             density_tolerance: 0.0005,
+            density_max_error: Some(0.005),
             divergence_tolerance: 0.001,
             cfl_factor: 0.4,
             density_warm_start: 1.0,
@@ -375,12 +383,14 @@ pub fn run_phase(
 }
 
 /// What a phase tallies as it computes, which no particle field holds: a solve's residual
-/// (exact sums, so that any split of the particles merges to the same bits) and the wall
-/// contact guard's corrections. The engines merge it into the pass's reduction.
+/// (exact sums and the largest, so that any split of the particles merges to the same bits) and
+/// the wall contact guard's corrections. The engines merge it into the pass's reduction.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PhaseTally {
     pub residual_sum: ExactSum,
     pub residual_count: u64,
+    /// The largest residual (a residual is never negative, so 0 over none).
+    pub residual_max: f32,
     pub wall_contacts: u64,
 }
 
@@ -389,6 +399,7 @@ impl PhaseTally {
     pub fn add_residual(&mut self, error: f32) {
         self.residual_sum.add_f32(error);
         self.residual_count += 1;
+        self.residual_max = self.residual_max.max(error);
     }
 }
 
