@@ -198,6 +198,33 @@ fn a_deep_column_is_released_without_running_the_solves_out() {
 }
 
 #[test]
+fn the_largest_error_binds_the_same_on_every_engine() {
+    // A bound tight enough to decide iterations: every engine merges the batches', domains'
+    // largest residuals to the same one, so takes the same iterations to the same bits.
+    let setup_with = |largest| {
+        let mut physics = ScenarioKind::DamBreak.physics_for(SolverKind::Dfsph);
+        physics.solver.density_max_error = largest;
+        scenario::build(ScenarioKind::DamBreak, Resolution::Particles(2000), physics).unwrap()
+    };
+    let (reference, iterations) = run(&setup_with(Some(0.001)), &common::seq(), 40);
+    let (_, mean_alone) = run(&setup_with(None), &common::seq(), 40);
+    assert_ne!(iterations, mean_alone, "the bound decides some iterations");
+    for c in [
+        backend(BackendKind::Rayon, 3, None),
+        BackendConfig {
+            batches: Some(7),
+            ..backend(BackendKind::Channels, 2, None)
+        },
+        backend(BackendKind::ChannelsDomains, 2, Some(5)),
+        backend(BackendKind::ActixDomains, 3, None),
+    ] {
+        let (state, its) = run(&setup_with(Some(0.001)), &c, 40);
+        assert_eq!(its, iterations, "{c:?}: other iterations");
+        assert!(state == reference, "{c:?} differs from seq");
+    }
+}
+
+#[test]
 fn a_checkpoint_of_one_backend_resumes_on_another_to_the_same_bits() {
     // Under the iteration step control: the checkpoint's clock carries its bound.
     let setup = monaghan_setup(700, StepControl::Iterations);
@@ -522,14 +549,14 @@ fn the_command_line_runs_and_resumes_dfsph_and_reports_its_iterations() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--density-tolerance"));
     let config = dir.path().join("run.toml");
-    std::fs::write(
-        &config,
-        "[solver]\nkind = \"dfsph\"\ndensity_tolerance = 2.0\n",
-    )
-    .unwrap();
-    let o = common::sph2d(&["run", "--config", config.to_str().unwrap(), "--steps", "1"]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("solver.density_tolerance"));
+    // The refusal of a `[solver]` section holding `keys`.
+    let refused = |keys: &str| {
+        std::fs::write(&config, format!("[solver]\nkind = \"dfsph\"\n{keys}\n")).unwrap();
+        let o = common::sph2d(&["run", "--config", config.to_str().unwrap(), "--steps", "1"]);
+        assert_eq!(o.status.code(), Some(2), "{keys}");
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    assert!(refused("density_tolerance = 2.0").contains("solver.density_tolerance"));
     // The largest error's bound: out of range or not a number refused by name; off, recorded in
     // run.json as null.
     for bad in ["0", "1.5", "of"] {
@@ -537,14 +564,8 @@ fn the_command_line_runs_and_resumes_dfsph_and_reports_its_iterations() {
         assert_eq!(o.status.code(), Some(2), "{bad}");
         assert!(String::from_utf8_lossy(&o.stderr).contains("--density-max-error"));
     }
-    std::fs::write(
-        &config,
-        "[solver]\nkind = \"dfsph\"\ndensity_max_error = \"none\"\n",
-    )
-    .unwrap();
-    let o = common::sph2d(&["run", "--config", config.to_str().unwrap(), "--steps", "1"]);
-    assert_eq!(o.status.code(), Some(2));
-    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(refused("density_max_error = 2.0").contains("solver.density_max_error"));
+    let stderr = refused("density_max_error = \"none\"");
     assert!(
         stderr.contains("density_max_error") && stderr.contains("off"),
         "{stderr}"

@@ -60,8 +60,9 @@ pub struct SolverArgs {
     #[arg(long, value_name = "FRACTION")]
     pub density_tolerance: Option<f64>,
 
-    /// DFSPH: and until the largest predicted compression is at most this, or off (the mean
-    /// alone: the runs before this option, and the seed's) [default: 0.005].
+    /// DFSPH: the density solve also iterates until the largest predicted compression is at most
+    /// this, or off (the mean alone: the runs before this option, and the seed's) [default:
+    /// 0.005].
     #[arg(long, value_name = "FRACTION|off")]
     pub density_max_error: Option<crate::config::OrOff>,
 

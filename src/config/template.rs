@@ -57,7 +57,7 @@ diffusion_delta = {delta}        # the diffusion's delta, in [0, 0.3] (larger ca
 kind = "wcsph"               # wcsph (weakly compressible) | dfsph (divergence-free, implicit; remove
                            # [physics]' wall_pressure and diffusion for its own)
 # density_tolerance = 0.0005    # dfsph: mean predicted compression allowed, fraction of rho0, in (0, 0.1]
-# density_max_error = 0.005     # dfsph: and the largest, in (0, 1], or "off" (the mean alone)
+# density_max_error = 0.005     # dfsph: largest predicted compression allowed, in (0, 1], or "off" (the mean alone)
 # divergence_tolerance = 0.001  # dfsph: dt * mean compression rate allowed, fraction of rho0, in (0, 1]
 # cfl_factor = 0.4              # dfsph: dt = cfl_factor * spacing / max speed, in (0, 1]
 # density_warm_start = {warm}     # dfsph: share of the last step's pressure the density solve starts from, in [0, 1]
