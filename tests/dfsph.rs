@@ -446,8 +446,9 @@ fn the_dam_break_front_leads_the_experiment_and_energy_is_not_created() {
         // Energy only leaves (viscosity, the solves): kinetic ≤ the potential released, to 1%
         // and to 0.1% of the column's potential energy, the scale of the compression each
         // solve leaves within its tolerance: under Monaghan's small viscosity the release's
-        // first 16 ms carry 0.007 J more than the 0.40 J released (measured before 5724d6a bounded the largest error), where a step
-        // too long for its solves made 6.7 J from 0.34 J.
+        // first 16 ms carried 0.007 J more than the 0.40 J released (measured before 5724d6a
+        // bounded the largest error), where a step too long for its solves made 6.7 J from
+        // 0.34 J.
         let released = initial_potential - potential(sim.particles().unwrap());
         assert!(
             d.kinetic_energy_j <= released * 1.01 + 1e-3 * initial_potential,
