@@ -4,6 +4,7 @@ mod common;
 
 use sph2d::backend::{BackendConfig, BackendKind, SnapshotMode};
 use sph2d::diagnostics::Diagnostics;
+use sph2d::kernel::KernelKind;
 use sph2d::particle::Particle;
 use sph2d::scenario::{self, Resolution, ScenarioKind, Setup};
 use sph2d::sim::Simulation;
@@ -297,15 +298,44 @@ fn a_tank_at_rest_has_hydrostatic_pressure_and_does_not_drift() {
 }
 
 #[test]
-fn a_tank_at_rest_has_hydrostatic_pressure_with_wendlands_kernel() {
+fn a_tank_at_rest_has_hydrostatic_pressure_with_each_consistent_kernel() {
     // The predicted density and the pressure acceleration take one ∇W, with no lattice
-    // constant. The cubic spline is left out: its gradient vanishes as r → 0, and this tank's
-    // solves run to their maximum from step 780 and blow it up near t = 1 s (measured; the
-    // pairing instability Wendland's kernels are free of, Dehnen & Aly 2012).
-    tank_at_rest(sph2d::config::PhysicsOverrides {
-        kernel: Some(sph2d::kernel::KernelKind::WendlandC2),
+    // constant. The spline at Wendland's support (h = √2 Δx) ran this tank's solves to their
+    // maximum from step 780 and blew it up near t = 1 s (measured): at its own, h = 1.2 Δx, its
+    // neighbours sit clear of its gradient's peak (KernelKind::default_support_factor).
+    for kernel in [KernelKind::WendlandC2, KernelKind::CubicSpline] {
+        tank_at_rest(sph2d::config::PhysicsOverrides {
+            kernel: Some(kernel),
+            ..Default::default()
+        });
+    }
+}
+
+#[test]
+fn the_spline_releases_the_dam_break_without_running_the_solves_out() {
+    // At Wendland's support the spline's solves ran to their maximum from step 130 and a
+    // particle reached 4.7·10⁶ m/s at step 158 (10,082 particles; measured); at its own support
+    // they stay near Wendland's (5.4 iterations a step to 0.3 s, the largest error 1.7%).
+    let physics = sph2d::config::PhysicsOverrides {
+        kernel: Some(KernelKind::CubicSpline),
         ..Default::default()
-    });
+    }
+    .apply(ScenarioKind::DamBreak.physics_for(SolverKind::Dfsph));
+    let setup = scenario::build(
+        ScenarioKind::DamBreak,
+        Resolution::Particles(10_082),
+        physics,
+    )
+    .unwrap();
+    let mut sim = Simulation::new(&setup, &common::seq(), None).unwrap();
+    let (mut maxed, mut largest_error) = (0, 0f32);
+    for _ in 0..200 {
+        sim.step().unwrap();
+        maxed += sim.last_step_maxed() as u32;
+        largest_error = largest_error.max(sim.diagnostics().unwrap().max_density_error);
+    }
+    assert_eq!(maxed, 0, "solves at their maximum");
+    assert!(largest_error < 0.02, "largest compression {largest_error}");
 }
 
 /// No bound on the probes at rest: DFSPH's walls push a particle with its own pressure once, so

@@ -97,8 +97,8 @@ pub struct RunArgs {
     /// The smoothing kernel every operator uses: muller (Müller et al. 2003's three, poly6 for
     /// density, spiky for forces, the viscosity kernel's Laplacian: the seed's), wendland-c2 or
     /// cubic-spline (one kernel for W, ∇W and the viscous Laplacian, as DualSPHysics and
-    /// TrixiParticles.jl write them; support 2.83 spacings unless physics.support_factor is
-    /// given) [default: wendland-c2].
+    /// TrixiParticles.jl write them); each brings its own support (`sph2d config` lists
+    /// them) unless physics.support_factor is given [default: wendland-c2].
     #[arg(long, value_enum)]
     pub kernel: Option<crate::kernel::KernelKind>,
 

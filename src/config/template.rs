@@ -43,9 +43,9 @@ rest_density_kg_m3 = {rho}   # rho0, in [1, 1e5]
 gravity_m_s2 = {g}           # in [0.01, 1000]; the sound speed scales with its square root
 sound_speed_factor = {c}      # c0 / expected flow speed, in [1, 1000]; >= 10 keeps density within 1%
 viscosity = "{viscosity}"      # laplacian (nu = alpha h c0 / 8 on every pair) | artificial (Monaghan's, approaching fluid pairs; water's nu at no-slip walls)
-viscosity_alpha = {a}        # alpha, in [0, 10] (another model's default: laplacian 0.1, artificial 0.01)
+# viscosity_alpha = {a}      # alpha, in [0, 10]; unset, the model's own: {alphas}
 kernel = "{kernel}"          # muller (poly6 density, spiky gradient, viscosity Laplacian) | wendland-c2 | cubic-spline (one kernel for every operator)
-support_factor = {h}         # kernel support / spacing, in [1.5, 6] (another kernel's default: muller 2.6, wendland-c2 and cubic-spline 2.83)
+# support_factor = {h}       # kernel support / spacing, in [1.5, 6]; unset, the kernel's own: {supports}
 cfl_factor = {cfl}           # CFL number, in (0, 1]
 walls = "{walls}"          # no-slip | free-slip | mirror: how the viscosity acts against the walls
 wall_pressure = "{wall_pressure}"   # per-pair (each pair mirrors the fluid particle's pressure) | adami (a pass over the walls, Adami et al. 2012 eq. (27); wcsph)
@@ -101,6 +101,14 @@ snapshot = "arc"           # arc | copy
         wall_pressure = p.wall_pressure.name(),
         wall_contact = p.wall_contact.name(),
         h = p.support_factor,
+        supports = crate::kernel::KernelKind::ALL
+            .map(|k| format!("{k} {:.2}", k.default_support_factor()))
+            .join(", "),
+        alphas = <crate::solver::viscosity::ViscosityModel as clap::ValueEnum>::value_variants()
+            .iter()
+            .map(|m| format!("{m} {}", m.default_alpha()))
+            .collect::<Vec<_>>()
+            .join(", "),
         kernel = p.kernel.name(),
         cfl = p.cfl_factor,
         walls = p.walls.name(),

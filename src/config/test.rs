@@ -8,12 +8,17 @@ fn the_template_parses_and_sets_what_it_says() {
         assert_eq!(s.scenario, Some(kind));
         assert_eq!(s.particles, Some(10000));
         // Every physics key is set by the file but DFSPH's own settings, which it leaves
-        // commented out: under its kind, wcsph, they would do nothing.
+        // commented out (under its kind, wcsph, they would do nothing), and the two that follow
+        // another key: the support its kernel's, α its viscosity model's.
         let others = Physics {
             solver: kind.physics().solver,
             ..Physics::default()
         };
         assert_eq!(s.physics.apply(others), kind.physics());
+        assert_eq!(
+            (s.physics.support_factor, s.physics.viscosity_alpha),
+            (None, None)
+        );
         assert_eq!(
             s.physics.solver.kind,
             Some(crate::solver::SolverKind::Wcsph)
@@ -21,6 +26,32 @@ fn the_template_parses_and_sets_what_it_says() {
         assert_eq!(s.physics.solver.density_warm_start, None);
         assert_eq!(s.geometry(kind.geometry()).unwrap(), kind.geometry());
     }
+}
+
+#[test]
+fn a_template_whose_kernel_or_viscosity_is_changed_takes_that_ones_support_and_alpha() {
+    // A user edits one line of the template: the spline with Wendland's support blew up
+    // DFSPH's dam break (KernelKind::default_support_factor), so the file must not pin it.
+    let text = template(ScenarioKind::DamBreak)
+        .replace("kernel = \"wendland-c2\"", "kernel = \"cubic-spline\"")
+        .replace("viscosity = \"artificial\"", "viscosity = \"laplacian\"");
+    let physics = parse(&text, "t.toml")
+        .unwrap()
+        .physics
+        .apply(ScenarioKind::DamBreak.physics());
+    assert_eq!(physics.kernel, crate::kernel::KernelKind::CubicSpline);
+    assert_eq!(
+        physics.support_factor,
+        crate::kernel::KernelKind::CubicSpline.default_support_factor()
+    );
+    assert_eq!(
+        physics.viscosity,
+        crate::solver::viscosity::ViscosityModel::Laplacian
+    );
+    assert_eq!(
+        physics.viscosity_alpha,
+        crate::solver::viscosity::ViscosityModel::Laplacian.default_alpha()
+    );
 }
 
 #[test]

@@ -107,12 +107,18 @@ impl KernelKind {
     ];
 
     /// The support radius over the spacing a run takes unless told otherwise. Müller's: 2.6
-    /// (a smoothing length of 1.3 Δx). Wendland's and the spline's: `h = √2 Δx`, a support of
-    /// 2.83 Δx, DualSPHysics' default in 2D (`coefh = 1`, `h = coefh √(2 Δx²)`).
+    /// (a smoothing length of 1.3 Δx). Wendland's: `h = √2 Δx`, a support of 2.83 Δx,
+    /// DualSPHysics' default in 2D (`coefh = 1`, `h = coefh √(2 Δx²)`). The spline's: `h = 1.2 Δx`
+    /// (Price 2012, J. Comput. Phys. 231, §2.1.6), a support of 2.4 Δx: its gradient peaks at
+    /// `q = 2/3`, and a neighbour closer than that is pushed less the closer it comes (the
+    /// pairing instability, which Wendland's kernels are free of: Dehnen & Aly 2012). At `h = √2 Δx`
+    /// the nearest neighbours sit at `q = 0.71`, 6% from the peak, and DFSPH's solves blew up
+    /// under compression; at `h = 1.2 Δx` they sit at `q = 0.83`.
     pub fn default_support_factor(self) -> f32 {
         match self {
             KernelKind::Muller => 2.6,
-            KernelKind::WendlandC2 | KernelKind::CubicSpline => 2.0 * std::f32::consts::SQRT_2,
+            KernelKind::WendlandC2 => 2.0 * std::f32::consts::SQRT_2,
+            KernelKind::CubicSpline => 2.4,
         }
     }
 

@@ -163,8 +163,8 @@ pub struct Physics {
     /// equivalence of Monaghan's α (Monaghan 2005, "Smoothed particle hydrodynamics",
     /// Rep. Prog. Phys. 68, §4.4; 0.1 by default, the seed's).
     pub viscosity_alpha: f32,
-    /// Kernel support radius as a multiple of the spacing: 2√2 for Wendland's kernel is
-    /// DualSPHysics' `h = √2 Δx`; 2.6 for Müller's is a smoothing length of 1.3 Δx.
+    /// Kernel support radius as a multiple of the spacing: each kernel's
+    /// [`KernelKind::default_support_factor`] unless told otherwise.
     pub support_factor: f32,
     /// The kernel every operator uses (absent from the files of runs before it was a choice:
     /// Müller's).
