@@ -16,6 +16,16 @@ fn dfsph_setup(kind: ScenarioKind, particles: u64) -> Setup {
     scenario::build(kind, Resolution::Particles(particles), physics).unwrap()
 }
 
+/// The dam break at about `particles` fluid particles with `physics`.
+fn dam_break(particles: u64, physics: sph2d::scenario::Physics) -> Setup {
+    scenario::build(
+        ScenarioKind::DamBreak,
+        Resolution::Particles(particles),
+        physics,
+    )
+    .unwrap()
+}
+
 fn backend(kind: BackendKind, workers: usize, domains: Option<usize>) -> BackendConfig {
     BackendConfig {
         kind,
@@ -92,8 +102,7 @@ fn the_full_warm_start_takes_fewer_iterations_and_either_is_the_same_on_every_ba
         physics.solver.density_warm_start = warm_start;
         // At the same steps: the step control would spend the iterations saved on longer steps.
         physics.solver.step_control = StepControl::Cfl;
-        let setup =
-            scenario::build(ScenarioKind::DamBreak, Resolution::Particles(2000), physics).unwrap();
+        let setup = dam_break(2000, physics);
         let (bits, iterations) = run(&setup, &backend(BackendKind::Seq, 1, None), 120);
         let domains = backend(BackendKind::ChannelsDomains, 2, Some(3));
         assert!(
@@ -117,12 +126,7 @@ fn monaghan_setup(particles: u64, control: StepControl) -> Setup {
     physics.viscosity = sph2d::solver::viscosity::ViscosityModel::Artificial;
     physics.viscosity_alpha = physics.viscosity.default_alpha();
     physics.solver.step_control = control;
-    scenario::build(
-        ScenarioKind::DamBreak,
-        Resolution::Particles(particles),
-        physics,
-    )
-    .unwrap()
+    dam_break(particles, physics)
 }
 
 #[test]
@@ -169,12 +173,7 @@ fn a_deep_column_is_released_without_running_the_solves_out() {
         let mut physics = ScenarioKind::DamBreak.physics_for(SolverKind::Dfsph);
         assert_eq!(physics.solver.density_max_error, Some(0.005), "the default");
         physics.solver.density_max_error = largest;
-        let setup = scenario::build(
-            ScenarioKind::DamBreak,
-            Resolution::Particles(40_000),
-            physics,
-        )
-        .unwrap();
+        let setup = dam_break(40_000, physics);
         let mut sim = Simulation::new(&setup, &common::seq(), None).unwrap();
         let (mut maxed, mut fastest_m_s) = (0, 0f32);
         while sim.time_s() < 0.03 {
@@ -205,7 +204,7 @@ fn the_largest_error_binds_the_same_on_every_engine() {
     let setup_with = |largest| {
         let mut physics = ScenarioKind::DamBreak.physics_for(SolverKind::Dfsph);
         physics.solver.density_max_error = largest;
-        scenario::build(ScenarioKind::DamBreak, Resolution::Particles(2000), physics).unwrap()
+        dam_break(2000, physics)
     };
     let (reference, iterations) = run(&setup_with(Some(0.001)), &common::seq(), 40);
     let (_, mean_alone) = run(&setup_with(None), &common::seq(), 40);
@@ -321,12 +320,7 @@ fn the_spline_releases_the_dam_break_without_running_the_solves_out() {
         ..Default::default()
     }
     .apply(ScenarioKind::DamBreak.physics_for(SolverKind::Dfsph));
-    let setup = scenario::build(
-        ScenarioKind::DamBreak,
-        Resolution::Particles(10_082),
-        physics,
-    )
-    .unwrap();
+    let setup = dam_break(10_082, physics);
     let mut sim = Simulation::new(&setup, &common::seq(), None).unwrap();
     let (mut maxed, mut largest_error) = (0, 0f32);
     for _ in 0..200 {
@@ -654,8 +648,7 @@ fn a_run_ends_on_its_target_without_a_sliver_of_a_step() {
     // sliver read many times the walls' pressure), and the clock ends on the target.
     for solver in SolverKind::ALL {
         let physics = ScenarioKind::DamBreak.physics_for(solver);
-        let setup =
-            scenario::build(ScenarioKind::DamBreak, Resolution::Particles(400), physics).unwrap();
+        let setup = dam_break(400, physics);
         for k in 0..8 {
             let end_s = 0.0104 + 0.00037 * k as f64;
             let mut sim =
