@@ -46,19 +46,25 @@ impl Pass {
 pub enum Until {
     /// Never: the loop runs its maximum.
     Never,
-    /// The reduction's mean error is at most this.
-    MeanErrorAtMost(f64),
-    /// The reduction's mean error is at most `mean` and its largest at most `largest`.
-    ErrorAtMost { mean: f64, largest: f32 },
+    /// The reduction's mean error is at most `mean`, and its largest at most `largest` where
+    /// one is given.
+    ErrorAtMost { mean: f64, largest: Option<f32> },
 }
 
 impl Until {
+    /// The mean error alone at most `mean`.
+    pub fn mean_error_at_most(mean: f64) -> Self {
+        Until::ErrorAtMost {
+            mean,
+            largest: None,
+        }
+    }
+
     pub fn holds(self, r: &Reduction) -> bool {
         match self {
             Until::Never => false,
-            Until::MeanErrorAtMost(limit) => r.mean_error() <= limit,
             Until::ErrorAtMost { mean, largest } => {
-                r.mean_error() <= mean && r.error_max <= largest
+                r.mean_error() <= mean && largest.is_none_or(|largest| r.error_max <= largest)
             }
         }
     }
@@ -300,7 +306,7 @@ impl Program {
                 Solve::Divergence,
                 Fields::DIVERGENCE_PRESSURE,
                 Solver::DIVERGENCE_ITERATIONS,
-                Until::MeanErrorAtMost(solver.divergence_tolerance as f64),
+                Until::mean_error_at_most(solver.divergence_tolerance as f64),
             ),
             Stage::Pass(pass(
                 Phase::DivergenceCorrection,
@@ -324,12 +330,9 @@ impl Program {
                 Solve::Density,
                 Fields::PRESSURE,
                 Solver::DENSITY_ITERATIONS,
-                match solver.density_max_error {
-                    Some(largest) => Until::ErrorAtMost {
-                        mean: solver.density_tolerance as f64,
-                        largest,
-                    },
-                    None => Until::MeanErrorAtMost(solver.density_tolerance as f64),
+                Until::ErrorAtMost {
+                    mean: solver.density_tolerance as f64,
+                    largest: solver.density_max_error,
                 },
             ),
             Stage::Pass(pass(

@@ -54,7 +54,7 @@ fn a_loop_runs_at_least_its_minimum_at_most_its_maximum_and_stops_once_converged
             body: vec![density(), density()],
             min: 2,
             max: 4,
-            until: Until::MeanErrorAtMost(0.1),
+            until: Until::mean_error_at_most(0.1),
         },
         Stage::Pass(motion()),
     ])
@@ -99,7 +99,7 @@ fn a_loop_runs_at_least_its_minimum_at_most_its_maximum_and_stops_once_converged
 fn a_bound_on_the_largest_error_holds_only_with_the_mean_s() {
     let until = Until::ErrorAtMost {
         mean: 0.1,
-        largest: 0.5,
+        largest: Some(0.5),
     };
     let with_largest = |mean, largest| Reduction {
         error_max: largest,
@@ -111,18 +111,14 @@ fn a_bound_on_the_largest_error_holds_only_with_the_mean_s() {
         "a large error the mean hides"
     );
     assert!(!until.holds(&with_largest(0.2, 0.4)));
-    assert!(Until::MeanErrorAtMost(0.1).holds(&with_largest(0.05, 0.6)));
+    assert!(Until::mean_error_at_most(0.1).holds(&with_largest(0.05, 0.6)));
     // Merged in any order to the same largest error.
-    let (mut a, mut b) = (with_largest(0.0, 0.3), with_largest(0.0, 0.6));
-    let a_then_b = {
-        let mut r = a.clone();
-        r.merge(&b);
-        r
-    };
-    b.merge(&a);
-    a = a_then_b;
-    assert_eq!(a.error_max, 0.6);
-    assert_eq!(b.error_max, 0.6);
+    let (a, b) = (with_largest(0.0, 0.3), with_largest(0.0, 0.6));
+    let (mut a_then_b, mut b_then_a) = (a.clone(), b.clone());
+    a_then_b.merge(&b);
+    b_then_a.merge(&a);
+    assert_eq!(a_then_b.error_max, 0.6);
+    assert_eq!(b_then_a.error_max, 0.6);
 }
 
 #[test]

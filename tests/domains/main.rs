@@ -401,7 +401,7 @@ fn a_looping_program_runs_the_same_iterations_and_bits_on_every_engine() {
         }
         records(&sim)
     };
-    for (until, iterations) in [(Until::Never, 4), (Until::MeanErrorAtMost(1.0), 2)] {
+    for (until, iterations) in [(Until::Never, 4), (Until::mean_error_at_most(1.0), 2)] {
         for config in [
             common::seq(),
             domains(BackendKind::Rayon, 2),
